@@ -1,0 +1,330 @@
+//! Key-framed rigid animation: glTF-style TRS channels per node, composed along the node chain.
+//!
+//! Translation, rotation and scale are interpolated per node and then composed, never matrices
+//! (glTF spec, Appendix C). Rotations take the shortest arc and are renormalised; CUBICSPLINE
+//! tangents are scaled by the key interval; times outside the keys clamp to the end values.
+
+use crate::math::{Aabb, Affine3A, Quat, Vec3};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interpolation {
+    Step,
+    Linear,
+    CubicSpline,
+}
+
+/// Values a track can hold.
+pub trait Keyable: Copy {
+    fn lerp_key(a: Self, b: Self, s: f32) -> Self;
+    fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, s: f32, dt: f32) -> Self;
+    fn finish(self) -> Self {
+        self
+    }
+}
+
+impl Keyable for Vec3 {
+    fn lerp_key(a: Self, b: Self, s: f32) -> Self {
+        a.lerp(b, s)
+    }
+    fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, s: f32, dt: f32) -> Self {
+        let (h00, h10, h01, h11) = hermite_basis(s);
+        p0 * h00 + m0 * (h10 * dt) + p1 * h01 + m1 * (h11 * dt)
+    }
+}
+
+impl Keyable for Quat {
+    fn lerp_key(a: Self, b: Self, s: f32) -> Self {
+        slerp_shortest(a, b, s)
+    }
+    fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, s: f32, dt: f32) -> Self {
+        let (h00, h10, h01, h11) = hermite_basis(s);
+        let v = Quat::from_vec4(
+            glam::Vec4::from(p0) * h00 + glam::Vec4::from(m0) * (h10 * dt) + glam::Vec4::from(p1) * h01 + glam::Vec4::from(m1) * (h11 * dt),
+        );
+        v
+    }
+    fn finish(self) -> Self {
+        let l = self.length();
+        if l > 0.0 && l.is_finite() {
+            self / l
+        } else {
+            Quat::IDENTITY
+        }
+    }
+}
+
+fn hermite_basis(s: f32) -> (f32, f32, f32, f32) {
+    let s2 = s * s;
+    let s3 = s2 * s;
+    (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2)
+}
+
+/// Spherical linear interpolation along the shorter of the two arcs.
+pub fn slerp_shortest(a: Quat, b: Quat, s: f32) -> Quat {
+    let mut d = a.dot(b);
+    let b = if d < 0.0 {
+        d = -d;
+        -b
+    } else {
+        b
+    };
+    if d > 0.9995 {
+        return Quat::from_vec4(glam::Vec4::from(a).lerp(glam::Vec4::from(b), s)).normalize();
+    }
+    let theta = d.clamp(-1.0, 1.0).acos();
+    let sin_t = theta.sin();
+    let wa = ((1.0 - s) * theta).sin() / sin_t;
+    let wb = (s * theta).sin() / sin_t;
+    Quat::from_vec4(glam::Vec4::from(a) * wa + glam::Vec4::from(b) * wb).normalize()
+}
+
+/// One animated property: key times with values (and tangents for CUBICSPLINE).
+#[derive(Clone, Debug)]
+pub struct Track<T: Keyable> {
+    pub interpolation: Interpolation,
+    pub times: Vec<f32>,
+    /// For STEP/LINEAR one value per key; for CUBICSPLINE three per key (in-tangent, value, out-tangent).
+    pub values: Vec<T>,
+}
+
+impl<T: Keyable> Track<T> {
+    fn value(&self, i: usize) -> T {
+        match self.interpolation {
+            Interpolation::CubicSpline => self.values[3 * i + 1],
+            _ => self.values[i],
+        }
+    }
+
+    pub fn sample(&self, t: f32) -> T {
+        let n = self.times.len();
+        if n == 1 || t <= self.times[0] {
+            return self.value(0).finish();
+        }
+        if t >= self.times[n - 1] {
+            return self.value(n - 1).finish();
+        }
+        // Last key with time <= t.
+        let i = self.times.partition_point(|&k| k <= t) - 1;
+        let (t0, t1) = (self.times[i], self.times[i + 1]);
+        let dt = t1 - t0;
+        let s = if dt > 0.0 { (t - t0) / dt } else { 0.0 };
+        let v = match self.interpolation {
+            Interpolation::Step => self.value(i),
+            Interpolation::Linear => T::lerp_key(self.value(i), self.value(i + 1), s),
+            Interpolation::CubicSpline => {
+                let p0 = self.values[3 * i + 1];
+                let m0 = self.values[3 * i + 2];
+                let m1 = self.values[3 * (i + 1)];
+                let p1 = self.values[3 * (i + 1) + 1];
+                T::hermite(p0, m0, p1, m1, s, dt)
+            }
+        };
+        v.finish()
+    }
+
+    pub fn time_range(&self) -> (f32, f32) {
+        (self.times[0], *self.times.last().unwrap())
+    }
+}
+
+/// A node's local transform: static TRS or matrix, with optional animated channels.
+#[derive(Clone, Debug)]
+pub struct NodeMotion {
+    pub name: String,
+    /// The rest-pose local transform, used as-is when no channel animates the node.
+    pub rest: Affine3A,
+    pub rest_trs: (Vec3, Quat, Vec3),
+    pub translation: Option<Track<Vec3>>,
+    pub rotation: Option<Track<Quat>>,
+    pub scale: Option<Track<Vec3>>,
+}
+
+impl NodeMotion {
+    pub fn fixed(name: impl Into<String>, m: Affine3A) -> Self {
+        let (s, r, t) = m.to_scale_rotation_translation();
+        NodeMotion { name: name.into(), rest: m, rest_trs: (t, r, s), translation: None, rotation: None, scale: None }
+    }
+
+    pub fn is_animated(&self) -> bool {
+        self.translation.is_some() || self.rotation.is_some() || self.scale.is_some()
+    }
+
+    pub fn local(&self, t: f32) -> Affine3A {
+        if !self.is_animated() {
+            return self.rest;
+        }
+        let tr = self.translation.as_ref().map_or(self.rest_trs.0, |k| k.sample(t));
+        let ro = self.rotation.as_ref().map_or(self.rest_trs.1, |k| k.sample(t));
+        let sc = self.scale.as_ref().map_or(self.rest_trs.2, |k| k.sample(t));
+        Affine3A::from_scale_rotation_translation(sc, ro, tr)
+    }
+
+    /// Every key time of this node's channels.
+    pub fn key_times(&self) -> Vec<f32> {
+        let mut v = Vec::new();
+        if let Some(k) = &self.translation {
+            v.extend_from_slice(&k.times);
+        }
+        if let Some(k) = &self.rotation {
+            v.extend_from_slice(&k.times);
+        }
+        if let Some(k) = &self.scale {
+            v.extend_from_slice(&k.times);
+        }
+        v
+    }
+}
+
+/// Index into the scene's node table.
+pub type NodeId = usize;
+
+/// All nodes with their parent links; an object's world transform is the chain root→leaf.
+#[derive(Clone, Debug, Default)]
+pub struct NodeGraph {
+    pub nodes: Vec<NodeMotion>,
+    pub parent: Vec<Option<NodeId>>,
+}
+
+impl NodeGraph {
+    pub fn add(&mut self, node: NodeMotion, parent: Option<NodeId>) -> NodeId {
+        self.nodes.push(node);
+        self.parent.push(parent);
+        self.nodes.len() - 1
+    }
+
+    /// The chain of nodes from the root down to `leaf`.
+    pub fn chain(&self, leaf: NodeId) -> Vec<NodeId> {
+        let mut c = vec![leaf];
+        let mut cur = leaf;
+        while let Some(p) = self.parent[cur] {
+            c.push(p);
+            cur = p;
+        }
+        c.reverse();
+        c
+    }
+}
+
+/// A world transform as a function of time, ready to evaluate (a flattened node chain).
+#[derive(Clone, Debug)]
+pub struct Motion {
+    /// Static prefix folded into one matrix, then the animated tail (root to leaf).
+    segments: Vec<MotionSegment>,
+    animated: bool,
+    key_times: Vec<f32>,
+}
+
+#[derive(Clone, Debug)]
+enum MotionSegment {
+    Fixed(Affine3A),
+    Animated(NodeMotion),
+}
+
+impl Motion {
+    pub fn fixed(m: Affine3A) -> Self {
+        Motion { segments: vec![MotionSegment::Fixed(m)], animated: false, key_times: Vec::new() }
+    }
+
+    /// Builds the motion of `leaf` in `graph`, optionally followed by a fixed local offset.
+    pub fn from_graph(graph: &NodeGraph, leaf: NodeId) -> Self {
+        let mut segments: Vec<MotionSegment> = Vec::new();
+        let mut key_times = Vec::new();
+        for id in graph.chain(leaf) {
+            let n = &graph.nodes[id];
+            if n.is_animated() {
+                key_times.extend(n.key_times());
+                segments.push(MotionSegment::Animated(n.clone()));
+            } else {
+                match segments.last_mut() {
+                    Some(MotionSegment::Fixed(m)) => *m = *m * n.rest,
+                    _ => segments.push(MotionSegment::Fixed(n.rest)),
+                }
+            }
+        }
+        if segments.is_empty() {
+            segments.push(MotionSegment::Fixed(Affine3A::IDENTITY));
+        }
+        key_times.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        key_times.dedup();
+        let animated = segments.iter().any(|s| matches!(s, MotionSegment::Animated(_)));
+        Motion { segments, animated, key_times }
+    }
+
+    pub fn is_animated(&self) -> bool {
+        self.animated
+    }
+
+    pub fn key_times(&self) -> &[f32] {
+        &self.key_times
+    }
+
+    /// Object-to-world transform at time t (seconds on the animation clock).
+    pub fn at(&self, t: f64) -> Affine3A {
+        let t = t as f32;
+        let mut m = Affine3A::IDENTITY;
+        for s in &self.segments {
+            m = m * match s {
+                MotionSegment::Fixed(f) => *f,
+                MotionSegment::Animated(n) => n.local(t),
+            };
+        }
+        m
+    }
+
+    /// Conservative world bounds of an object-space box over the whole animation.
+    ///
+    /// The transform is sampled densely between key times; the box is padded by the largest
+    /// displacement of its corners between consecutive samples, which bounds the motion of the
+    /// chord-sampled path for the smooth TRS interpolants used here.
+    pub fn swept_bounds(&self, local: &Aabb) -> Aabb {
+        if !self.animated || local.is_empty() {
+            return local.transformed(&self.at(0.0));
+        }
+        let mut times: Vec<f64> = Vec::new();
+        let kt = &self.key_times;
+        const STEPS: usize = 32;
+        for w in kt.windows(2) {
+            for i in 0..STEPS {
+                times.push(w[0] as f64 + (w[1] - w[0]) as f64 * i as f64 / STEPS as f64);
+            }
+        }
+        times.push(*kt.last().unwrap_or(&0.0) as f64);
+        times.push(0.0);
+        let mut out = Aabb::EMPTY;
+        let mut pad = 0.0f32;
+        let mut prev: Option<Aabb> = None;
+        for &t in &times {
+            let b = local.transformed(&self.at(t));
+            if let Some(p) = prev {
+                pad = pad.max((b.min - p.min).abs().max_element()).max((b.max - p.max).abs().max_element());
+            }
+            out = out.union(&b);
+            prev = Some(b);
+        }
+        out.padded(pad + 1e-4 * out.extent().max_element())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slerp_takes_shortest_arc() {
+        let a = Quat::from_xyzw(0.0, 0.0, 0.707_106_77, -0.707_106_77);
+        let b = Quat::IDENTITY;
+        let m = slerp_shortest(a, b, 0.5);
+        // -a and b are 90 degrees apart about z; the midpoint is a 315 degree (= -45) turn.
+        let expect = Quat::from_rotation_z(-std::f32::consts::FRAC_PI_4);
+        assert!(m.dot(expect).abs() > 0.9999, "{m:?}");
+    }
+
+    #[test]
+    fn step_and_clamp() {
+        let tr = Track { interpolation: Interpolation::Step, times: vec![1.0, 2.0], values: vec![Vec3::X, Vec3::Y] };
+        assert_eq!(tr.sample(0.0), Vec3::X);
+        assert_eq!(tr.sample(1.99), Vec3::X);
+        assert_eq!(tr.sample(2.0), Vec3::Y);
+        assert_eq!(tr.sample(5.0), Vec3::Y);
+    }
+}

@@ -1,0 +1,12 @@
+//! Rays, triangle meshes, per-mesh BVHs in object space, and the time-aware top level.
+
+pub mod accel;
+pub mod bvh;
+pub mod mesh;
+pub mod ray;
+pub mod surface;
+
+pub use accel::{Accel, Hit};
+pub use mesh::TriangleMesh;
+pub use ray::Ray;
+pub use surface::SurfacePoint;

@@ -1,0 +1,86 @@
+//! The BSDF interface. All directions are in the local shading frame (z = shading normal) and
+//! point away from the surface: `wo` towards where the path came from (the camera side when
+//! tracing from the eye), `wi` the sampled continuation.
+
+use crate::math::{Rgb, Vec2, Vec3};
+
+/// Which quantity flows along the path: radiance (paths traced from the camera) or importance
+/// (paths traced from lights). Refraction scales radiance by 1/η² but not importance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TransportMode {
+    Radiance,
+    Importance,
+}
+
+/// The lobe a sample came from. Whether a lobe is delta is fixed by the material, never decided
+/// per sample, so a path's signature (notes §1.4) is well defined.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Component {
+    DiffuseReflection,
+    DiffuseTransmission,
+    GlossyReflection,
+    GlossyTransmission,
+    SpecularReflection,
+    SpecularTransmission,
+}
+
+impl Component {
+    pub fn is_delta(self) -> bool {
+        matches!(self, Component::SpecularReflection | Component::SpecularTransmission)
+    }
+    pub fn is_transmission(self) -> bool {
+        matches!(self, Component::DiffuseTransmission | Component::GlossyTransmission | Component::SpecularTransmission)
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct BsdfSample {
+    pub wi: Vec3,
+    /// The throughput factor f·|cos θi| / pdf of this sample (for a delta lobe: its coefficient F
+    /// divided by the discrete probability of choosing the lobe).
+    pub weight: Rgb,
+    /// Smooth lobes: the solid-angle density of the whole mixture at `wi`, as `Bsdf::pdf` gives it.
+    /// Delta lobes: the discrete probability of the chosen lobe.
+    pub pdf: f32,
+    pub component: Component,
+    /// Relative index of refraction η_i/η_t across the surface for transmission, 1 for reflection
+    /// (Russian roulette uses η² so radiance compression by refraction does not kill paths).
+    pub eta: f32,
+}
+
+impl BsdfSample {
+    pub fn is_delta(&self) -> bool {
+        self.component.is_delta()
+    }
+}
+
+pub trait Bsdf {
+    /// f(wo, wi) of the smooth lobes, without the cosine. Delta lobes evaluate to zero.
+    fn eval(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb;
+    /// Solid-angle density with which `sample` produces `wi` through its smooth lobes.
+    fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32;
+    /// Chooses a lobe with `u_lobe` and a direction with `u`.
+    fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2, mode: TransportMode) -> Option<BsdfSample>;
+    /// Whether some lobe is smooth (light sampling can help).
+    fn has_smooth(&self) -> bool;
+    /// Deterministic continuation through a delta component: the outgoing direction and its
+    /// coefficient F (Fresnel, colour, and 1/η² in radiance mode), not F/|cos θ|.
+    fn propagate_specular(&self, component: Component, wo: Vec3, mode: TransportMode) -> Option<(Vec3, Rgb)>;
+}
+
+#[inline]
+pub fn cos_theta(w: Vec3) -> f32 {
+    w.z
+}
+#[inline]
+pub fn abs_cos_theta(w: Vec3) -> f32 {
+    w.z.abs()
+}
+#[inline]
+pub fn same_hemisphere(a: Vec3, b: Vec3) -> bool {
+    a.z * b.z > 0.0
+}
+#[inline]
+pub fn reflect(wo: Vec3) -> Vec3 {
+    Vec3::new(-wo.x, -wo.y, wo.z)
+}

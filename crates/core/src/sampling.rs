@@ -1,0 +1,151 @@
+//! Warps from uniform numbers to distributions, and discrete / piecewise-constant distributions.
+
+use crate::math::{Vec2, Vec3};
+use std::f32::consts::{FRAC_1_PI, PI};
+
+/// Concentric map of the square onto the unit disk (Shirley–Chiu).
+pub fn concentric_disk(u: Vec2) -> Vec2 {
+    let o = u * 2.0 - Vec2::ONE;
+    if o.x == 0.0 && o.y == 0.0 {
+        return Vec2::ZERO;
+    }
+    let (r, theta) = if o.x.abs() > o.y.abs() {
+        (o.x, std::f32::consts::FRAC_PI_4 * (o.y / o.x))
+    } else {
+        (o.y, std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (o.x / o.y))
+    };
+    Vec2::new(r * theta.cos(), r * theta.sin())
+}
+
+pub fn cosine_hemisphere(u: Vec2) -> Vec3 {
+    let d = concentric_disk(u);
+    let z = (1.0 - d.x * d.x - d.y * d.y).max(0.0).sqrt();
+    Vec3::new(d.x, d.y, z)
+}
+
+#[inline]
+pub fn cosine_hemisphere_pdf(cos_theta: f32) -> f32 {
+    cos_theta.max(0.0) * FRAC_1_PI
+}
+
+pub fn uniform_sphere(u: Vec2) -> Vec3 {
+    let z = 1.0 - 2.0 * u.x;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let phi = 2.0 * PI * u.y;
+    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+pub const UNIFORM_SPHERE_PDF: f32 = 1.0 / (4.0 * PI);
+
+/// Uniform barycentrics (b1, b2) on a triangle (Heitz's low-distortion map, area preserving).
+pub fn uniform_triangle(u: Vec2) -> (f32, f32) {
+    let (b0, b1);
+    if u.x < u.y {
+        b0 = u.x / 2.0;
+        b1 = u.y - b0;
+    } else {
+        b1 = u.y / 2.0;
+        b0 = u.x - b1;
+    }
+    (b1, 1.0 - b0 - b1)
+}
+
+/// Power heuristic with β = 2 (Veach).
+#[inline]
+pub fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
+    if pdf_a.is_infinite() {
+        return 1.0;
+    }
+    let a = pdf_a * pdf_a;
+    let b = pdf_b * pdf_b;
+    if a + b == 0.0 {
+        0.0
+    } else {
+        a / (a + b)
+    }
+}
+
+/// A discrete distribution by cumulative sums.
+#[derive(Clone, Debug, Default)]
+pub struct Distribution1D {
+    pub weights: Vec<f32>,
+    cdf: Vec<f64>,
+    pub total: f64,
+}
+
+impl Distribution1D {
+    pub fn new(weights: Vec<f32>) -> Self {
+        let mut cdf = Vec::with_capacity(weights.len() + 1);
+        cdf.push(0.0f64);
+        let mut acc = 0.0f64;
+        for &w in &weights {
+            acc += w.max(0.0) as f64;
+            cdf.push(acc);
+        }
+        Distribution1D { weights, cdf, total: acc }
+    }
+
+    pub fn len(&self) -> usize {
+        self.weights.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.total <= 0.0
+    }
+
+    pub fn pmf(&self, i: usize) -> f32 {
+        if self.total <= 0.0 {
+            return 0.0;
+        }
+        (self.weights[i].max(0.0) as f64 / self.total) as f32
+    }
+
+    /// Picks an index with probability proportional to its weight; also returns the pmf and the
+    /// uniform number remapped to [0, 1) inside the chosen bin (so it can be reused).
+    pub fn sample(&self, u: f32) -> (usize, f32, f32) {
+        let target = u as f64 * self.total;
+        let mut i = self.cdf.partition_point(|&c| c <= target).saturating_sub(1);
+        i = i.min(self.weights.len() - 1);
+        // Skip zero-weight bins that rounding may land on.
+        while self.weights[i] <= 0.0 && i + 1 < self.weights.len() {
+            i += 1;
+        }
+        let w = self.cdf[i + 1] - self.cdf[i];
+        let rem = if w > 0.0 { ((target - self.cdf[i]) / w).clamp(0.0, 0.999_999_94) as f32 } else { 0.0 };
+        (i, self.pmf(i), rem)
+    }
+}
+
+/// A piecewise-constant density on [0,1]² (rows = v, columns = u), sampled marginal-then-conditional.
+#[derive(Clone, Debug, Default)]
+pub struct Distribution2D {
+    pub width: usize,
+    pub height: usize,
+    rows: Vec<Distribution1D>,
+    marginal: Distribution1D,
+}
+
+impl Distribution2D {
+    pub fn new(values: &[f32], width: usize, height: usize) -> Self {
+        let rows: Vec<Distribution1D> = (0..height).map(|y| Distribution1D::new(values[y * width..(y + 1) * width].to_vec())).collect();
+        let marginal = Distribution1D::new(rows.iter().map(|r| r.total as f32).collect());
+        Distribution2D { width, height, rows, marginal }
+    }
+
+    /// A point in [0,1)² and its density with respect to area on the unit square.
+    pub fn sample(&self, u: Vec2) -> (Vec2, f32) {
+        let (y, _, ry) = self.marginal.sample(u.y);
+        let (x, _, rx) = self.rows[y].sample(u.x);
+        let p = Vec2::new((x as f32 + rx) / self.width as f32, (y as f32 + ry) / self.height as f32);
+        (p, self.pdf(p))
+    }
+
+    pub fn pdf(&self, p: Vec2) -> f32 {
+        if self.marginal.total <= 0.0 {
+            return 0.0;
+        }
+        let x = ((p.x * self.width as f32) as usize).min(self.width - 1);
+        let y = ((p.y * self.height as f32) as usize).min(self.height - 1);
+        let mean = self.marginal.total / (self.width * self.height) as f64;
+        (self.rows[y].weights[x].max(0.0) as f64 / mean) as f32
+    }
+}
