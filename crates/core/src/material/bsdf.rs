@@ -43,8 +43,9 @@ pub struct BsdfSample {
     /// Delta lobes: the discrete probability of the chosen lobe.
     pub pdf: f32,
     pub component: Component,
-    /// Relative index of refraction η_i/η_t across the surface for transmission, 1 for reflection
-    /// (Russian roulette uses η² so radiance compression by refraction does not kill paths).
+    /// For transmission the relative index of refraction η_t/η_i of the side `wi` enters (pbrt's
+    /// `etap`; radiance-mode weights carry 1/eta²), 1 for reflection. Russian roulette multiplies
+    /// by eta² so the radiance compression of refraction does not kill paths.
     pub eta: f32,
 }
 
@@ -83,4 +84,36 @@ pub fn same_hemisphere(a: Vec3, b: Vec3) -> bool {
 #[inline]
 pub fn reflect(wo: Vec3) -> Vec3 {
     Vec3::new(-wo.x, -wo.y, wo.z)
+}
+
+/// Refraction of `w` (pointing away from the surface) through an interface with unit normal `n`,
+/// where `eta` = η on the side opposite to `n` over η on the side of `n` (the ior of a solid
+/// whose outward normal is `n`). Works from either side. Returns the refracted direction (also
+/// pointing away from the surface, on the other side) and the relative index η_t/η_i actually
+/// crossed (pbrt's `etap`), or `None` under total internal reflection.
+#[inline]
+pub fn refract(w: Vec3, n: Vec3, eta: f32) -> Option<(Vec3, f32)> {
+    let mut cos_i = n.dot(w);
+    let mut eta = eta;
+    let mut n = n;
+    if cos_i < 0.0 {
+        eta = 1.0 / eta;
+        cos_i = -cos_i;
+        n = -n;
+    }
+    let sin2_i = (1.0 - cos_i * cos_i).max(0.0);
+    let sin2_t = sin2_i / (eta * eta);
+    if sin2_t >= 1.0 {
+        return None;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    let wt = -w / eta + n * (cos_i / eta - cos_t);
+    Some((wt, eta))
+}
+
+/// `w` mirrored through the surface plane (z → −z): maps a reflection lobe onto the
+/// straight-through transmission lobe of a thin wall and back.
+#[inline]
+pub fn flip_z(w: Vec3) -> Vec3 {
+    Vec3::new(w.x, w.y, -w.z)
 }

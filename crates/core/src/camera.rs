@@ -1,0 +1,132 @@
+//! Pinhole perspective camera, animated like any node.
+//!
+//! Film coordinates are continuous pixel positions: (0, 0) is the top-left corner of the image,
+//! (W, H) the bottom-right; pixel (i, j) covers [i, i+1) × [j, j+1). Importance is normalised so
+//! that a pixel of area 1 integrates to 1 (notes §1.3): a pixel's value is the mean radiance
+//! arriving through it, which is what the box pixel filter of the path tracer estimates too.
+
+use crate::animation::Motion;
+use crate::geometry::Ray;
+use crate::math::{Vec2, Vec3};
+
+#[derive(Clone, Debug)]
+pub struct Camera {
+    pub motion: Motion,
+    pub yfov: f32,
+    pub width: u32,
+    pub height: u32,
+    tan_half_y: f32,
+    tan_half_x: f32,
+}
+
+/// A point's projection onto the film and the camera importance there.
+#[derive(Clone, Copy, Debug)]
+pub struct Projection {
+    pub film: Vec2,
+    /// W_e for the pixel-area-1 normalisation.
+    pub importance: f32,
+    /// Unit direction from the camera to the point, and the distance.
+    pub dir: Vec3,
+    pub dist: f32,
+    pub origin: Vec3,
+}
+
+impl Camera {
+    /// The horizontal extent follows the film's aspect (as Mitsuba with `fov_axis = y`).
+    pub fn new(motion: Motion, yfov: f32, width: u32, height: u32) -> Self {
+        let tan_half_y = (0.5 * yfov).tan();
+        let tan_half_x = tan_half_y * width as f32 / height as f32;
+        Camera { motion, yfov, width, height, tan_half_y, tan_half_x }
+    }
+
+    pub fn with_resolution(&self, width: u32, height: u32) -> Self {
+        Camera::new(self.motion.clone(), self.yfov, width, height)
+    }
+
+    /// Direction in camera space through a film position (not normalised: z = −1).
+    fn local_direction(&self, film: Vec2) -> Vec3 {
+        let x = (2.0 * film.x / self.width as f32 - 1.0) * self.tan_half_x;
+        let y = (1.0 - 2.0 * film.y / self.height as f32) * self.tan_half_y;
+        Vec3::new(x, y, -1.0)
+    }
+
+    /// The primary ray through a film position at time t (unit direction).
+    pub fn generate_ray(&self, film: Vec2, time: f64) -> Ray {
+        let m = self.motion.at(time);
+        let d = m.transform_vector3(self.local_direction(film)).normalize();
+        Ray::new(m.transform_point3(Vec3::ZERO), d, time)
+    }
+
+    /// Area of one pixel on the plane at distance 1 in front of the pinhole.
+    pub fn pixel_area(&self) -> f32 {
+        4.0 * self.tan_half_x * self.tan_half_y / (self.width * self.height) as f32
+    }
+
+    /// W_e for a direction making angle θ with the optical axis.
+    pub fn importance(&self, cos_theta: f32) -> f32 {
+        if cos_theta <= 0.0 {
+            return 0.0;
+        }
+        let c2 = cos_theta * cos_theta;
+        1.0 / (self.pixel_area() * c2 * c2)
+    }
+
+    /// Projects a world point at time t onto the film, or None if it is behind or off the film.
+    pub fn project(&self, p: Vec3, time: f64) -> Option<Projection> {
+        let m = self.motion.at(time);
+        let origin = m.transform_point3(Vec3::ZERO);
+        let local = m.inverse().transform_vector3(p - origin);
+        // Rigid camera transforms keep lengths; a scaled camera node would distort W_e, so use
+        // the world distance for the measure and the local direction for the film position.
+        if local.z >= 0.0 {
+            return None;
+        }
+        let q = local / -local.z;
+        let film = Vec2::new(
+            (q.x / self.tan_half_x + 1.0) * 0.5 * self.width as f32,
+            (1.0 - q.y / self.tan_half_y) * 0.5 * self.height as f32,
+        );
+        if film.x < 0.0 || film.y < 0.0 || film.x >= self.width as f32 || film.y >= self.height as f32 {
+            return None;
+        }
+        let dv = p - origin;
+        let dist = dv.length();
+        let dir = dv / dist;
+        let cos_theta = -local.z / local.length();
+        Some(Projection { film, importance: self.importance(cos_theta), dir, dist, origin })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Affine3A;
+
+    #[test]
+    fn project_inverts_generate_ray() {
+        let cam = Camera::new(Motion::fixed(Affine3A::from_translation(Vec3::new(1.0, 2.0, 3.0))), 0.7, 64, 48);
+        for film in [Vec2::new(0.5, 0.5), Vec2::new(31.2, 17.9), Vec2::new(63.7, 47.1)] {
+            let r = cam.generate_ray(film, 0.0);
+            let pr = cam.project(r.at(5.0), 0.0).unwrap();
+            assert!((pr.film - film).length() < 1e-3, "{:?} vs {:?}", pr.film, film);
+        }
+    }
+
+    #[test]
+    fn importance_integrates_to_one_per_pixel() {
+        // ∫ W_e cos θ dω over one pixel = 1: sum over a pixel with solid angle dω = cos³θ dA.
+        let cam = Camera::new(Motion::fixed(Affine3A::IDENTITY), 0.9, 16, 16);
+        let n = 200;
+        let mut acc = 0.0f64;
+        for i in 0..n {
+            for j in 0..n {
+                let film = Vec2::new(3.0 + (i as f32 + 0.5) / n as f32, 5.0 + (j as f32 + 0.5) / n as f32);
+                let d = cam.local_direction(film);
+                let cos = 1.0 / d.length();
+                let domega = cam.pixel_area() / (n * n) as f32 * cos * cos * cos;
+                acc += (cam.importance(cos) * cos * domega) as f64;
+            }
+        }
+        assert!((acc - 1.0).abs() < 1e-4, "{acc}");
+    }
+}

@@ -1,0 +1,5 @@
+//! Integrators: estimators that fill film accumulators. They never write files.
+
+pub mod path_tracer;
+
+pub use path_tracer::{PathTracer, SampleStats};

@@ -1,0 +1,271 @@
+//! Unidirectional path tracing with next-event estimation and multiple importance sampling.
+//!
+//! Depth is counted as Mitsuba counts it: `max_depth` is the largest number of path segments
+//! from the camera, the light-sampling segment included. max_depth 1 sees emitters only,
+//! max_depth 2 adds direct lighting. Russian roulette starts after `rr_depth` interactions with
+//! q = min(max(β)·η², 0.95), as Mitsuba does.
+
+use crate::geometry::{Ray, SurfacePoint};
+use crate::light::Light;
+use crate::material::{bsdf_at, Bsdf, TransportMode};
+use crate::math::{is_black, max_component, Frame, Rgb, Vec2, Vec3};
+use crate::path::{PathRecord, PathVertex, SurfaceAddress, VertexKind};
+use crate::rng::{dims, Sampler};
+use crate::sampling::power_heuristic;
+use crate::scene::Scene;
+
+#[derive(Clone, Copy, Debug)]
+pub struct PathTracer {
+    pub max_depth: u32,
+    /// Next-event estimation with MIS; without it, only BSDF sampling finds lights.
+    pub nee: bool,
+    pub rr_depth: u32,
+}
+
+impl Default for PathTracer {
+    fn default() -> Self {
+        PathTracer { max_depth: 8, nee: true, rr_depth: 5 }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SampleStats {
+    pub rays: u64,
+    /// Estimates dropped because they were not finite.
+    pub invalid: u64,
+}
+
+/// The shading situation at a surface hit, after sidedness has been resolved.
+struct Shading {
+    frame: Frame,
+    /// Geometric normal turned to the side of the shading normal.
+    ng: Vec3,
+}
+
+/// Resolves which side of the surface the path is on. `None` means the ray hit the black back
+/// face of a one-sided opaque material: it blocks the path and contributes nothing.
+fn resolve_sides(sp: &SurfacePoint, wo: Vec3, two_sided: bool, transmissive: bool) -> Option<Shading> {
+    let front = wo.dot(sp.ng) > 0.0;
+    if front || transmissive {
+        // Transmissive BSDFs see the inside as wo.z < 0 in the outward frame.
+        return Some(Shading { frame: sp.frame, ng: sp.ng });
+    }
+    if !two_sided {
+        return None;
+    }
+    let f = sp.frame;
+    Some(Shading { frame: Frame { s: f.s, t: -f.t, n: -f.n }, ng: -sp.ng })
+}
+
+/// The leak guard used wherever a direction leaves a surface: the side of the geometric surface
+/// must agree with the side of the shading normal.
+#[inline]
+pub fn consistent_side(w_world: Vec3, ng: Vec3, w_local_z: f32) -> bool {
+    w_world.dot(ng) * w_local_z > 0.0
+}
+
+fn surface_vertex(sp: &SurfacePoint, kind: VertexKind) -> PathVertex {
+    PathVertex {
+        kind,
+        surface: Some(SurfaceAddress { instance: sp.instance, prim: sp.prim, b1: sp.b1, b2: sp.b2 }),
+        p: sp.p,
+        ng: sp.ng,
+        ns: sp.frame.n,
+        material: sp.material,
+        component: None,
+        lobe_probability: 1.0,
+        pdf_fwd: 0.0,
+        pdf_rev: 0.0,
+    }
+}
+
+/// Where sampled paths go besides the pixel estimate (for energy redistribution seeds).
+pub trait PathSink {
+    fn push(&mut self, record: PathRecord);
+}
+
+impl PathSink for Vec<PathRecord> {
+    fn push(&mut self, record: PathRecord) {
+        Vec::push(self, record)
+    }
+}
+
+impl PathTracer {
+    /// Radiance estimate along a primary ray. When `sink` is given, every contributing path
+    /// (each light connection and each emitter hit) is also recorded with its vertices.
+    pub fn radiance(
+        &self,
+        scene: &Scene,
+        primary: Ray,
+        sampler: &mut impl Sampler,
+        stats: &mut SampleStats,
+        mut sink: Option<(&mut dyn PathSink, Vec2, u32, f64)>,
+    ) -> Rgb {
+        let accel = &scene.accel;
+        let mut ray = primary;
+        let time = ray.time;
+        let mut l = Rgb::ZERO;
+        let mut beta = Rgb::ONE;
+        let mut eta_scale = 1.0f32;
+        let mut prev_delta = true;
+        let mut prev_pdf = 0.0f32;
+        let mut prev_p = ray.o;
+        let mut medium: Option<Rgb> = None;
+        let mut vertices: Vec<PathVertex> = Vec::new();
+        let recording = sink.is_some();
+        if recording {
+            vertices.push(PathVertex {
+                kind: VertexKind::Eye,
+                surface: None,
+                p: ray.o,
+                ng: ray.d,
+                ns: ray.d,
+                material: u32::MAX,
+                component: None,
+                lobe_probability: 1.0,
+                pdf_fwd: 1.0,
+                pdf_rev: 0.0,
+            });
+        }
+        let emit = |vertices: &Vec<PathVertex>, last: Option<PathVertex>, estimate: Rgb, w: f32, sink: &mut Option<(&mut dyn PathSink, Vec2, u32, f64)>| {
+            if let Some((s, film, frame, tau)) = sink {
+                let mut v = vertices.clone();
+                if let Some(lv) = last {
+                    v.push(lv);
+                }
+                if let Some(end) = v.last_mut() {
+                    end.kind = VertexKind::Light;
+                }
+                s.push(PathRecord { vertices: v, estimate, mis_weight: w, film: *film, frame: *frame, tau: *tau });
+            }
+        };
+
+        for depth in 0..self.max_depth {
+            stats.rays += 1;
+            let Some(hit) = accel.intersect(&ray) else {
+                if let Some(env) = &scene.environment {
+                    let le = env.radiance(ray.d);
+                    if !is_black(le) {
+                        let w = if prev_delta || !self.nee { 1.0 } else { power_heuristic(prev_pdf, scene.lights.pdf_environment(env, ray.d)) };
+                        let c = beta * le * w;
+                        l += c;
+                        if recording {
+                            let lv = PathVertex { kind: VertexKind::Light, surface: None, p: ray.d, ng: -ray.d, ns: -ray.d, material: u32::MAX, component: None, lobe_probability: 1.0, pdf_fwd: 0.0, pdf_rev: 0.0 };
+                            emit(&vertices, Some(lv), c, w, &mut sink);
+                        }
+                    }
+                }
+                break;
+            };
+            let sp = accel.pose_hit(&hit, time);
+            if let Some(sigma) = medium {
+                let d = hit.t * ray.d.length();
+                beta *= Rgb::new((-sigma.x * d).exp(), (-sigma.y * d).exp(), (-sigma.z * d).exp());
+            }
+            let wo = -ray.d.normalize();
+            let mat = &scene.materials[sp.material as usize];
+
+            // Emission found by the BSDF-sampled ray (or the camera ray).
+            if mat.is_emissive() {
+                if let Some(li) = scene.lights.area_light_of(sp.instance) {
+                    if let Light::Area(area) = &scene.lights.lights[li as usize] {
+                        let le = area.emitted(&sp, wo);
+                        if !is_black(le) {
+                            let w = if prev_delta || !self.nee { 1.0 } else { power_heuristic(prev_pdf, scene.lights.pdf_area_hit(accel, prev_p, &sp)) };
+                            let c = beta * le * w;
+                            l += c;
+                            if recording {
+                                emit(&vertices, Some(surface_vertex(&sp, VertexKind::Light)), c, w, &mut sink);
+                            }
+                        }
+                    }
+                }
+            }
+            if depth + 1 >= self.max_depth {
+                break;
+            }
+            let transmissive = mat.transmission > 0.0;
+            let Some(sh) = resolve_sides(&sp, wo, mat.is_two_sided(), transmissive) else { break };
+            let bsdf = bsdf_at(mat, &scene.textures, sp.uv);
+            let wo_l = sh.frame.to_local(wo);
+            if wo_l.z == 0.0 {
+                break;
+            }
+            let mut here = if recording { Some(surface_vertex(&sp, VertexKind::Diffuse)) } else { None };
+
+            // Next-event estimation: one light point, MIS-weighted against BSDF sampling.
+            if self.nee && bsdf.has_smooth() {
+                let u_sel = sampler.get(dims::bounce(depth, dims::LIGHT_SELECT));
+                let (u0, u1) = sampler.get2(dims::bounce(depth, dims::LIGHT_POINT));
+                if let Some(ls) = scene.lights.sample(accel, scene.environment.as_ref(), sp.p, time, u_sel, Vec2::new(u0, u1)) {
+                    let wi_l = sh.frame.to_local(ls.wi);
+                    if !is_black(ls.radiance) && ls.pdf > 0.0 && consistent_side(ls.wi, sh.ng, wi_l.z) {
+                        let f = bsdf.eval(wo_l, wi_l, TransportMode::Radiance) * wi_l.z.abs();
+                        if !is_black(f) {
+                            let shadow = match &ls.surface {
+                                Some(lsp) => sp.spawn_ray_to_surface(lsp),
+                                None if ls.delta => sp.spawn_ray_to(ls.p),
+                                None => {
+                                    let mut r = sp.spawn_ray(ls.wi);
+                                    r.t_max = f32::INFINITY;
+                                    r
+                                }
+                            };
+                            stats.rays += 1;
+                            if !accel.occluded(&shadow) {
+                                let w = if ls.delta { 1.0 } else { power_heuristic(ls.pdf, bsdf.pdf(wo_l, wi_l, TransportMode::Radiance)) };
+                                let c = beta * f * ls.radiance * (w / ls.pdf);
+                                l += c;
+                                if recording {
+                                    let lv = match &ls.surface {
+                                        Some(lsp) => surface_vertex(lsp, VertexKind::Light),
+                                        None => PathVertex { kind: VertexKind::Light, surface: None, p: ls.p, ng: -ls.wi, ns: -ls.wi, material: u32::MAX, component: None, lobe_probability: 1.0, pdf_fwd: ls.pdf, pdf_rev: 0.0 },
+                                    };
+                                    let mut v = vertices.clone();
+                                    v.extend(here);
+                                    emit(&v, Some(lv), c, w, &mut sink);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+
+            // Continue the path by sampling the BSDF.
+            let u_lobe = sampler.get(dims::bounce(depth, dims::BSDF_LOBE));
+            let (u0, u1) = sampler.get2(dims::bounce(depth, dims::BSDF_DIR));
+            let Some(bs) = bsdf.sample(wo_l, u_lobe, Vec2::new(u0, u1), TransportMode::Radiance) else { break };
+            let wi = sh.frame.to_world(bs.wi);
+            if !consistent_side(wi, sh.ng, bs.wi.z) || is_black(bs.weight) {
+                break;
+            }
+            beta *= bs.weight;
+            if bs.component.is_transmission() {
+                eta_scale *= bs.eta * bs.eta;
+                if mat.has_volume() {
+                    // Entering the solid when leaving through the back of its outward face.
+                    medium = if wi.dot(sp.ng) < 0.0 { Some(mat.extinction()) } else { None };
+                }
+            }
+            prev_delta = bs.is_delta();
+            prev_pdf = bs.pdf;
+            prev_p = sp.p;
+            if let Some(v) = here.as_mut() {
+                v.kind = if bs.is_delta() { VertexKind::Specular } else { VertexKind::Diffuse };
+                v.component = Some(bs.component);
+                v.lobe_probability = if bs.is_delta() { bs.pdf } else { 1.0 };
+                vertices.push(*v);
+            }
+            ray = sp.spawn_ray(wi);
+
+            if depth + 1 >= self.rr_depth {
+                let q = (max_component(beta) * eta_scale).min(0.95);
+                if sampler.get(dims::bounce(depth, dims::ROULETTE)) >= q {
+                    break;
+                }
+                beta /= q;
+            }
+        }
+        l
+    }
+}

@@ -1,0 +1,70 @@
+//! Emissive triangle meshes: uniform points by area at the query's time.
+
+use super::LightSample;
+use crate::geometry::{Accel, SurfacePoint};
+use crate::math::{Rgb, Vec2, Vec3};
+use crate::sampling::{uniform_triangle, Distribution1D};
+
+#[derive(Clone, Debug)]
+pub struct AreaLight {
+    pub instance: u32,
+    /// emissiveFactor × strength.
+    pub radiance: Rgb,
+    pub two_sided: bool,
+    /// Triangles chosen by object-space area; the area-measure pdf uses the world area at time t.
+    triangles: Distribution1D,
+}
+
+impl AreaLight {
+    pub fn new(accel: &Accel, instance: u32, radiance: Rgb, two_sided: bool) -> Self {
+        let mesh = &accel.meshes[accel.instances[instance as usize].mesh];
+        let areas = (0..mesh.triangle_count()).map(|i| mesh.triangle_area(i)).collect();
+        AreaLight { instance, radiance, two_sided, triangles: Distribution1D::new(areas) }
+    }
+
+    /// Emitted radiance leaving the surface towards `w` (unit, world).
+    pub fn emitted(&self, sp: &SurfacePoint, w: Vec3) -> Rgb {
+        if self.two_sided || w.dot(sp.ng) > 0.0 {
+            self.radiance
+        } else {
+            Rgb::ZERO
+        }
+    }
+
+    /// World surface area at time t (for selection weights and tests).
+    pub fn world_area(&self, accel: &Accel, time: f64) -> f32 {
+        let mesh = &accel.meshes[accel.instances[self.instance as usize].mesh];
+        (0..mesh.triangle_count()).map(|i| accel.pose(self.instance, i as u32, 0.3, 0.3, time).triangle_area).sum()
+    }
+
+    /// Area density (without light selection) of the point `sp` on this light.
+    pub fn pdf_area(&self, _accel: &Accel, sp: &SurfacePoint) -> f32 {
+        if sp.triangle_area <= 0.0 {
+            return 0.0;
+        }
+        self.triangles.pmf(sp.prim as usize) / sp.triangle_area
+    }
+
+    pub fn sample(&self, accel: &Accel, p: Vec3, time: f64, u: Vec2) -> Option<LightSample> {
+        if self.triangles.is_empty() {
+            return None;
+        }
+        let (tri, pmf, ux) = self.triangles.sample(u.x);
+        let (b1, b2) = uniform_triangle(Vec2::new(ux, u.y));
+        let sp = accel.pose(self.instance, tri as u32, b1, b2, time);
+        let d = sp.p - p;
+        let dist2 = d.length_squared();
+        if dist2 <= 0.0 || sp.triangle_area <= 0.0 {
+            return None;
+        }
+        let dist = dist2.sqrt();
+        let wi = d / dist;
+        let le = self.emitted(&sp, -wi);
+        let cos_l = wi.dot(sp.ng).abs();
+        if cos_l <= 0.0 {
+            return None;
+        }
+        let pdf = super::area_to_solid_angle(pmf / sp.triangle_area, dist, cos_l);
+        Some(LightSample { radiance: le, wi, dist, pdf, delta: false, surface: Some(sp), p: sp.p, light: 0 })
+    }
+}

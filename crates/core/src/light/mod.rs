@@ -1,0 +1,136 @@
+//! Lights and light selection. Area lights are emissive mesh instances; point and spot lights are
+//! delta positions; the environment is a direction.
+//!
+//! Densities are kept in area measure (selection probability × 1/area at the query's time) and
+//! converted to solid angle in one place, [`area_to_solid_angle`].
+
+pub mod area;
+pub mod environment;
+pub mod punctual;
+
+use crate::geometry::{Accel, SurfacePoint};
+use crate::math::{luminance, Rgb, Vec2, Vec3};
+use crate::sampling::Distribution1D;
+use area::AreaLight;
+use environment::Environment;
+use punctual::PunctualLight;
+
+/// Converts an area density at a light point to a solid-angle density seen from a point at
+/// distance `dist` (|cos θ| at the light).
+#[inline]
+pub fn area_to_solid_angle(pdf_area: f32, dist: f32, abs_cos_light: f32) -> f32 {
+    if abs_cos_light <= 0.0 {
+        return 0.0;
+    }
+    pdf_area * dist * dist / abs_cos_light
+}
+
+#[derive(Clone, Debug)]
+pub enum Light {
+    Area(AreaLight),
+    Punctual(PunctualLight),
+    Environment,
+}
+
+/// A point chosen on a light for next-event estimation from a reference point.
+#[derive(Clone, Copy, Debug)]
+pub struct LightSample {
+    /// Emitted radiance (or intensity / dist² for delta lights) arriving at the reference point.
+    pub radiance: Rgb,
+    /// Unit direction from the reference point to the light.
+    pub wi: Vec3,
+    pub dist: f32,
+    /// Solid-angle density at the reference point, including light selection; for delta lights
+    /// the selection probability alone. The estimate is `f · radiance · |cos| / pdf`.
+    pub pdf: f32,
+    pub delta: bool,
+    /// The light surface point, for the shadow ray's far-end offset.
+    pub surface: Option<SurfacePoint>,
+    /// The world position for delta lights, far away for the environment.
+    pub p: Vec3,
+    pub light: u32,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct LightSampler {
+    pub lights: Vec<Light>,
+    select: Distribution1D,
+    /// For each instance, the area light that owns it.
+    area_of_instance: Vec<Option<u32>>,
+    environment_index: Option<u32>,
+}
+
+impl LightSampler {
+    /// `powers` are the selection weights (approximate emitted power), parallel to `lights`.
+    pub fn new(lights: Vec<Light>, powers: Vec<f32>, instance_count: usize) -> Self {
+        let mut area_of_instance = vec![None; instance_count];
+        let mut environment_index = None;
+        for (i, l) in lights.iter().enumerate() {
+            match l {
+                Light::Area(a) => area_of_instance[a.instance as usize] = Some(i as u32),
+                Light::Environment => environment_index = Some(i as u32),
+                _ => {}
+            }
+        }
+        LightSampler { lights, select: Distribution1D::new(powers), area_of_instance, environment_index }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.lights.is_empty()
+    }
+
+    pub fn selection_pmf(&self, light: u32) -> f32 {
+        self.select.pmf(light as usize)
+    }
+
+    pub fn area_light_of(&self, instance: u32) -> Option<u32> {
+        self.area_of_instance.get(instance as usize).copied().flatten()
+    }
+
+    /// Samples a light point for NEE from `p` at time `time`.
+    pub fn sample(
+        &self,
+        accel: &Accel,
+        env: Option<&Environment>,
+        p: Vec3,
+        time: f64,
+        u_select: f32,
+        u: Vec2,
+    ) -> Option<LightSample> {
+        if self.select.is_empty() {
+            return None;
+        }
+        let (i, pmf, _) = self.select.sample(u_select);
+        let mut s = match &self.lights[i] {
+            Light::Area(a) => a.sample(accel, p, time, u)?,
+            Light::Punctual(l) => l.sample(p, time)?,
+            Light::Environment => env?.sample(p, u)?,
+        };
+        s.light = i as u32;
+        // Delta lights carry the discrete selection probability as their "pdf".
+        s.pdf = if s.delta { pmf } else { s.pdf * pmf };
+        Some(s)
+    }
+
+    /// Solid-angle density with which `sample` picks the emitter point `light_point` seen from `p`.
+    pub fn pdf_area_hit(&self, accel: &Accel, p: Vec3, light_point: &SurfacePoint) -> f32 {
+        let Some(li) = self.area_light_of(light_point.instance) else { return 0.0 };
+        let Light::Area(a) = &self.lights[li as usize] else { return 0.0 };
+        let pdf_area = self.selection_pmf(li) * a.pdf_area(accel, light_point);
+        let d = light_point.p - p;
+        let dist = d.length();
+        area_to_solid_angle(pdf_area, dist, (d / dist).dot(light_point.ng).abs())
+    }
+
+    pub fn pdf_environment(&self, env: &Environment, dir: Vec3) -> f32 {
+        match self.environment_index {
+            Some(i) => self.selection_pmf(i) * env.pdf(dir),
+            None => 0.0,
+        }
+    }
+
+    /// Weight for choosing a light by power; a convenience for scene building.
+    pub fn power_of(radiance: Rgb, scale: f32) -> f32 {
+        luminance(radiance).max(0.0) * scale
+    }
+}

@@ -1,0 +1,86 @@
+//! Explicit light-path records: what the path tracer samples and what MCMC integrators mutate.
+//!
+//! Vertices are stored from the camera outwards as the path tracer builds them; the MCMC notes
+//! index paths from the light (x_0) to the eye (x_n), so [`PathRecord::vertex_from_light`]
+//! gives that view. A surface vertex is addressed by (instance, primitive, barycentrics) so it
+//! can be re-posed at another time; its world position is a cache of the pose at the path's time.
+
+use crate::material::Component;
+use crate::math::{Rgb, Vec2, Vec3};
+
+/// Heckbert label of a vertex (notes §1.4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VertexKind {
+    /// On the camera (the pinhole).
+    Eye,
+    /// On an emitter (area light point, punctual light position or environment direction).
+    Light,
+    /// A non-delta ("connectable") scattering vertex.
+    Diffuse,
+    /// A delta scattering vertex.
+    Specular,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceAddress {
+    pub instance: u32,
+    pub prim: u32,
+    pub b1: f32,
+    pub b2: f32,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct PathVertex {
+    pub kind: VertexKind,
+    /// None for the pinhole, punctual lights and the environment.
+    pub surface: Option<SurfaceAddress>,
+    pub p: Vec3,
+    pub ng: Vec3,
+    pub ns: Vec3,
+    pub material: u32,
+    /// The BSDF component sampled to leave this vertex (for S vertices, the delta component id).
+    pub component: Option<Component>,
+    /// Probability of the chosen lobe (delta vertices) or 1.
+    pub lobe_probability: f32,
+    /// Density of sampling this vertex from the previous one, in area measure (delta: the lobe
+    /// probability; camera: 1).
+    pub pdf_fwd: f32,
+    /// Density of sampling it in the reverse direction, in area measure, where known.
+    pub pdf_rev: f32,
+}
+
+/// One sampled path with its estimate: the seed of energy redistribution.
+#[derive(Clone, Debug)]
+pub struct PathRecord {
+    /// Camera first, then the scattering vertices, then the light vertex.
+    pub vertices: Vec<PathVertex>,
+    /// Contribution of this path to its pixel, already divided by its pdf and MIS-weighted: what
+    /// the path tracer adds to the film.
+    pub estimate: Rgb,
+    pub mis_weight: f32,
+    /// Continuous film position (pixels) and the time state.
+    pub film: Vec2,
+    pub frame: u32,
+    pub tau: f64,
+}
+
+impl PathRecord {
+    /// Vertex i in the light-to-eye indexing of the notes (x_0 on the light).
+    pub fn vertex_from_light(&self, i: usize) -> &PathVertex {
+        &self.vertices[self.vertices.len() - 1 - i]
+    }
+
+    /// The signature string, light to eye, e.g. "LDSE".
+    pub fn signature(&self) -> String {
+        self.vertices
+            .iter()
+            .rev()
+            .map(|v| match v.kind {
+                VertexKind::Eye => 'E',
+                VertexKind::Light => 'L',
+                VertexKind::Diffuse => 'D',
+                VertexKind::Specular => 'S',
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,177 @@
+//! Turning a [`SceneDesc`] into a render-ready [`Scene`]: camera choice, acceleration, lights.
+
+use super::{Scene, SceneDesc, SceneInfo};
+use crate::animation::Motion;
+use crate::camera::Camera;
+use crate::error::{SceneError, SceneResult};
+use crate::geometry::Accel;
+use crate::light::area::AreaLight;
+use crate::light::environment::Environment;
+use crate::light::punctual::PunctualLight;
+use crate::light::{Light, LightSampler};
+use crate::math::{luminance, Affine3A, Rgb, Vec3};
+use crate::scene::PunctualKind;
+
+/// Default film size until the renderer sets the resolution.
+const DEFAULT_RES: u32 = 256;
+
+impl Scene {
+    /// Builds the scene, looking through the camera named `camera` (or the first one).
+    pub fn build(desc: SceneDesc, camera: Option<&str>) -> SceneResult<Scene> {
+        let SceneDesc {
+            source,
+            meshes,
+            instances,
+            materials,
+            textures,
+            punctual_lights,
+            cameras,
+            mut environment,
+            channels,
+            duration,
+            material_mappings,
+            mut warnings,
+        } = desc;
+        let accel = Accel::new(meshes, instances);
+
+        let (camera_motion, yfov, camera_name) = match camera {
+            Some(name) => {
+                let c = cameras.iter().find(|c| c.name == name).ok_or_else(|| {
+                    let known: Vec<&str> = cameras.iter().map(|c| c.name.as_str()).collect();
+                    SceneError::new(&source, format!("camera \"{name}\""), format!("no such camera (the file has: {})", if known.is_empty() { "none".into() } else { known.join(", ") }))
+                })?;
+                (c.motion.clone(), c.yfov, c.name.clone())
+            }
+            None => match cameras.first() {
+                Some(c) => (c.motion.clone(), c.yfov, c.name.clone()),
+                None => {
+                    warnings.push(format!("{source}: scene has no perspective camera; using one that frames the scene's bounds at t = 0"));
+                    let (m, fov) = framing_camera(&accel);
+                    (Motion::fixed(m), fov, "auto".to_string())
+                }
+            },
+        };
+        let aspect = cameras.iter().find(|c| c.name == camera_name).and_then(|c| c.aspect).unwrap_or(1.0);
+        let width = DEFAULT_RES;
+        let height = ((DEFAULT_RES as f32 / aspect).round() as u32).max(1);
+        let camera = Camera::new(camera_motion, yfov, width, height);
+
+        let has_lights = materials.iter().enumerate().any(|(i, m)| m.is_emissive() && accel.instances.iter().any(|inst| inst.material == i))
+            || !punctual_lights.is_empty();
+        if !has_lights && environment.is_none() {
+            warnings.push(format!("{source}: scene has no light; using a uniform environment of radiance 1"));
+            environment = Some(Environment::Constant(Rgb::ONE));
+        }
+        let (lights, light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref());
+        let info = SceneInfo {
+            cameras: cameras.iter().map(|c| (c.name.clone(), c.yfov, c.aspect, c.motion.is_animated())).collect(),
+            meshes: accel.meshes.iter().map(|m| (m.name.clone(), m.triangle_count())).collect(),
+            materials: materials
+                .iter()
+                .enumerate()
+                .map(|(i, m)| (m.name.clone(), material_mappings.get(i).cloned().unwrap_or_default()))
+                .collect(),
+            lights: Vec::new(),
+            channels,
+        };
+        Ok(Scene {
+            source,
+            accel,
+            materials,
+            textures,
+            camera,
+            camera_name,
+            lights,
+            punctual_lights,
+            environment,
+            duration,
+            info: SceneInfo { lights: light_info, ..info },
+            warnings,
+        })
+    }
+
+    /// Sets the film resolution (the camera's horizontal extent follows the aspect).
+    pub fn set_resolution(&mut self, width: u32, height: u32) {
+        self.camera = self.camera.with_resolution(width, height);
+    }
+
+    /// Replaces the environment light (and rebuilds light selection).
+    pub fn set_environment(&mut self, env: Option<Environment>) {
+        self.environment = env;
+        let (lights, info) = build_lights(&self.accel, &self.materials, &self.punctual_lights, self.environment.as_ref());
+        self.lights = lights;
+        self.info.lights = info;
+    }
+}
+
+/// Light table with selection by approximate emitted power, plus its description for `info`.
+fn build_lights(
+    accel: &Accel,
+    materials: &[crate::material::MaterialDesc],
+    punctual: &[super::PunctualLightDesc],
+    environment: Option<&Environment>,
+) -> (LightSampler, Vec<(String, String, String)>) {
+    let mut lights = Vec::new();
+    let mut powers = Vec::new();
+    let mut info = Vec::new();
+    for (i, inst) in accel.instances.iter().enumerate() {
+        let m = &materials[inst.material];
+        if !m.is_emissive() {
+            continue;
+        }
+        let two_sided = m.double_sided;
+        let a = AreaLight::new(accel, i as u32, m.emission, two_sided);
+        // doubleSided emitters radiate from both faces: twice the power.
+        let area = a.world_area(accel, 0.0) * if two_sided { 2.0 } else { 1.0 };
+        powers.push(LightSampler::power_of(m.emission, area * std::f32::consts::PI));
+        info.push((
+            "area".to_string(),
+            inst.name.clone(),
+            format!("emissive mesh, radiance {:?}{}", m.emission.to_array(), if two_sided { ", two-sided" } else { "" }),
+        ));
+        lights.push(Light::Area(a));
+    }
+    for l in punctual {
+        let cone = match l.kind {
+            PunctualKind::Point => None,
+            PunctualKind::Spot { inner_cone, outer_cone } => Some((outer_cone.cos(), inner_cone.cos())),
+        };
+        let p = PunctualLight { name: l.name.clone(), intensity: l.intensity, motion: l.motion.clone(), cone };
+        powers.push(LightSampler::power_of(l.intensity, p.power_scale()));
+        info.push((
+            if cone.is_some() { "spot" } else { "point" }.to_string(),
+            l.name.clone(),
+            format!("intensity {:?} W/sr", l.intensity.to_array()),
+        ));
+        lights.push(Light::Punctual(p));
+    }
+    if let Some(env) = environment {
+        let b = accel.world_bounds();
+        let r = if b.is_empty() { 1.0 } else { 0.5 * b.extent().length() };
+        // Power through a disc of the scene's radius from every direction.
+        powers.push(luminance(env.mean_radiance()).max(0.0) * 4.0 * std::f32::consts::PI * std::f32::consts::PI * r * r);
+        info.push((
+            "environment".to_string(),
+            "environment".to_string(),
+            match env {
+                Environment::Constant(c) => format!("constant radiance {:?}", c.to_array()),
+                Environment::Map(m) => format!("equirectangular map {}x{}", m.width, m.height),
+            },
+        ));
+        lights.push(Light::Environment);
+    }
+    (LightSampler::new(lights, powers, accel.instances.len()), info)
+}
+
+/// A camera at +Z looking at the centre of the bounds, far enough to see all of it.
+fn framing_camera(accel: &Accel) -> (Affine3A, f32) {
+    let b = accel.world_bounds();
+    let yfov = 0.8f32;
+    if b.is_empty() {
+        return (Affine3A::from_translation(Vec3::new(0.0, 0.0, 5.0)), yfov);
+    }
+    let c = b.center();
+    let r = 0.5 * b.extent().length().max(1e-3);
+    let dist = r / (0.5 * yfov).sin();
+    (Affine3A::from_translation(c + Vec3::new(0.0, 0.0, dist)), yfov)
+}

@@ -1,0 +1,104 @@
+//! Scene description (what an importer produces) and the render-ready scene built from it.
+//!
+//! This module and its children are the only place that reads files (glTF, environment maps).
+
+pub mod build;
+pub mod environment_io;
+pub mod gltf_import;
+
+use crate::animation::Motion;
+use crate::geometry::accel::Instance;
+use crate::geometry::{Accel, TriangleMesh};
+use crate::light::environment::Environment;
+use crate::light::LightSampler;
+use crate::material::{MaterialDesc, Texture};
+use crate::camera::Camera;
+use crate::math::Rgb;
+
+/// A perspective camera as the file describes it.
+#[derive(Clone, Debug)]
+pub struct CameraDesc {
+    pub name: String,
+    /// Vertical field of view in radians.
+    pub yfov: f32,
+    /// Width / height, if the file fixes it.
+    pub aspect: Option<f32>,
+    /// Camera-to-world over time; the camera looks down its local −Z with +Y up (glTF).
+    pub motion: Motion,
+}
+
+#[derive(Clone, Debug)]
+pub enum PunctualKind {
+    Point,
+    /// Cone angles in radians (KHR_lights_punctual).
+    Spot { inner_cone: f32, outer_cone: f32 },
+}
+
+/// A KHR_lights_punctual point or spot light; spot lights shine down their local −Z.
+#[derive(Clone, Debug)]
+pub struct PunctualLightDesc {
+    pub name: String,
+    pub kind: PunctualKind,
+    /// colour × intensity: radiant intensity in W/sr per candela 1:1 (no 683 factor).
+    pub intensity: Rgb,
+    pub motion: Motion,
+}
+
+/// An animation channel, kept for `info`.
+#[derive(Clone, Debug)]
+pub struct ChannelInfo {
+    pub animation: String,
+    pub node: String,
+    pub path: String,
+    pub interpolation: String,
+    pub keys: usize,
+    pub start: f32,
+    pub end: f32,
+}
+
+/// Everything an importer found, before acceleration structures and light tables are built.
+#[derive(Clone, Debug, Default)]
+pub struct SceneDesc {
+    /// The file the scene came from (for messages).
+    pub source: String,
+    pub meshes: Vec<TriangleMesh>,
+    pub instances: Vec<Instance>,
+    pub materials: Vec<MaterialDesc>,
+    pub textures: Vec<Texture>,
+    pub punctual_lights: Vec<PunctualLightDesc>,
+    pub cameras: Vec<CameraDesc>,
+    pub environment: Option<Environment>,
+    pub channels: Vec<ChannelInfo>,
+    /// Seconds: the latest key time of any channel.
+    pub duration: f32,
+    /// Human-readable notes about how each material was mapped (parallel to `materials`).
+    pub material_mappings: Vec<String>,
+    /// One line each, already naming the file and element.
+    pub warnings: Vec<String>,
+}
+
+/// The render-ready scene.
+pub struct Scene {
+    pub source: String,
+    pub accel: Accel,
+    pub materials: Vec<MaterialDesc>,
+    pub textures: Vec<Texture>,
+    pub camera: Camera,
+    pub camera_name: String,
+    pub lights: LightSampler,
+    pub punctual_lights: Vec<PunctualLightDesc>,
+    pub environment: Option<Environment>,
+    pub duration: f32,
+    pub info: SceneInfo,
+    pub warnings: Vec<String>,
+}
+
+/// What `pathsweep info` prints.
+#[derive(Clone, Debug, Default)]
+pub struct SceneInfo {
+    pub cameras: Vec<(String, f32, Option<f32>, bool)>,
+    pub meshes: Vec<(String, usize)>,
+    pub materials: Vec<(String, String)>,
+    pub lights: Vec<(String, String, String)>,
+    pub channels: Vec<ChannelInfo>,
+}

@@ -1,0 +1,63 @@
+//! Scenes built in code for the integrator tests.
+#![allow(dead_code)]
+
+use pathsweep_core::animation::Motion;
+use pathsweep_core::geometry::accel::Instance;
+use pathsweep_core::geometry::TriangleMesh;
+use pathsweep_core::material::MaterialDesc;
+use pathsweep_core::math::{Affine3A, Rgb, Vec3};
+use pathsweep_core::scene::{CameraDesc, Scene, SceneDesc};
+
+/// A UV sphere of radius r whose front faces (counter-clockwise winding) point inwards.
+pub fn inward_sphere(r: f32, rings: u32, segments: u32) -> TriangleMesh {
+    let mut pos = Vec::new();
+    for i in 0..=rings {
+        let th = std::f32::consts::PI * i as f32 / rings as f32;
+        for j in 0..segments {
+            let ph = 2.0 * std::f32::consts::PI * j as f32 / segments as f32;
+            pos.push(Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin()) * r);
+        }
+    }
+    let mut idx = Vec::new();
+    for i in 0..rings {
+        for j in 0..segments {
+            let a = i * segments + j;
+            let b = i * segments + (j + 1) % segments;
+            let c = (i + 1) * segments + j;
+            let d = (i + 1) * segments + (j + 1) % segments;
+            // (a, b, c) winds outwards (∂φ × ∂θ points out); reversed so the front faces the centre.
+            if i != 0 {
+                idx.push([a, c, b]);
+            }
+            if i != rings - 1 {
+                idx.push([b, c, d]);
+            }
+        }
+    }
+    TriangleMesh::new("sphere", pos, idx)
+}
+
+pub fn lambert_emitter(albedo: f32, emission: f32) -> MaterialDesc {
+    MaterialDesc {
+        name: "enclosure".into(),
+        base_color: Rgb::splat(albedo),
+        metallic: 0.0,
+        roughness: 1.0,
+        specular: 0.0,
+        emission: Rgb::splat(emission),
+        ..MaterialDesc::default()
+    }
+}
+
+/// A camera at the centre of a closed sphere whose walls all emit `emission` and reflect `albedo`.
+pub fn furnace_sphere(albedo: f32, emission: f32) -> Scene {
+    let desc = SceneDesc {
+        source: "furnace-sphere".into(),
+        meshes: vec![inward_sphere(2.0, 24, 48)],
+        instances: vec![Instance { name: "enclosure".into(), mesh: 0, material: 0, motion: Motion::fixed(Affine3A::IDENTITY) }],
+        materials: vec![lambert_emitter(albedo, emission)],
+        cameras: vec![CameraDesc { name: "cam".into(), yfov: 1.2, aspect: Some(1.0), motion: Motion::fixed(Affine3A::from_translation(Vec3::new(0.3, -0.2, 0.1))) }],
+        ..SceneDesc::default()
+    };
+    Scene::build(desc, None).expect("scene builds")
+}
