@@ -35,7 +35,20 @@ pub struct Accel {
     top: Bvh,
     /// (object→world, world→object) for instances that do not move.
     fixed: Vec<Option<(Affine3A, Affine3A)>>,
+    /// Identifies this structure in the per-thread transform cache.
+    id: u64,
 }
+
+type TransformPair = (Affine3A, Affine3A);
+
+thread_local! {
+    /// Transforms of animated instances at the last time queried on this thread. Paths keep
+    /// one time for all their rays, so consecutive queries almost always hit.
+    static TRANSFORM_CACHE: std::cell::RefCell<(u64, u64, Vec<(usize, TransformPair)>)> =
+        const { std::cell::RefCell::new((u64::MAX, 0, Vec::new())) };
+}
+
+static NEXT_ACCEL_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 impl Accel {
     pub fn new(meshes: Vec<TriangleMesh>, instances: Vec<Instance>) -> Accel {
@@ -51,7 +64,8 @@ impl Accel {
                 }
             })
             .collect();
-        Accel { top: Bvh::build(&boxes), meshes, instances, fixed }
+        let id = NEXT_ACCEL_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Accel { top: Bvh::build(&boxes), meshes, instances, fixed, id }
     }
 
     /// Object→world and world→object transforms of an instance at time t.
@@ -59,10 +73,22 @@ impl Accel {
     pub fn transforms(&self, instance: usize, time: f64) -> (Affine3A, Affine3A) {
         match self.fixed[instance] {
             Some(p) => p,
-            None => {
+            None => TRANSFORM_CACHE.with(|c| {
+                let mut c = c.borrow_mut();
+                if c.0 != self.id || c.1 != time.to_bits() {
+                    c.0 = self.id;
+                    c.1 = time.to_bits();
+                    c.2.clear();
+                }
+                // Only the animated instances this path has met: a short list.
+                if let Some((_, p)) = c.2.iter().find(|(i, _)| *i == instance) {
+                    return *p;
+                }
                 let m = self.instances[instance].motion.at(time);
-                (m, m.inverse())
-            }
+                let p = (m, m.inverse());
+                c.2.push((instance, p));
+                p
+            }),
         }
     }
 
