@@ -101,14 +101,13 @@ impl Accel {
         let mut best: Option<Hit> = None;
         self.top.traverse(ray.o, ray.d, ray.t_max, |inst, t_max| {
             let (_, w2o) = self.transforms(inst as usize, ray.time);
-            let o = w2o.transform_point3(ray.o);
-            // Not renormalised: the ray parameter must mean the same distance in both spaces.
-            let d = w2o.transform_vector3(ray.d);
+            let (o, d, dt) = to_object_space(&w2o, ray);
             let mesh = &self.meshes[self.instances[inst as usize].mesh];
-            match mesh.intersect(o, d, t_max) {
+            match mesh.intersect(o, d, t_max - dt) {
                 Some((prim, h)) => {
-                    best = Some(Hit { instance: inst, prim, b1: h.b1, b2: h.b2, t: h.t });
-                    h.t
+                    let t = h.t + dt;
+                    best = Some(Hit { instance: inst, prim, b1: h.b1, b2: h.b2, t });
+                    t
                 }
                 None => t_max,
             }
@@ -120,12 +119,33 @@ impl Accel {
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.top.traverse(ray.o, ray.d, ray.t_max, |inst, t_max| {
             let (_, w2o) = self.transforms(inst as usize, ray.time);
+            let (o, d, dt) = to_object_space(&w2o, ray);
             let mesh = &self.meshes[self.instances[inst as usize].mesh];
-            if mesh.occluded(w2o.transform_point3(ray.o), w2o.transform_vector3(ray.d), t_max) {
+            if mesh.occluded(o, d, t_max - dt) {
                 -1.0
             } else {
                 t_max
             }
         }) < 0.0
+    }
+}
+
+/// The ray in an instance's object space. The direction is not renormalised, so the ray
+/// parameter means the same point in both spaces. The transformed origin carries rounding error;
+/// like pbrt, it is moved forward to the edge of its error box (by `dt` in ray parameter) so a
+/// ray leaving an offset surface point cannot fall back onto that surface.
+#[inline]
+fn to_object_space(w2o: &Affine3A, ray: &Ray) -> (glam::Vec3, glam::Vec3, f32) {
+    let o = w2o.transform_point3(ray.o);
+    let d = w2o.transform_vector3(ray.d);
+    let m = glam::Mat3::from(w2o.matrix3);
+    let abs_m = glam::Mat3::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
+    let err = (abs_m * ray.o.abs() + glam::Vec3::from(w2o.translation).abs()) * crate::math::gamma(3);
+    let l2 = d.length_squared();
+    if l2 > 0.0 {
+        let dt = d.abs().dot(err) / l2;
+        (o + d * dt, d, dt)
+    } else {
+        (o, d, 0.0)
     }
 }
