@@ -1,0 +1,426 @@
+"""The ``pathsweep`` command line: ``pathsweep info`` and ``pathsweep render``.
+
+User errors are printed as one line, ``pathsweep: error: ...``, on stderr: exit status 2 for a
+bad command line, 1 for a scene that cannot be loaded or rendered or an output that cannot be
+written. Scene warnings are printed one per line as ``warning: ...``. No traceback reaches the
+user unless ``PATHSWEEP_DEBUG=1`` is set.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import resource
+import sys
+import time
+from collections.abc import Sequence
+from contextlib import nullcontext
+from pathlib import Path
+
+from . import __version__, framespec, output
+from ._native import core
+from .api import Scene, load_scene
+from .errors import CoreNotBuiltError, SceneError, one_line
+from .progress import Progress
+from .render_job import METHODS, RenderJob, RenderSettings
+
+EXIT_OK = 0
+EXIT_FAILURE = 1  # scene, render or output error
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+DEFAULT_SPP = 16
+
+
+class UsageError(Exception):
+    """A bad command line; printed as one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (no usage dump) and do not exit by themselves."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise UsageError(message)
+
+
+# ---------------------------------------------------------------------------------------------
+# Argument types: each raises ArgumentTypeError, which argparse prefixes with "argument --flag:".
+# Ranges are checked once, by RenderSettings (see _check_settings).
+
+
+def _spec(parser):
+    def parse(text: str):
+        try:
+            return parser(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    parse.__name__ = parser.__name__
+    return parse
+
+
+integer = _spec(framespec.parse_int)
+number = _spec(framespec.parse_float)
+
+# RenderSettings field -> the flag that sets it.
+SETTING_FLAGS = {
+    "resolution": "--resolution",
+    "spp": "--spp",
+    "max_depth": "--max-depth",
+    "fps": "--fps",
+    "shutter": "--shutter",
+    "seed": "--seed",
+    "nee": "--no-nee",
+    "threads": "--threads",
+    "method": "--method",
+    "time_budget_s": "--time-budget",
+}
+
+
+# ---------------------------------------------------------------------------------------------
+# The parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="pathsweep",
+        description="Physically based animation renderer: render glTF 2.0 animations with a path tracer.",
+        allow_abbrev=False,
+    )
+    parser.add_argument("--version", action="version", version=f"pathsweep {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    info = commands.add_parser(
+        "info",
+        help="describe a scene: cameras, meshes, materials, lights, animation channels",
+        description="Print what pathsweep makes of a scene; warnings go to stderr.",
+        allow_abbrev=False,
+    )
+    info.add_argument("scene", metavar="SCENE", help="glTF 2.0 file (.gltf or .glb)")
+    info.add_argument("--camera", metavar="NAME", help="camera to select (default: the first)")
+    info.add_argument("--json", action="store_true", help="print the description as JSON")
+
+    render = commands.add_parser(
+        "render",
+        help="render frames of a scene into a folder",
+        description=(
+            "Render frames of SCENE into --out DIR: frames/NNNN.exr (linear RGB), frames/NNNN.png "
+            "(sRGB), animation.mp4 (more than one frame) and render.json (settings and statistics). "
+            "An existing output folder is replaced only when the render succeeds."
+        ),
+        allow_abbrev=False,
+    )
+    render.add_argument("scene", metavar="SCENE", help="glTF 2.0 file (.gltf or .glb)")
+    render.add_argument("--out", metavar="DIR", required=True, type=Path, help="output folder (replaced)")
+    render.add_argument(
+        "--frames",
+        metavar="A:B[:STEP]",
+        type=_spec(framespec.parse_frames),
+        help="half-open frame range, every STEP-th frame (default: the whole animation, 0:floor(duration*fps)+1)",
+    )
+    render.add_argument("--fps", type=number, default=30.0, help="frames per second (default 30)")
+    render.add_argument(
+        "--resolution",
+        metavar="WxH",
+        type=_spec(framespec.parse_resolution),
+        help="image size (default 256 wide at the camera's aspect)",
+    )
+    render.add_argument(
+        "--spp",
+        type=integer,
+        metavar="N",
+        help=f"samples per pixel (default {DEFAULT_SPP}; unlimited with --time-budget alone)",
+    )
+    render.add_argument(
+        "--max-depth",
+        type=integer,
+        default=8,
+        metavar="D",
+        help="maximum number of path segments from the camera; 1 sees emitters only (default 8)",
+    )
+    render.add_argument(
+        "--shutter",
+        type=number,
+        default=0.0,
+        metavar="S",
+        help="shutter open time as a fraction of the frame interval, 0..1 (default 0: no motion blur)",
+    )
+    render.add_argument("--seed", type=integer, default=0, metavar="S", help="random seed (default 0)")
+    render.add_argument("--method", choices=METHODS, default="pt", help="light transport method (default pt)")
+    render.add_argument("--threads", type=integer, metavar="N", help="render threads (default: all cores)")
+    render.add_argument(
+        "--time-budget",
+        type=number,
+        metavar="SECONDS",
+        help="wall-clock budget of the command; renders whole passes over all frames until it is spent",
+    )
+    render.add_argument("--camera", metavar="NAME", help="camera to render through (default: the first)")
+    render.add_argument(
+        "--environment",
+        metavar="R,G,B|FILE",
+        type=_spec(framespec.parse_environment),
+        help="constant environment radiance R,G,B, or a latitude-longitude environment map file",
+    )
+    render.add_argument(
+        "--environment-rotation",
+        type=number,
+        default=0.0,
+        metavar="DEG",
+        help="rotation of the environment map about the vertical axis, degrees (default 0)",
+    )
+    render.add_argument(
+        "--no-nee",
+        dest="nee",
+        action="store_false",
+        help="turn off next-event estimation (light sampling); for testing",
+    )
+    return parser
+
+
+# ---------------------------------------------------------------------------------------------
+# Commands
+
+
+def _print_warnings(scene: Scene) -> None:
+    for warning in scene.warnings:
+        print(f"warning: {one_line(warning)}", file=sys.stderr)
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    scene = load_scene(args.scene, camera=args.camera)
+    info = scene.info()
+    _print_warnings(scene)
+    if args.json:
+        print(json.dumps(info, indent=2, default=str))
+    else:
+        print(format_info(args.scene, info))
+    return EXIT_OK
+
+
+def format_info(path: str, info: dict) -> str:
+    lines = [f"scene: {path}"]
+    duration = float(info.get("duration", 0.0))
+    lines.append(f"animation duration: {duration:.3f} s" if duration > 0 else "animation: none (still scene)")
+
+    cameras = info.get("cameras", [])
+    selected = info.get("camera")
+    lines.append(f"cameras ({len(cameras)}):")
+    for cam in cameras:
+        mark = "*" if cam.get("name") == selected else " "
+        yfov = cam.get("yfov")
+        yfov = f"{math.degrees(float(yfov)):.2f} deg" if yfov is not None else "unspecified"
+        aspect = cam.get("aspect")
+        aspect = f"{float(aspect):.4g}" if aspect is not None else "unspecified (1)"
+        animated = ", animated" if cam.get("animated") else ""
+        lines.append(f"  {mark} {cam.get('name')!s}: yfov {yfov}, aspect {aspect}{animated}")
+
+    meshes = info.get("meshes", [])
+    total = sum(int(m.get("triangles", 0)) for m in meshes)
+    lines.append(f"meshes ({len(meshes)}, {total} triangles):")
+    for mesh in meshes:
+        lines.append(f"    {mesh.get('name')!s}: {int(mesh.get('triangles', 0))} triangles")
+
+    materials = info.get("materials", [])
+    lines.append(f"materials ({len(materials)}):")
+    for mat in materials:
+        lines.append(f"    {mat.get('name')!s}: {mat.get('mapping')!s}")
+
+    lights = info.get("lights", [])
+    lines.append(f"lights ({len(lights)}):")
+    for light in lights:
+        desc = light.get("description")
+        lines.append(f"    {light.get('kind')!s} {light.get('name')!s}" + (f": {desc}" if desc else ""))
+
+    channels = info.get("channels", [])
+    lines.append(f"animation channels ({len(channels)}):")
+    for ch in channels:
+        lines.append(
+            f"    {ch.get('animation')!s}: node {ch.get('node')!s} {ch.get('path')!s}, {ch.get('interpolation')!s}, "
+            f"{int(ch.get('keys', 0))} keys, {float(ch.get('start', 0.0)):.3f}..{float(ch.get('end', 0.0)):.3f} s"
+        )
+    return "\n".join(lines)
+
+
+def _environment_setting(env) -> object:
+    if isinstance(env, framespec.ConstantEnvironment):
+        return list(env.rgb)
+    if isinstance(env, framespec.EnvironmentMap):
+        return str(env.path)
+    return None
+
+
+def peak_memory_bytes() -> int:
+    """Peak resident set size of this process (ru_maxrss is KiB on Linux, bytes on macOS)."""
+    maxrss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return int(maxrss if sys.platform == "darwin" else maxrss * 1024)
+
+
+def cmd_render(args: argparse.Namespace, started: float, argv: Sequence[str]) -> int:
+    try:
+        output.check_output_folder(args.out)
+    except output.OutputFolderError as exc:
+        raise UsageError(f"argument --out: {exc}") from None
+
+    # Check the settings before loading the scene; the resolution may depend on the camera.
+    settings = _check_settings(args)
+    scene = load_scene(
+        args.scene, camera=args.camera, environment=args.environment, environment_rotation=args.environment_rotation
+    )
+    _print_warnings(scene)
+    if args.resolution is None:
+        settings = dataclasses.replace(settings, resolution=scene.default_resolution())
+    frame_range = args.frames or scene.default_frames(settings.fps)
+    frames = frame_range.frames()
+    spp = settings.spp
+    deadline = started + args.time_budget if args.time_budget is not None else None
+
+    with Progress(len(frames) * spp if spp is not None else None, desc="render") as progress:
+        job = RenderJob(scene.native, frames, settings, core=core(), deadline=deadline, on_samples=progress.update)
+        with output.StagedDirectory(args.out) as stage:
+            records, invalid = _write_frames(stage.path, job, settings, video=len(frames) > 1)
+            report = {
+                "version": __version__,
+                "command": ["pathsweep", *argv],
+                "scene": str(args.scene),
+                "settings": {
+                    **settings.to_dict(),
+                    "frames": {"start": frame_range.start, "stop": frame_range.stop, "step": frame_range.step},
+                    "camera": args.camera,
+                    "environment": _environment_setting(args.environment),
+                    "environment_rotation_deg": args.environment_rotation,
+                },
+                "camera": scene.info().get("camera"),
+                "warnings": scene.warnings,
+                "frames": records,
+                **_totals(job, records, started),
+                "invalid_samples": invalid,
+                "peak_memory_bytes": peak_memory_bytes(),
+            }
+            output.write_json(stage.path / "render.json", report)
+            stage.commit()
+
+    print(
+        f"wrote {args.out}: {len(records)} frame{'s' if len(records) != 1 else ''} "
+        f"{settings.width}x{settings.height}, {min(r['spp'] for r in records)} spp, "
+        f"{report['total_wall_time_s']:.1f} s"
+    )
+    return EXIT_OK
+
+
+def _check_settings(args: argparse.Namespace) -> RenderSettings:
+    """The render settings from the flags; a range error names its flag (exit status 2)."""
+    try:
+        return RenderSettings(
+            resolution=args.resolution or (1, 1),
+            spp=args.spp if args.spp is not None else (None if args.time_budget is not None else DEFAULT_SPP),
+            max_depth=args.max_depth,
+            fps=args.fps,
+            shutter=args.shutter,
+            seed=args.seed,
+            nee=args.nee,
+            threads=args.threads,
+            method=args.method,
+            time_budget_s=args.time_budget,
+        )
+    except ValueError as exc:
+        field, _, message = str(exc).partition(": ")
+        raise UsageError(f"argument {SETTING_FLAGS.get(field, field)}: {message}") from None
+
+
+def _write_frames(folder: Path, job: RenderJob, settings: RenderSettings, *, video: bool) -> tuple[list[dict], int]:
+    """Write frames/NNNN.exr, frames/NNNN.png and (if ``video``) animation.mp4 as frames finish.
+
+    Returns the per-frame statistics and the number of invalid samples the core reported.
+    """
+    frames_dir = folder / "frames"
+    frames_dir.mkdir()
+    records: list[dict] = []
+    invalid = 0
+    mp4 = output.Mp4Writer(folder / "animation.mp4", settings.width, settings.height, settings.fps) if video else None
+    with mp4 if mp4 is not None else nullcontext():
+        for result in job.run():
+            rgb8 = output.srgb_encode(result.image)
+            output.write_exr(frames_dir / output.frame_name(result.frame, "exr"), result.image)
+            output.write_png8(frames_dir / output.frame_name(result.frame, "png"), rgb8)
+            if mp4 is not None:
+                mp4.append(rgb8)
+            records.append(result.stats())
+            invalid += result.invalid
+    return records, invalid
+
+
+def _totals(job: RenderJob, records: list[dict], started: float) -> dict:
+    samples = sum(r["samples"] for r in records)
+    rays = sum(r["rays"] for r in records)
+    render_s = job.stats.render_wall_time_s
+    return {
+        "passes": job.stats.passes,
+        "pass_spp": job.stats.pass_spp,
+        "stopped_by": job.stats.stopped_by,
+        "total_wall_time_s": time.monotonic() - started,
+        "render_wall_time_s": render_s,
+        "samples": samples,
+        "rays": rays,
+        "samples_per_second": samples / render_s if render_s > 0 else None,
+        "rays_per_second": rays / render_s if render_s > 0 else None,
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# Entry point
+
+
+def _fail(message: object, status: int) -> int:
+    print(f"pathsweep: error: {one_line(message)}", file=sys.stderr)
+    return status
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status (the console script exits with it)."""
+    started = time.monotonic()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = os.environ.get("PATHSWEEP_DEBUG") == "1"
+    try:
+        try:
+            args = build_parser().parse_args(argv)
+        except SystemExit as exc:  # --help and --version
+            return int(exc.code or 0) if not isinstance(exc.code, str) else _fail(exc.code, EXIT_USAGE)
+        if args.command == "info":
+            return cmd_info(args)
+        return cmd_render(args, started, argv)
+    except UsageError as exc:
+        return _fail(exc, EXIT_USAGE)
+    except (SceneError, CoreNotBuiltError) as exc:
+        if debug:
+            raise
+        return _fail(exc, EXIT_FAILURE)
+    except ValueError as exc:
+        # The core raises ValueError("FILE: ELEMENT: message") for scene problems found at render time.
+        if debug:
+            raise
+        return _fail(exc, EXIT_FAILURE)
+    except OSError as exc:
+        if debug:
+            raise
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        return _fail(f"{where}{exc.strerror or exc}", EXIT_FAILURE)
+    except KeyboardInterrupt:
+        return _fail("interrupted", EXIT_INTERRUPTED)
+    except BaseException as exc:  # noqa: BLE001 - includes pyo3's PanicException (a BaseException)
+        if debug or isinstance(exc, (SystemExit, GeneratorExit)):
+            raise
+        return _fail(
+            f"internal error: {type(exc).__name__}: {exc} (run with PATHSWEEP_DEBUG=1 for a traceback)",
+            EXIT_FAILURE,
+        )
+
+
+def console_main() -> None:
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    console_main()

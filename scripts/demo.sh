@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Install pathsweep into .venv (building the Rust core) and render the demo animation,
+# a glass sphere moving through a Cornell box for 2 s, into demo-out/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PYTHON=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+    echo "creating .venv with $("$PYTHON" --version 2>&1)"
+    "$PYTHON" -m venv .venv
+fi
+
+echo "installing pathsweep (builds the Rust core; minutes the first time)"
+.venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
+.venv/bin/python -m pip install --quiet --disable-pip-version-check .
+
+echo "rendering scenes/cornell.gltf into demo-out/"
+.venv/bin/pathsweep render scenes/cornell.gltf --out demo-out \
+    --resolution 128x128 --spp 16 --frames 0:61:2 "$@"
+echo "frames in demo-out/frames/, video demo-out/animation.mp4, statistics demo-out/render.json"

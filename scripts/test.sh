@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Build pathsweep and run every test: the Rust workspace (cargo) and then the Python suite
+# (pytest). Exits non-zero on the first failure. Under CI=true, tests marked `slow` are skipped
+# unless PATHSWEEP_SLOW=1.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PYTHON=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+    echo "creating .venv with $("$PYTHON" --version 2>&1)"
+    "$PYTHON" -m venv .venv
+fi
+
+echo "installing pathsweep with test extras (builds the Rust core; minutes the first time)"
+.venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
+.venv/bin/python -m pip install --quiet --disable-pip-version-check ".[test]"
+
+echo "cargo test"
+# The binding crate is a Python extension module and cannot link a test binary on its own;
+# its behaviour is covered by the Python tests below.
+cargo test --release --workspace --exclude pathsweep-bindings
+
+echo "pytest"
+pytest_args=(-q)
+if [ "${CI:-}" = "true" ] && [ "${PATHSWEEP_SLOW:-}" != "1" ]; then
+    pytest_args+=(-m "not slow")
+fi
+.venv/bin/python -m pytest "${pytest_args[@]}"

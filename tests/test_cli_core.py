@@ -1,0 +1,190 @@
+"""End to end with the compiled core (skipped where it is not built; required under CI).
+
+The scene is written here: one emissive quad that fills the view of a camera at the origin,
+sliding along x over one second. With a black environment, every path that leaves the camera
+hits the quad and sees exactly its emission, at any depth, so the image is known exactly.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pathsweep
+from pathsweep import output
+
+pytestmark = pytest.mark.core
+
+EMISSION = (1.0, 0.5, 0.25)
+REPO = Path(__file__).resolve().parents[1]
+
+
+def write_quad_scene(path: Path) -> Path:
+    positions = [(-1.0, -1.0, -2.0), (1.0, -1.0, -2.0), (1.0, 1.0, -2.0), (-1.0, 1.0, -2.0)]
+    indices = [0, 1, 2, 0, 2, 3]  # counter-clockwise seen from the camera: the front faces it
+    times = [0.0, 1.0]
+    moves = [(0.0, 0.0, 0.0), (0.1, 0.0, 0.0)]
+    blob = b"".join(struct.pack("<3f", *p) for p in positions)  # 0..48
+    blob += struct.pack("<6H", *indices) + b"\0\0"  # 48..60 (+2 padding)
+    blob += struct.pack("<2f", *times)  # 64..72
+    blob += b"".join(struct.pack("<3f", *m) for m in moves)  # 72..96
+    gltf = {
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1]}],
+        "nodes": [
+            {"name": "Camera", "camera": 0},
+            {"name": "Lamp", "mesh": 0},
+        ],
+        "cameras": [
+            {"name": "Camera", "type": "perspective", "perspective": {"yfov": 0.8, "aspectRatio": 1.0, "znear": 0.01}}
+        ],
+        "meshes": [{"name": "Quad", "primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
+        "materials": [
+            {
+                "name": "Emitter",
+                "emissiveFactor": list(EMISSION),
+                "pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0},
+            }
+        ],
+        "animations": [
+            {
+                "name": "Slide",
+                "samplers": [{"input": 2, "output": 3, "interpolation": "LINEAR"}],
+                "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}],
+            }
+        ],
+        "buffers": [
+            {"byteLength": len(blob), "uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode()}
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 48, "target": 34962},
+            {"buffer": 0, "byteOffset": 48, "byteLength": 12, "target": 34963},
+            {"buffer": 0, "byteOffset": 64, "byteLength": 8},
+            {"buffer": 0, "byteOffset": 72, "byteLength": 24},
+        ],
+        "accessors": [
+            {
+                "bufferView": 0,
+                "componentType": 5126,
+                "count": 4,
+                "type": "VEC3",
+                "min": [-1.0, -1.0, -2.0],
+                "max": [1.0, 1.0, -2.0],
+            },
+            {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"},
+            {"bufferView": 2, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [1.0]},
+            {"bufferView": 3, "componentType": 5126, "count": 2, "type": "VEC3"},
+        ],
+    }
+    path.write_text(json.dumps(gltf))
+    return path
+
+
+@pytest.fixture
+def quad(real_core, tmp_path):
+    return write_quad_scene(tmp_path / "quad.gltf")
+
+
+def test_info_with_core(run_cli, quad):
+    result = run_cli("info", quad)
+    assert result.status == 0, result.err
+    assert "Camera" in result.out and "2 triangles" in result.out
+    assert "translation" in result.out and "Emitter" in result.out
+    assert all(line.startswith("warning: ") for line in result.err_lines)
+
+
+def test_render_with_core(run_cli, quad, tmp_path):
+    out = tmp_path / "out"
+    result = run_cli(
+        "render",
+        quad,
+        "--out",
+        out,
+        "--frames",
+        "0:31:15",
+        "--resolution",
+        "8x6",
+        "--spp",
+        "2",
+        "--threads",
+        "2",
+        "--environment",
+        "0,0,0",
+    )
+    assert result.status == 0, result.err
+    report = json.loads((out / "render.json").read_text())
+    assert [f["frame"] for f in report["frames"]] == [0, 15, 30]
+    assert all(f["spp"] == 2 and f["samples"] >= 8 * 6 * 2 and f["rays"] > 0 for f in report["frames"])
+    assert (out / "animation.mp4").is_file()
+    for frame in (0, 15, 30):
+        image = output.read_exr(out / "frames" / f"{frame:04d}.exr")
+        assert image.shape == (6, 8, 3)
+        np.testing.assert_allclose(image, np.broadcast_to(EMISSION, image.shape), rtol=1e-4, atol=1e-5)
+
+
+def test_default_frames_cover_the_animation(real_core, quad):
+    scene = pathsweep.load_scene(quad)
+    assert scene.duration == pytest.approx(1.0)
+    assert scene.aspect == pytest.approx(1.0)
+    assert scene.default_frames(30.0).frames() == list(range(31))
+
+
+def test_passes_merge_by_addition(real_core, quad):
+    scene = pathsweep.load_scene(quad, environment=(0.2, 0.3, 0.4))
+    args = (8, 8)
+    common = dict(fps=30.0, shutter=0.5, max_depth=4, seed=3, nee=True)
+
+    def call(start, count, threads):
+        sums, stats = real_core.render_frame(
+            scene.native,
+            7,
+            *args,
+            start,
+            count,
+            common["fps"],
+            common["shutter"],
+            common["max_depth"],
+            common["seed"],
+            common["nee"],
+            threads,
+        )
+        return np.asarray(sums), stats
+
+    whole, stats = call(0, 4, 2)
+    assert whole.dtype == np.float64 and whole.shape == (8, 8, 3)
+    assert stats["samples"] >= 8 * 8 * 4 and stats["rays"] >= stats["samples"]
+    split = call(0, 1, 1)[0] + call(1, 3, 2)[0]
+    np.testing.assert_allclose(split, whole, rtol=1e-9, atol=1e-12)
+
+
+def test_max_depth_one_sees_emitters_only(real_core, quad):
+    scene = pathsweep.load_scene(quad)
+    image = pathsweep.render(scene, 0, resolution=(4, 4), spp=1, max_depth=1)
+    np.testing.assert_allclose(image[0], np.broadcast_to(EMISSION, (4, 4, 3)), rtol=1e-4, atol=1e-5)
+
+
+def test_scene_error_with_core(run_cli, real_core, tmp_path):
+    bad = tmp_path / "bad.gltf"
+    bad.write_text('{"asset": {"version": "2.0"}, "scenes": [{"nodes": [5]}]}')
+    result = run_cli("info", bad)
+    assert result.status == 1
+    assert len(result.err_lines) == 1 and result.err_lines[0].startswith("pathsweep: error: ")
+    assert bad.name in result.err and "Traceback" not in result.err and "panicked" not in result.err
+
+
+def test_demo_scene_renders(run_cli, real_core, tmp_path):
+    demo = REPO / "scenes" / "cornell.gltf"
+    if not demo.is_file():
+        pytest.skip("scenes/cornell.gltf is not there yet")
+    result = run_cli(
+        "render", demo, "--out", tmp_path / "demo", "--frames", "0:2", "--resolution", "16x16", "--spp", "1"
+    )
+    assert result.status == 0, result.err
+    image = output.read_exr(tmp_path / "demo" / "frames" / "0001.exr")
+    assert np.all(np.isfinite(image)) and np.all(image >= 0) and image.mean() > 0
