@@ -134,3 +134,6 @@ impl LightSampler {
         luminance(radiance).max(0.0) * scale
     }
 }
+
+#[cfg(test)]
+mod tests;
