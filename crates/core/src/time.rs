@@ -50,8 +50,14 @@ impl TimeDomain {
     pub fn from_sigma(&self, sigma: f64) -> (u32, f64) {
         let dt = self.shutter_length();
         if dt > 0.0 {
-            let k = (sigma / dt).floor().max(0.0);
-            (k as u32, sigma - k * dt)
+            let q = sigma / dt;
+            let mut k = q.floor();
+            // σ = k·ΔT exactly can divide to k − ε; that instant opens frame k, not closes k − 1.
+            if (k + 1.0 - q) < 1e-9 * q.max(1.0) {
+                k += 1.0;
+            }
+            let k = k.max(0.0);
+            (k as u32, (sigma - k * dt).max(0.0))
         } else {
             (sigma.round().max(0.0) as u32, 0.0)
         }
