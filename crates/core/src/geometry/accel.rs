@@ -1,12 +1,21 @@
 //! Two-level acceleration: object-space BVHs per mesh and a top level over instances whose
 //! transforms are functions of time. Instance boxes cover the whole swept motion, so one top
 //! level answers queries at any time.
+//!
+//! Instances that never move are also flattened into one world-space BVH (when that does not
+//! copy too much geometry): rays then skip the per-instance transforms and the overlapping
+//! instance boxes. Hits still report (instance, primitive, barycentrics), and posing always goes
+//! through the object-space mesh and the instance transform, so the address stays the truth.
 
 use super::bvh::Bvh;
-use super::mesh::TriangleMesh;
+use super::mesh::{intersect_triangle, TriangleMesh};
 use super::ray::Ray;
 use crate::animation::Motion;
-use crate::math::{Aabb, Affine3A};
+use crate::math::{Aabb, Affine3A, Vec3};
+
+/// Static instances of meshes used more than once are copied into the flat world-space BVH only
+/// while the copies stay under this many triangles; beyond that they are instanced.
+const FLATTEN_SHARED_BUDGET: usize = 4_000_000;
 
 /// A placement of a mesh in the world with its own motion and material.
 #[derive(Clone, Debug)]
@@ -32,7 +41,14 @@ pub struct Hit {
 pub struct Accel {
     pub meshes: Vec<TriangleMesh>,
     pub instances: Vec<Instance>,
+    /// Top level over the instances not flattened (`top_instances[i]` for leaf i).
     top: Bvh,
+    top_instances: Vec<u32>,
+    /// World-space triangles of flattened static instances, with their addresses.
+    flat_triangles: Vec<[Vec3; 3]>,
+    flat_address: Vec<(u32, u32)>,
+    flat: Bvh,
+    bounds: Aabb,
     /// (object→world, world→object) for instances that do not move.
     fixed: Vec<Option<(Affine3A, Affine3A)>>,
     /// Identifies this structure in the per-thread transform cache.
@@ -52,8 +68,7 @@ static NEXT_ACCEL_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU6
 
 impl Accel {
     pub fn new(meshes: Vec<TriangleMesh>, instances: Vec<Instance>) -> Accel {
-        let boxes: Vec<Aabb> = instances.iter().map(|i| i.motion.swept_bounds(&meshes[i.mesh].bounds())).collect();
-        let fixed = instances
+        let fixed: Vec<Option<TransformPair>> = instances
             .iter()
             .map(|i| {
                 if i.motion.is_animated() {
@@ -64,8 +79,67 @@ impl Accel {
                 }
             })
             .collect();
+        let mut static_uses = vec![0usize; meshes.len()];
+        for (i, inst) in instances.iter().enumerate() {
+            if fixed[i].is_some() {
+                static_uses[inst.mesh] += 1;
+            }
+        }
+        let mut shared_budget = FLATTEN_SHARED_BUDGET;
+        let (mut flat_triangles, mut flat_address, mut top_instances) = (Vec::new(), Vec::new(), Vec::new());
+        let mut bounds = Aabb::EMPTY;
+        for (i, inst) in instances.iter().enumerate() {
+            let mesh = &meshes[inst.mesh];
+            let flatten = match fixed[i] {
+                Some(_) if static_uses[inst.mesh] == 1 => true,
+                Some(_) if mesh.triangle_count() <= shared_budget => {
+                    shared_budget -= mesh.triangle_count();
+                    true
+                }
+                _ => false,
+            };
+            if flatten {
+                let (o2w, _) = fixed[i].unwrap();
+                for prim in 0..mesh.triangle_count() {
+                    let tri = mesh.vertices(prim).map(|v| o2w.transform_point3(v));
+                    tri.iter().for_each(|v| bounds.grow(*v));
+                    flat_triangles.push(tri);
+                    flat_address.push((i as u32, prim as u32));
+                }
+            } else {
+                top_instances.push(i as u32);
+            }
+        }
+        let boxes: Vec<Aabb> = top_instances
+            .iter()
+            .map(|&i| {
+                let inst = &instances[i as usize];
+                inst.motion.swept_bounds(&meshes[inst.mesh].bounds())
+            })
+            .collect();
+        boxes.iter().for_each(|b| bounds = bounds.union(b));
+        let flat_boxes: Vec<Aabb> = flat_triangles
+            .iter()
+            .map(|t| {
+                let mut b = Aabb::from_point(t[0]);
+                b.grow(t[1]);
+                b.grow(t[2]);
+                b
+            })
+            .collect();
         let id = NEXT_ACCEL_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        Accel { top: Bvh::build(&boxes), meshes, instances, fixed, id }
+        Accel {
+            top: Bvh::build(&boxes),
+            top_instances,
+            flat: Bvh::build(&flat_boxes),
+            flat_triangles,
+            flat_address,
+            bounds,
+            meshes,
+            instances,
+            fixed,
+            id,
+        }
     }
 
     /// Object→world and world→object transforms of an instance at time t.
@@ -92,14 +166,24 @@ impl Accel {
         }
     }
 
+    /// Bounds of everything over the whole animation.
     pub fn world_bounds(&self) -> Aabb {
-        self.top.bounds()
+        self.bounds
     }
 
     /// Closest hit along the ray at the ray's time.
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let mut best: Option<Hit> = None;
-        self.top.traverse(ray.o, ray.d, ray.t_max, |inst, t_max| {
+        let t_max = self.flat.traverse(ray.o, ray.d, ray.t_max, |leaf, t_max| match intersect_triangle(self.flat_triangles[leaf as usize], ray.o, ray.d, t_max) {
+            Some(h) => {
+                let (instance, prim) = self.flat_address[leaf as usize];
+                best = Some(Hit { instance, prim, b1: h.b1, b2: h.b2, t: h.t });
+                h.t
+            }
+            None => t_max,
+        });
+        self.top.traverse(ray.o, ray.d, t_max, |leaf, t_max| {
+            let inst = self.top_instances[leaf as usize];
             let (_, w2o) = self.transforms(inst as usize, ray.time);
             let (o, d, dt) = to_object_space(&w2o, ray);
             let mesh = &self.meshes[self.instances[inst as usize].mesh];
@@ -117,16 +201,25 @@ impl Accel {
 
     /// Whether anything blocks the open segment (0, t_max) of the ray.
     pub fn occluded(&self, ray: &Ray) -> bool {
-        self.top.traverse(ray.o, ray.d, ray.t_max, |inst, t_max| {
-            let (_, w2o) = self.transforms(inst as usize, ray.time);
-            let (o, d, dt) = to_object_space(&w2o, ray);
-            let mesh = &self.meshes[self.instances[inst as usize].mesh];
-            if mesh.occluded(o, d, t_max - dt) {
+        let blocked = self.flat.traverse(ray.o, ray.d, ray.t_max, |leaf, t_max| {
+            if intersect_triangle(self.flat_triangles[leaf as usize], ray.o, ray.d, t_max).is_some() {
                 -1.0
             } else {
                 t_max
             }
-        }) < 0.0
+        }) < 0.0;
+        blocked
+            || self.top.traverse(ray.o, ray.d, ray.t_max, |leaf, t_max| {
+                let inst = self.top_instances[leaf as usize] as usize;
+                let (_, w2o) = self.transforms(inst, ray.time);
+                let (o, d, dt) = to_object_space(&w2o, ray);
+                let mesh = &self.meshes[self.instances[inst].mesh];
+                if mesh.occluded(o, d, t_max - dt) {
+                    -1.0
+                } else {
+                    t_max
+                }
+            }) < 0.0
     }
 }
 
