@@ -1,0 +1,174 @@
+//! Animations: TRS channels become [`Track`]s on the nodes they target.
+//!
+//! All animations of the file play together on one clock that starts at 0 s; the scene's
+//! duration is the latest key time of any channel. Morph-target `weights` channels are listed
+//! (for `info` and the duration) but not applied.
+
+use std::collections::HashMap;
+
+use gltf::json::accessor::Type;
+use gltf::json::animation::{Interpolation as JInterp, Property};
+use gltf::json::validation::Checked;
+
+use super::data::{first_non_finite, read_floats, Ctx};
+use crate::animation::{Interpolation, Track};
+use crate::error::SceneResult;
+use crate::math::{Quat, Vec3};
+use crate::scene::ChannelInfo;
+
+/// The tracks that animate one node, with the channel that set each (for messages).
+#[derive(Default)]
+pub(super) struct NodeTracks {
+    pub translation: Option<(Track<Vec3>, String)>,
+    pub rotation: Option<(Track<Quat>, String)>,
+    pub scale: Option<(Track<Vec3>, String)>,
+}
+
+pub(super) struct Animations {
+    pub tracks: HashMap<usize, NodeTracks>,
+    pub channels: Vec<ChannelInfo>,
+    pub duration: f32,
+}
+
+enum Values {
+    Vec3(Vec<Vec3>),
+    Quat(Vec<Quat>),
+    Skipped,
+}
+
+/// Reads the key times of a sampler: finite, non-negative, non-decreasing.
+fn read_times(ctx: &Ctx, el: &str, acc: usize) -> SceneResult<Vec<f32>> {
+    let d = read_floats(ctx, acc, &[Type::Scalar], false, &format!("input of {el}"))?;
+    if d.count == 0 {
+        return Err(ctx.err(el, format!("input (accessors[{acc}]) has no keys")));
+    }
+    if let Some((i, v)) = first_non_finite(&d) {
+        return Err(ctx.err(el, format!("input (accessors[{acc}]) key {i} has time {v}, which is not finite")));
+    }
+    let t: Vec<f32> = d.data.iter().map(|&v| v as f32).collect();
+    if let Some(i) = t.iter().position(|&x| x < 0.0) {
+        return Err(ctx.err(el, format!("input (accessors[{acc}]) key {i} has a negative time ({} s)", t[i])));
+    }
+    for i in 1..t.len() {
+        if t[i] < t[i - 1] {
+            return Err(ctx.err(
+                el,
+                format!(
+                    "input (accessors[{acc}]) key times are not increasing: key {i} ({} s) comes after key {} ({} s)",
+                    t[i],
+                    i - 1,
+                    t[i - 1]
+                ),
+            ));
+        }
+    }
+    if t.windows(2).any(|w| w[0] == w[1]) {
+        ctx.warn(el, format!("input (accessors[{acc}]) repeats a key time; the later key takes over at that time"));
+    }
+    Ok(t)
+}
+
+fn read_values(ctx: &Ctx, el: &str, acc: usize, path: Property, expect: usize, cubic: bool) -> SceneResult<Values> {
+    let usage = format!("output of {el}");
+    let d = match path {
+        Property::Translation | Property::Scale => read_floats(ctx, acc, &[Type::Vec3], false, &usage)?,
+        // Rotations may be normalized integers (spec 5.1 "animation sampler output").
+        Property::Rotation => read_floats(ctx, acc, &[Type::Vec4], true, &usage)?,
+        Property::MorphTargetWeights => return Ok(Values::Skipped),
+    };
+    if d.count != expect {
+        let per = if cubic { " (3 per key for CUBICSPLINE: in-tangent, value, out-tangent)" } else { "" };
+        return Err(ctx.err(el, format!("output (accessors[{acc}]) has {} values, expected {expect}{per}", d.count)));
+    }
+    if let Some((i, v)) = first_non_finite(&d) {
+        return Err(ctx.err(el, format!("output (accessors[{acc}]) value {i} is {v}, which is not finite")));
+    }
+    Ok(match path {
+        Property::Rotation => {
+            let mut q = Vec::with_capacity(d.count);
+            for (i, c) in d.data.chunks_exact(4).enumerate() {
+                let v = Quat::from_xyzw(c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32);
+                // Tangents of a cubic spline are not unit quaternions; key values are normalised.
+                let is_value = !cubic || i % 3 == 1;
+                if is_value {
+                    let l = v.length();
+                    if l.is_nan() || l <= 1e-6 || l.is_infinite() {
+                        return Err(ctx.err(el, format!("output (accessors[{acc}]) rotation {i} has length {l}, not a unit quaternion")));
+                    }
+                    q.push(v / l);
+                } else {
+                    q.push(v);
+                }
+            }
+            Values::Quat(q)
+        }
+        _ => Values::Vec3(d.data.chunks_exact(3).map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)).collect()),
+    })
+}
+
+pub(super) fn load_animations(ctx: &Ctx) -> SceneResult<Animations> {
+    let mut out = Animations { tracks: HashMap::new(), channels: Vec::new(), duration: 0.0 };
+    for (ai, anim) in ctx.root.animations.iter().enumerate() {
+        let anim_name = anim.name.clone().unwrap_or_else(|| format!("animation {ai}"));
+        for (ci, ch) in anim.channels.iter().enumerate() {
+            let cel = format!("animations[{ai}].channels[{ci}]");
+            let si = ch.sampler.value();
+            let el = format!("animations[{ai}].samplers[{si}]");
+            let sampler = anim.samplers.get(si).ok_or_else(|| ctx.err(&cel, format!("samplers[{si}] does not exist")))?;
+            let node = ch.target.node.value();
+            if node >= ctx.root.nodes.len() {
+                return Err(ctx.err(&cel, format!("target node {node} does not exist")));
+            }
+            let path = match ch.target.path {
+                Checked::Valid(p) => p,
+                Checked::Invalid => return Err(ctx.err(&cel, "invalid target path")),
+            };
+            let (interp, iname) = match sampler.interpolation {
+                Checked::Valid(JInterp::Step) => (Interpolation::Step, "STEP"),
+                Checked::Valid(JInterp::Linear) => (Interpolation::Linear, "LINEAR"),
+                Checked::Valid(JInterp::CubicSpline) => (Interpolation::CubicSpline, "CUBICSPLINE"),
+                Checked::Invalid => return Err(ctx.err(&el, "invalid interpolation")),
+            };
+            let cubic = interp == Interpolation::CubicSpline;
+            let times = read_times(ctx, &el, sampler.input.value())?;
+            let expect = times.len() * if cubic { 3 } else { 1 };
+            let values = read_values(ctx, &el, sampler.output.value(), path, expect, cubic)?;
+            let pname = match path {
+                Property::Translation => "translation",
+                Property::Rotation => "rotation",
+                Property::Scale => "scale",
+                Property::MorphTargetWeights => "weights",
+            };
+            let node_name = ctx.root.nodes[node].name.clone().unwrap_or_else(|| format!("node {node}"));
+            let (start, end) = (times[0], *times.last().unwrap_or(&0.0));
+            out.duration = out.duration.max(end);
+            out.channels.push(ChannelInfo {
+                animation: anim_name.clone(),
+                node: node_name,
+                path: pname.into(),
+                interpolation: iname.into(),
+                keys: times.len(),
+                start,
+                end,
+            });
+            let entry = out.tracks.entry(node).or_default();
+            let dup =
+                |prev: &String| ctx.warn(&cel, format!("nodes[{node}] {pname} is already animated by {prev}; this channel is ignored"));
+            match values {
+                Values::Skipped => ctx.warn(&cel, "morph target weights are not animated (morph targets are not supported yet)"),
+                Values::Vec3(v) => {
+                    let slot = if path == Property::Translation { &mut entry.translation } else { &mut entry.scale };
+                    match slot {
+                        Some((_, prev)) => dup(prev),
+                        None => *slot = Some((Track { interpolation: interp, times, values: v }, cel.clone())),
+                    }
+                }
+                Values::Quat(v) => match &entry.rotation {
+                    Some((_, prev)) => dup(prev),
+                    None => entry.rotation = Some((Track { interpolation: interp, times, values: v }, cel.clone())),
+                },
+            }
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,304 @@
+//! Materials and textures: glTF metallic-roughness plus the KHR extensions we read, mapped
+//! one to one onto [`MaterialDesc`]; images decoded to linear float texels.
+
+use std::collections::{BTreeSet, HashMap};
+use std::io::Cursor;
+
+use gltf::json;
+use gltf::json::material::AlphaMode;
+use gltf::json::texture::WrappingMode;
+use gltf::json::validation::Checked;
+
+use super::data::{read_uri, view_bytes, Ctx};
+use crate::error::SceneResult;
+use crate::material::texture::Wrap;
+use crate::material::{MaterialDesc, Texture, TextureRef};
+use crate::math::{Rgb, Vec4};
+
+/// Material extensions that are mapped (everything else on a material gets a warning).
+const MATERIAL_EXTENSIONS: &[&str] = &[
+    "KHR_materials_transmission",
+    "KHR_materials_ior",
+    "KHR_materials_volume",
+    "KHR_materials_specular",
+    "KHR_materials_emissive_strength",
+];
+
+/// Decodes each (texture, colour space) once.
+pub(super) struct Textures {
+    pub list: Vec<Texture>,
+    cache: HashMap<(usize, bool), Option<usize>>,
+}
+
+#[inline]
+fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+fn wrap_mode(m: &Checked<WrappingMode>) -> Wrap {
+    match m {
+        Checked::Valid(WrappingMode::ClampToEdge) => Wrap::Clamp,
+        Checked::Valid(WrappingMode::MirroredRepeat) => Wrap::Mirror,
+        _ => Wrap::Repeat,
+    }
+}
+
+impl Textures {
+    pub fn new() -> Self {
+        Textures { list: Vec::new(), cache: HashMap::new() }
+    }
+
+    /// The decoded texture for a material's texture reference, or None (with a warning) when it
+    /// cannot be used. `mel` names the material, `slot` the texture slot.
+    fn get(&mut self, ctx: &Ctx, mel: &str, slot: &str, tex: usize, tex_coord: u32, srgb: bool) -> Option<TextureRef> {
+        if tex_coord != 0 {
+            ctx.warn(mel, format!("{slot} uses TEXCOORD_{tex_coord}; only TEXCOORD_0 is read, so it is used instead"));
+        }
+        if let Some(&cached) = self.cache.get(&(tex, srgb)) {
+            return cached.map(|texture| TextureRef { texture, tex_coord: 0 });
+        }
+        let result = self.decode(ctx, mel, slot, tex, srgb);
+        self.cache.insert((tex, srgb), result);
+        result.map(|texture| TextureRef { texture, tex_coord: 0 })
+    }
+
+    fn decode(&mut self, ctx: &Ctx, mel: &str, slot: &str, tex: usize, srgb: bool) -> Option<usize> {
+        let tel = format!("textures[{tex}]");
+        let Some(t) = ctx.root.textures.get(tex) else {
+            ctx.warn(mel, format!("{slot} refers to {tel}, which does not exist; the texture is ignored"));
+            return None;
+        };
+        let src = t.source.value();
+        if src == u32::MAX as usize || src >= ctx.root.images.len() {
+            ctx.warn(&tel, format!("texture has no image source (used as {slot} of {mel}); the texture is ignored"));
+            return None;
+        }
+        let iel = format!("images[{src}]");
+        let img = &ctx.root.images[src];
+        let bytes: Vec<u8> = match (&img.uri, &img.buffer_view) {
+            (Some(uri), _) => match read_uri(&ctx.dir, uri) {
+                Ok(b) => b,
+                Err(m) => {
+                    ctx.warn(&iel, format!("{m}; the texture is ignored"));
+                    return None;
+                }
+            },
+            (None, Some(v)) => match view_bytes(ctx, v.value()) {
+                Ok((b, _)) => b.to_vec(),
+                Err(e) => {
+                    ctx.warn(&iel, format!("{}: {}; the texture is ignored", e.element, e.message));
+                    return None;
+                }
+            },
+            (None, None) => {
+                ctx.warn(&iel, "image has neither uri nor bufferView; the texture is ignored");
+                return None;
+            }
+        };
+        let mut reader = image::ImageReader::new(Cursor::new(&bytes[..]));
+        match img.mime_type.as_ref().and_then(|m| image::ImageFormat::from_mime_type(&m.0)) {
+            Some(f) => reader.set_format(f),
+            None => {
+                reader = match reader.with_guessed_format() {
+                    Ok(r) => r,
+                    Err(e) => {
+                        ctx.warn(&iel, format!("cannot read the image: {e}; the texture is ignored"));
+                        return None;
+                    }
+                }
+            }
+        }
+        let decoded = match reader.decode() {
+            Ok(d) => d,
+            Err(e) => {
+                ctx.warn(&iel, format!("cannot decode the image: {e}; the texture is ignored"));
+                return None;
+            }
+        };
+        let rgba = decoded.to_rgba32f();
+        let (width, height) = rgba.dimensions();
+        if width == 0 || height == 0 {
+            ctx.warn(&iel, "image is empty; the texture is ignored");
+            return None;
+        }
+        let texels: Vec<Vec4> = rgba
+            .pixels()
+            .map(|p| {
+                let [r, g, b, a] = p.0;
+                if srgb {
+                    Vec4::new(srgb_to_linear(r), srgb_to_linear(g), srgb_to_linear(b), a)
+                } else {
+                    Vec4::new(r, g, b, a)
+                }
+            })
+            .collect();
+        let (wrap_s, wrap_t) = match t.sampler.and_then(|s| ctx.root.samplers.get(s.value())) {
+            Some(s) => (wrap_mode(&s.wrap_s), wrap_mode(&s.wrap_t)),
+            None => (Wrap::Repeat, Wrap::Repeat),
+        };
+        let name = t
+            .name
+            .clone()
+            .or_else(|| img.name.clone())
+            .or_else(|| img.uri.as_ref().filter(|u| !u.starts_with("data:")).cloned())
+            .unwrap_or_else(|| tel.clone());
+        let name = if srgb { name } else { format!("{name} (linear)") };
+        self.list.push(Texture { name, width, height, texels, wrap_s, wrap_t });
+        Some(self.list.len() - 1)
+    }
+}
+
+fn finite_factor(ctx: &Ctx, mel: &str, what: &str, v: f32, lo: f32, hi: f32, default: f32) -> f32 {
+    if !v.is_finite() {
+        ctx.warn(mel, format!("{what} {v} is not finite; using {default}"));
+        return default;
+    }
+    if v < lo || v > hi {
+        let c = v.clamp(lo, hi);
+        ctx.warn(mel, format!("{what} {v} is outside [{lo}, {hi}]; using {c}"));
+        return c;
+    }
+    v
+}
+
+fn finite_rgb(ctx: &Ctx, mel: &str, what: &str, v: [f32; 3], hi: f32, default: f32) -> Rgb {
+    Rgb::new(
+        finite_factor(ctx, mel, what, v[0], 0.0, hi, default),
+        finite_factor(ctx, mel, what, v[1], 0.0, hi, default),
+        finite_factor(ctx, mel, what, v[2], 0.0, hi, default),
+    )
+}
+
+/// Names of extensions found inside a material's texture infos, with the slot they are on.
+fn nested_extensions(v: &json::Value, slot: &str, out: &mut BTreeSet<(String, String)>) {
+    if let Some(obj) = v.as_object() {
+        for (k, child) in obj {
+            if k == "extensions" {
+                if let Some(exts) = child.as_object() {
+                    for (name, ext) in exts {
+                        if !slot.is_empty() && !MATERIAL_EXTENSIONS.contains(&name.as_str()) {
+                            out.insert((name.clone(), slot.to_string()));
+                        }
+                        // Texture infos inside known extensions (e.g. transmissionTexture).
+                        nested_extensions(ext, "", out);
+                    }
+                }
+            } else if k != "extras" && child.is_object() {
+                nested_extensions(child, k, out);
+            }
+        }
+    }
+}
+
+/// Warns about every extension on material `i` that is not mapped.
+fn unsupported_extensions(ctx: &Ctx, i: usize, mel: &str) {
+    let Some(raw) = ctx.raw_at("materials", i) else { return };
+    if let Some(exts) = raw.get("extensions").and_then(|e| e.as_object()) {
+        for name in exts.keys() {
+            if !MATERIAL_EXTENSIONS.contains(&name.as_str()) {
+                ctx.warn(mel, format!("{name} is not supported; it is ignored"));
+            }
+        }
+    }
+    let mut nested = BTreeSet::new();
+    nested_extensions(raw, "", &mut nested);
+    for (name, slot) in nested {
+        if slot.is_empty() {
+            continue;
+        }
+        let what = if name == "KHR_texture_transform" { "the texture is used untransformed" } else { "it is ignored" };
+        ctx.warn(mel, format!("{name} (on {slot}) is not supported; {what}"));
+    }
+}
+
+fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Material) -> MaterialDesc {
+    let name = m.name.clone().unwrap_or_else(|| format!("material {i}"));
+    let mel = match &m.name {
+        Some(n) => format!("materials[{i}] (\"{n}\")"),
+        None => format!("materials[{i}]"),
+    };
+    let mel = mel.as_str();
+    let mut d = MaterialDesc { name, ..MaterialDesc::default() };
+    let pbr = &m.pbr_metallic_roughness;
+    let bc = pbr.base_color_factor.0;
+    d.base_color = finite_rgb(ctx, mel, "baseColorFactor", [bc[0], bc[1], bc[2]], 1.0, 1.0);
+    let alpha = bc[3];
+    d.metallic = finite_factor(ctx, mel, "metallicFactor", pbr.metallic_factor.0, 0.0, 1.0, 1.0);
+    d.roughness = finite_factor(ctx, mel, "roughnessFactor", pbr.roughness_factor.0, 0.0, 1.0, 1.0);
+    if let Some(t) = &pbr.base_color_texture {
+        d.base_color_texture = textures.get(ctx, mel, "baseColorTexture", t.index.value(), t.tex_coord, true);
+    }
+    if let Some(t) = &pbr.metallic_roughness_texture {
+        d.metallic_roughness_texture = textures.get(ctx, mel, "metallicRoughnessTexture", t.index.value(), t.tex_coord, false);
+    }
+    if let Some(t) = &m.normal_texture {
+        d.normal_texture = textures.get(ctx, mel, "normalTexture", t.index.value(), t.tex_coord, false);
+        d.normal_scale = if t.scale.is_finite() { t.scale } else { 1.0 };
+    }
+    if let Some(t) = &m.emissive_texture {
+        d.emissive_texture = textures.get(ctx, mel, "emissiveTexture", t.index.value(), t.tex_coord, true);
+    }
+    let blend = m.alpha_mode == Checked::Valid(AlphaMode::Blend);
+    if (blend || m.alpha_mode == Checked::Valid(AlphaMode::Mask)) && (alpha < 1.0 || pbr.base_color_texture.is_some()) {
+        let mode = if blend { "BLEND" } else { "MASK" };
+        ctx.warn(mel, format!("alphaMode {mode} is not supported; alpha (factor {alpha}) is ignored and the surface is opaque"));
+    }
+    d.double_sided = m.double_sided;
+
+    let ext = m.extensions.as_ref();
+    // KHR_materials_emissive_strength (an empty object means 1).
+    let strength = ext.and_then(|e| e.emissive_strength.as_ref()).map_or(1.0, |s| s.emissive_strength.0);
+    let strength = finite_factor(ctx, mel, "KHR_materials_emissive_strength emissiveStrength", strength, 0.0, f32::MAX, 1.0);
+    d.emission = finite_rgb(ctx, mel, "emissiveFactor", m.emissive_factor.0, 1.0, 0.0) * strength;
+
+    if let Some(s) = ext.and_then(|e| e.specular.as_ref()) {
+        d.specular = finite_factor(ctx, mel, "KHR_materials_specular specularFactor", s.specular_factor.0, 0.0, 1.0, 1.0);
+        d.specular_color = finite_rgb(ctx, mel, "KHR_materials_specular specularColorFactor", s.specular_color_factor.0, f32::MAX, 1.0);
+        if s.specular_texture.is_some() || s.specular_color_texture.is_some() {
+            ctx.warn(mel, "KHR_materials_specular textures are not supported; only the factors are used");
+        }
+    }
+    if let Some(ior) = ext.and_then(|e| e.ior.as_ref()) {
+        let v = ior.ior.0;
+        d.ior = if v.is_finite() && v >= 1.0 {
+            v
+        } else if v == 0.0 {
+            ctx.warn(mel, "KHR_materials_ior ior 0 (the extension's special value) is not supported; using 1.5");
+            1.5
+        } else {
+            ctx.warn(mel, format!("KHR_materials_ior ior {v} is invalid (must be >= 1); using 1.5"));
+            1.5
+        };
+    }
+    if let Some(t) = ext.and_then(|e| e.transmission.as_ref()) {
+        d.transmission = finite_factor(ctx, mel, "KHR_materials_transmission transmissionFactor", t.transmission_factor.0, 0.0, 1.0, 0.0);
+        if t.transmission_texture.is_some() {
+            ctx.warn(mel, "KHR_materials_transmission transmissionTexture is not supported; only transmissionFactor is used");
+        }
+    }
+    if let Some(v) = ext.and_then(|e| e.volume.as_ref()) {
+        d.thickness = finite_factor(ctx, mel, "KHR_materials_volume thicknessFactor", v.thickness_factor.0, 0.0, f32::MAX, 0.0);
+        d.attenuation_color = finite_rgb(ctx, mel, "KHR_materials_volume attenuationColor", v.attenuation_color.0, 1.0, 1.0);
+        let dist = v.attenuation_distance.0;
+        d.attenuation_distance = if dist > 0.0 && !dist.is_nan() {
+            dist
+        } else {
+            ctx.warn(mel, format!("KHR_materials_volume attenuationDistance {dist} must be positive; using +inf (no absorption)"));
+            f32::INFINITY
+        };
+        if v.thickness_texture.is_some() {
+            ctx.warn(mel, "KHR_materials_volume thicknessTexture is not supported; only thicknessFactor is used");
+        }
+    }
+    unsupported_extensions(ctx, i, mel);
+    d
+}
+
+/// All materials of the file in order (so glTF material i is `materials[i]`).
+pub(super) fn load_materials(ctx: &Ctx, textures: &mut Textures) -> SceneResult<Vec<MaterialDesc>> {
+    Ok(ctx.root.materials.iter().enumerate().map(|(i, m)| load_material(ctx, textures, i, m)).collect())
+}

@@ -1,0 +1,413 @@
+//! The scene's node hierarchy: node transforms, mesh primitives, cameras and punctual lights.
+//!
+//! Nodes are visited depth first, children in file order, starting from the roots of the
+//! chosen scene in the order the scene lists them; "the first camera" is the first one met
+//! in that order.
+
+use std::collections::{HashMap, HashSet};
+
+use gltf::json;
+use gltf::json::accessor::Type;
+use gltf::json::camera::Type as CameraType;
+use gltf::json::extensions::scene::khr_lights_punctual::Type as LightType;
+use gltf::json::mesh::{Mode, Semantic};
+use gltf::json::validation::Checked;
+
+use super::animation::NodeTracks;
+use super::data::{first_non_finite, read_floats, read_indices, Ctx};
+use crate::animation::{Motion, NodeGraph, NodeId, NodeMotion};
+use crate::error::SceneResult;
+use crate::geometry::accel::Instance;
+use crate::geometry::TriangleMesh;
+use crate::math::{Affine3A, Mat4, Quat, Rgb, Vec2, Vec3, Vec4};
+use crate::scene::{CameraDesc, PunctualKind, PunctualLightDesc};
+
+pub(super) struct Walk {
+    pub meshes: Vec<TriangleMesh>,
+    pub instances: Vec<Instance>,
+    pub cameras: Vec<CameraDesc>,
+    pub lights: Vec<PunctualLightDesc>,
+    /// Whether some primitive has no material (the default material is appended after the file's).
+    pub uses_default_material: bool,
+}
+
+/// The root nodes to render: the `scene` property, else scene 0, else every node without a parent.
+fn roots(ctx: &Ctx, parent: &[Option<usize>]) -> SceneResult<Vec<usize>> {
+    let root = &ctx.root;
+    let si = match (root.scene, root.scenes.is_empty()) {
+        (Some(s), _) => Some(s.value()),
+        (None, false) => Some(0),
+        (None, true) => None,
+    };
+    let Some(si) = si else {
+        return Ok((0..root.nodes.len()).filter(|&i| parent[i].is_none()).collect());
+    };
+    let scene = root.scenes.get(si).ok_or_else(|| ctx.err("scene", format!("scenes[{si}] does not exist")))?;
+    let mut out = Vec::with_capacity(scene.nodes.len());
+    for (k, n) in scene.nodes.iter().enumerate() {
+        let n = n.value();
+        if n >= root.nodes.len() {
+            return Err(ctx.err(format!("scenes[{si}].nodes[{k}]"), format!("nodes[{n}] does not exist")));
+        }
+        if let Some(p) = parent[n] {
+            return Err(ctx.err(
+                format!("scenes[{si}].nodes[{k}]"),
+                format!("nodes[{n}] is a child of nodes[{p}], so it cannot be a root of the scene"),
+            ));
+        }
+        if out.contains(&n) {
+            return Err(ctx.err(format!("scenes[{si}].nodes[{k}]"), format!("nodes[{n}] is listed twice")));
+        }
+        out.push(n);
+    }
+    Ok(out)
+}
+
+fn finite3(v: &[f32]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// A node's local transform with the animation tracks that target it.
+fn node_motion(ctx: &Ctx, ni: usize, node: &json::Node, tracks: Option<NodeTracks>) -> SceneResult<NodeMotion> {
+    let el = format!("nodes[{ni}]");
+    let name = node.name.clone().unwrap_or_else(|| format!("node {ni}"));
+    let tracks = tracks.unwrap_or_default();
+    let animated = tracks.translation.is_some() || tracks.rotation.is_some() || tracks.scale.is_some();
+    let mut motion = if let Some(m) = node.matrix {
+        if !finite3(&m) {
+            return Err(ctx.err(&el, "matrix is not finite"));
+        }
+        if node.translation.is_some() || node.rotation.is_some() || node.scale.is_some() {
+            ctx.warn(&el, "has both a matrix and translation/rotation/scale; the matrix is used");
+        }
+        if m[3].abs() > 1e-6 || m[7].abs() > 1e-6 || m[11].abs() > 1e-6 || (m[15] - 1.0).abs() > 1e-6 {
+            ctx.warn(&el, "matrix is not affine (its last row is not 0 0 0 1); the last row is ignored");
+        }
+        let aff = Affine3A::from_mat4(Mat4::from_cols_array(&m));
+        let nm = NodeMotion::fixed(name, aff);
+        if animated {
+            let (t, r, s) = nm.rest_trs;
+            if !(finite3(&t.to_array()) && finite3(&r.to_array()) && finite3(&s.to_array())) {
+                return Err(ctx.err(&el, "is animated, but its matrix cannot be decomposed into translation, rotation and scale"));
+            }
+            ctx.warn(
+                &el,
+                "is animated but has a matrix (the spec forbids this); the matrix is decomposed into translation, rotation and scale",
+            );
+        }
+        nm
+    } else {
+        let t = node.translation.unwrap_or([0.0; 3]);
+        let r = node.rotation.map_or([0.0, 0.0, 0.0, 1.0], |q| q.0);
+        let s = node.scale.unwrap_or([1.0; 3]);
+        if !finite3(&t) {
+            return Err(ctx.err(&el, "translation is not finite"));
+        }
+        if !finite3(&r) {
+            return Err(ctx.err(&el, "rotation is not finite"));
+        }
+        if !finite3(&s) {
+            return Err(ctx.err(&el, "scale is not finite"));
+        }
+        let q = Quat::from_array(r);
+        let l = q.length();
+        if l.is_nan() || l <= 1e-6 {
+            return Err(ctx.err(&el, format!("rotation has length {l}, not a unit quaternion")));
+        }
+        let q = q / l;
+        let (t, s) = (Vec3::from_array(t), Vec3::from_array(s));
+        NodeMotion {
+            name,
+            rest: Affine3A::from_scale_rotation_translation(s, q, t),
+            rest_trs: (t, q, s),
+            translation: None,
+            rotation: None,
+            scale: None,
+        }
+    };
+    motion.translation = tracks.translation.map(|t| t.0);
+    motion.rotation = tracks.rotation.map(|t| t.0);
+    motion.scale = tracks.scale.map(|t| t.0);
+    Ok(motion)
+}
+
+fn mode_name(m: Mode) -> &'static str {
+    match m {
+        Mode::Points => "POINTS",
+        Mode::Lines => "LINES",
+        Mode::LineLoop => "LINE_LOOP",
+        Mode::LineStrip => "LINE_STRIP",
+        Mode::Triangles => "TRIANGLES",
+        Mode::TriangleStrip => "TRIANGLE_STRIP",
+        Mode::TriangleFan => "TRIANGLE_FAN",
+    }
+}
+
+/// Reads an optional per-vertex attribute with `n` elements.
+fn attribute(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, sem: Semantic, ty: Type, n: usize) -> SceneResult<Option<Vec<f32>>> {
+    let label = sem.to_string();
+    let Some(acc) = prim.attributes.get(&Checked::Valid(sem)) else { return Ok(None) };
+    let acc = acc.value();
+    let d = read_floats(ctx, acc, &[ty], true, &format!("{label} of {el}"))?;
+    if d.count != n {
+        return Err(ctx.err(el, format!("{label} (accessors[{acc}]) has {} elements, but POSITION has {n}", d.count)));
+    }
+    if let Some((i, v)) = first_non_finite(&d) {
+        return Err(ctx.err(el, format!("{label} (accessors[{acc}]) element {i} has the value {v}, which is not finite")));
+    }
+    Ok(Some(d.data.iter().map(|&v| v as f32).collect()))
+}
+
+/// One glTF primitive as a triangle mesh, or None (with a warning) when it has nothing to render.
+fn build_primitive(ctx: &Ctx, mi: usize, pi: usize) -> SceneResult<Option<TriangleMesh>> {
+    let mesh = &ctx.root.meshes[mi];
+    let prim = &mesh.primitives[pi];
+    let el = format!("meshes[{mi}].primitives[{pi}]");
+    let mode = match prim.mode {
+        Checked::Valid(m) => m,
+        Checked::Invalid => return Err(ctx.err(&el, "invalid mode")),
+    };
+    if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
+        ctx.warn(&el, format!("mode {} is not supported (only triangles are rendered); the primitive is skipped", mode_name(mode)));
+        return Ok(None);
+    }
+    let pos = prim.attributes.get(&Checked::Valid(Semantic::Positions)).ok_or_else(|| ctx.err(&el, "has no POSITION attribute"))?.value();
+    let d = read_floats(ctx, pos, &[Type::Vec3], true, &format!("POSITION of {el}"))?;
+    if let Some((i, v)) = first_non_finite(&d) {
+        return Err(ctx.err(&el, format!("POSITION (accessors[{pos}]) vertex {i} has the value {v}, which is not finite")));
+    }
+    let n = d.count;
+    let positions: Vec<Vec3> = d.data.chunks_exact(3).map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)).collect();
+    let normals = attribute(ctx, &el, prim, Semantic::Normals, Type::Vec3, n)?
+        .map(|v| v.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2]).normalize_or_zero()).collect::<Vec<_>>());
+    let uvs = attribute(ctx, &el, prim, Semantic::TexCoords(0), Type::Vec2, n)?
+        .map(|v| v.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])).collect::<Vec<_>>());
+    let tangents = attribute(ctx, &el, prim, Semantic::Tangents, Type::Vec4, n)?
+        .map(|v| v.chunks_exact(4).map(|c| Vec4::new(c[0], c[1], c[2], c[3])).collect::<Vec<_>>());
+
+    let indices: Vec<u32> = match prim.indices {
+        Some(ia) => {
+            let ia = ia.value();
+            let idx = read_indices(ctx, ia, &format!("indices of {el}"))?;
+            if let Some(k) = idx.iter().position(|&v| v as usize >= n) {
+                return Err(ctx.err(
+                    &el,
+                    format!("index {} at position {k} of accessors[{ia}] is out of range: the primitive has {n} vertices", idx[k]),
+                ));
+            }
+            idx
+        }
+        None => (0..n as u32).collect(),
+    };
+    let m = indices.len();
+    let mut tris: Vec<[u32; 3]> = Vec::with_capacity(m / 3 + 1);
+    match mode {
+        Mode::Triangles => {
+            if !m.is_multiple_of(3) {
+                ctx.warn(&el, format!("has {m} indices, not a multiple of 3; the last {} are ignored", m % 3));
+            }
+            tris.extend(indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+        }
+        Mode::TriangleStrip => {
+            for i in 0..m.saturating_sub(2) {
+                // Spec 3.7.2.1: p_i = {v_i, v_{i+(1+i%2)}, v_{i+(2-i%2)}}.
+                tris.push([indices[i], indices[i + 1 + i % 2], indices[i + 2 - i % 2]]);
+            }
+        }
+        Mode::TriangleFan => {
+            for i in 0..m.saturating_sub(2) {
+                tris.push([indices[i + 1], indices[i + 2], indices[0]]);
+            }
+        }
+        _ => unreachable!("line and point modes return above"),
+    }
+    // Triangles that repeat a vertex have no area (strips use them as restarts).
+    tris.retain(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]);
+    if tris.is_empty() {
+        ctx.warn(&el, "has no triangles; the primitive is skipped");
+        return Ok(None);
+    }
+    if prim.targets.as_ref().is_some_and(|t| !t.is_empty()) {
+        ctx.warn(&format!("meshes[{mi}]"), "morph targets are not supported yet; rendering the base mesh");
+    }
+    let base = mesh.name.clone().unwrap_or_else(|| format!("mesh {mi}"));
+    let name = if mesh.primitives.len() > 1 { format!("{base}[{pi}]") } else { base };
+    let mut tm = TriangleMesh::new(name, positions, tris);
+    tm.normals = normals;
+    tm.uvs = uvs;
+    tm.tangents = tangents;
+    Ok(Some(tm))
+}
+
+/// Walks the chosen scene and collects what it places.
+pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_count: usize) -> SceneResult<Walk> {
+    let root = &ctx.root;
+    let n = root.nodes.len();
+    let mut parent: Vec<Option<usize>> = vec![None; n];
+    for (i, node) in root.nodes.iter().enumerate() {
+        for (k, c) in node.children.iter().flatten().enumerate() {
+            let c = c.value();
+            let el = format!("nodes[{i}].children[{k}]");
+            if c >= n {
+                return Err(ctx.err(el, format!("nodes[{c}] does not exist")));
+            }
+            if c == i {
+                return Err(ctx.err(el, "a node cannot be its own child"));
+            }
+            if let Some(p) = parent[c] {
+                return Err(ctx.err(el, format!("nodes[{c}] is already a child of nodes[{p}] (the node hierarchy must be a tree)")));
+            }
+            parent[c] = Some(i);
+        }
+    }
+    let roots = roots(ctx, &parent)?;
+
+    let mut out = Walk { meshes: Vec::new(), instances: Vec::new(), cameras: Vec::new(), lights: Vec::new(), uses_default_material: false };
+    let mut graph = NodeGraph::default();
+    let mut visited = vec![false; n];
+    let mut mesh_of: HashMap<(usize, usize), Option<usize>> = HashMap::new();
+    let mut warned_skins: HashSet<usize> = HashSet::new();
+    let lights = root.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map(|l| &l.lights[..]).unwrap_or(&[]);
+
+    let mut stack: Vec<(usize, Option<NodeId>)> = roots.iter().rev().map(|&r| (r, None)).collect();
+    while let Some((ni, parent_id)) = stack.pop() {
+        let el = format!("nodes[{ni}]");
+        if std::mem::replace(&mut visited[ni], true) {
+            return Err(ctx.err(&el, "is reached twice while walking the scene (the node hierarchy has a cycle)"));
+        }
+        let node = &root.nodes[ni];
+        let motion = node_motion(ctx, ni, node, tracks.remove(&ni))?;
+        let id = graph.add(motion, parent_id);
+        let node_name = node.name.clone();
+
+        if let Some(mi) = node.mesh {
+            let mi = mi.value();
+            let mesh = root.meshes.get(mi).ok_or_else(|| ctx.err(&el, format!("meshes[{mi}] does not exist")))?;
+            if let Some(s) = node.skin {
+                if warned_skins.insert(s.value()) {
+                    ctx.warn(&format!("skins[{}]", s.value()), "skinning is not supported yet; rendering the rest pose");
+                }
+            }
+            let motion = Motion::from_graph(&graph, id);
+            let singular = !motion.is_animated() && {
+                let det = motion.at(0.0).matrix3.determinant();
+                !(det != 0.0 && det.is_finite())
+            };
+            if singular {
+                ctx.warn(&el, "its world transform is singular (a zero scale); its mesh is not rendered");
+            } else {
+                for pi in 0..mesh.primitives.len() {
+                    let mesh_index = match mesh_of.get(&(mi, pi)) {
+                        Some(&m) => m,
+                        None => {
+                            let m = build_primitive(ctx, mi, pi)?.map(|tm| {
+                                out.meshes.push(tm);
+                                out.meshes.len() - 1
+                            });
+                            mesh_of.insert((mi, pi), m);
+                            m
+                        }
+                    };
+                    let Some(mesh_index) = mesh_index else { continue };
+                    let material = match mesh.primitives[pi].material {
+                        Some(m) => m.value(),
+                        None => {
+                            out.uses_default_material = true;
+                            material_count
+                        }
+                    };
+                    out.instances.push(Instance {
+                        name: node_name.clone().unwrap_or_else(|| format!("node {ni}")),
+                        mesh: mesh_index,
+                        material,
+                        motion: motion.clone(),
+                    });
+                }
+            }
+        }
+
+        if let Some(ci) = node.camera {
+            let ci = ci.value();
+            let cel = format!("cameras[{ci}]");
+            let cam = root.cameras.get(ci).ok_or_else(|| ctx.err(&el, format!("{cel} does not exist")))?;
+            match (&cam.type_, &cam.perspective) {
+                (Checked::Valid(CameraType::Perspective), Some(p)) => {
+                    if !(p.yfov > 0.0 && p.yfov < std::f32::consts::PI) {
+                        return Err(ctx.err(&cel, format!("yfov {} must be between 0 and pi radians", p.yfov)));
+                    }
+                    let aspect = match p.aspect_ratio {
+                        Some(a) if a > 0.0 && a.is_finite() => Some(a),
+                        Some(a) => {
+                            ctx.warn(&cel, format!("aspectRatio {a} is not positive; ignored"));
+                            None
+                        }
+                        None => None,
+                    };
+                    let mut name = cam.name.clone().or_else(|| node_name.clone()).unwrap_or_else(|| format!("camera {ci}"));
+                    if out.cameras.iter().any(|c| c.name == name) {
+                        name = format!("{name} (nodes[{ni}])");
+                    }
+                    out.cameras.push(CameraDesc { name, yfov: p.yfov, aspect, motion: Motion::from_graph(&graph, id) });
+                }
+                (Checked::Valid(CameraType::Perspective), None) => {
+                    return Err(ctx.err(&cel, "type is perspective, but the perspective property is missing"))
+                }
+                (Checked::Valid(CameraType::Orthographic), _) => {
+                    ctx.warn(&cel, "orthographic cameras are not supported; the camera is skipped")
+                }
+                (Checked::Invalid, _) => return Err(ctx.err(&cel, "invalid type")),
+            }
+        }
+
+        if let Some(l) = node.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()) {
+            let li = l.light.value();
+            let lel = format!("extensions.KHR_lights_punctual.lights[{li}]");
+            let light = lights.get(li).ok_or_else(|| ctx.err(&el, format!("{lel} does not exist")))?;
+            let kind = match (&light.type_, &light.spot) {
+                (Checked::Valid(LightType::Directional), _) => {
+                    ctx.warn(&lel, "directional lights are not supported yet; the light is skipped");
+                    None
+                }
+                (Checked::Valid(LightType::Point), _) => Some(PunctualKind::Point),
+                (Checked::Valid(LightType::Spot), spot) => {
+                    let (inner, outer) =
+                        spot.as_ref().map_or((0.0, std::f32::consts::FRAC_PI_4), |s| (s.inner_cone_angle, s.outer_cone_angle));
+                    if !(inner.is_finite() && outer.is_finite()) {
+                        return Err(ctx.err(&lel, "spot cone angles are not finite"));
+                    }
+                    let half_pi = std::f32::consts::FRAC_PI_2;
+                    let o = outer.clamp(1e-4, half_pi);
+                    let i = inner.clamp(0.0, o);
+                    if o != outer || i != inner || inner >= outer {
+                        ctx.warn(&lel, format!("spot cone angles must satisfy 0 <= innerConeAngle ({inner}) < outerConeAngle ({outer}) <= pi/2; using {i} and {o}"));
+                    }
+                    Some(PunctualKind::Spot { inner_cone: i, outer_cone: o })
+                }
+                (Checked::Invalid, _) => return Err(ctx.err(&lel, "invalid type")),
+            };
+            if let Some(kind) = kind {
+                if !finite3(&light.color) || light.color.iter().any(|&c| c < 0.0) {
+                    return Err(ctx.err(&lel, "color must be finite and non-negative"));
+                }
+                if !(light.intensity.is_finite() && light.intensity >= 0.0) {
+                    return Err(ctx.err(&lel, format!("intensity {} must be finite and non-negative", light.intensity)));
+                }
+                if light.range.is_some() {
+                    ctx.warn(&lel, "range is ignored (physically based inverse-square falloff)");
+                }
+                let name = light.name.clone().or_else(|| node_name.clone()).unwrap_or_else(|| format!("light {li}"));
+                out.lights.push(PunctualLightDesc {
+                    name,
+                    kind,
+                    intensity: Rgb::from_array(light.color) * light.intensity,
+                    motion: Motion::from_graph(&graph, id),
+                });
+            }
+        }
+
+        for c in node.children.iter().flatten().rev() {
+            stack.push((c.value(), Some(id)));
+        }
+    }
+    Ok(out)
+}

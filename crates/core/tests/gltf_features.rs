@@ -1,0 +1,291 @@
+//! glTF import of the hand-made files in tests/data/gltf (written by make_files.py there):
+//! STEP and CUBICSPLINE keys, quantized rotations, world-transform composition, mirrored
+//! instances, primitive modes, materials, textures, lights, external files and .glb.
+//! Every expected number below is worked out by hand from the keys in make_files.py.
+
+use pathsweep_core::geometry::accel::Instance;
+use pathsweep_core::geometry::Accel;
+use pathsweep_core::glam::{Quat, Vec3, Vec4};
+use pathsweep_core::material::texture::Wrap;
+use pathsweep_core::scene::gltf_import::load_gltf;
+use pathsweep_core::scene::{PunctualKind, SceneDesc};
+
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/gltf");
+
+fn load(name: &str) -> SceneDesc {
+    let path = format!("{DATA}/{name}");
+    load_gltf(&path).unwrap_or_else(|e| panic!("{name} does not load: {e}"))
+}
+
+fn instance<'a>(d: &'a SceneDesc, name: &str) -> &'a Instance {
+    d.instances.iter().find(|i| i.name == name).unwrap_or_else(|| panic!("no instance {name}"))
+}
+
+fn position(d: &SceneDesc, name: &str, t: f64) -> Vec3 {
+    instance(d, name).motion.at(t).transform_point3(Vec3::ZERO)
+}
+
+fn assert_vec(got: Vec3, want: Vec3, what: &str) {
+    assert!((got - want).length() < 1e-4, "{what}: got {got:?}, want {want:?}");
+}
+
+fn assert_rot(got: Quat, want: Quat, what: &str) {
+    assert!(got.dot(want).abs() > 1.0 - 1e-5, "{what}: got {got:?}, want {want:?}");
+}
+
+fn rotation(d: &SceneDesc, name: &str, t: f64) -> Quat {
+    instance(d, name).motion.at(t).to_scale_rotation_translation().1
+}
+
+fn count_warnings(d: &SceneDesc, text: &str) -> usize {
+    d.warnings.iter().filter(|w| w.contains(text)).count()
+}
+
+#[test]
+fn step_keys_hold_until_the_next_key() {
+    let d = load("interpolation.gltf");
+    // STEP keys at 0, 1, 2 s: (0,0,0), (1,0,0), (2,5,0).
+    for (t, want) in [
+        (0.0, Vec3::ZERO),
+        (0.5, Vec3::ZERO),
+        (0.999, Vec3::ZERO),
+        (1.0, Vec3::X),
+        (1.7, Vec3::X),
+        (2.0, Vec3::new(2.0, 5.0, 0.0)),
+        (9.0, Vec3::new(2.0, 5.0, 0.0)),
+    ] {
+        assert_vec(position(&d, "step", t), want, &format!("step at {t}"));
+    }
+    let c = d.channels.iter().find(|c| c.node == "step").unwrap();
+    assert_eq!((c.animation.as_str(), c.path.as_str(), c.interpolation.as_str(), c.keys), ("steps", "translation", "STEP", 3));
+    // Two animations on one clock: the longest channel ends at 2 s.
+    assert_eq!(d.duration, 2.0);
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+}
+
+#[test]
+fn cubic_spline_translation_scales_tangents_by_the_key_interval() {
+    let d = load("interpolation.gltf");
+    // Keys at 0 and 2 s (dt = 2): p0 = (0,0,0), out-tangent m0 = (1,0,1); in-tangent m1 =
+    // (3,0,-1), p1 = (4,2,0). The first in-tangent and last out-tangent (9,9,9) are unused.
+    // s = 0.5: (p0 + p1)/2 + dt (m0 - m1)/8 = (2,1,0) + 2 (-2,0,2)/8 = (1.5, 1, 0.5).
+    assert_vec(position(&d, "cubic", 1.0), Vec3::new(1.5, 1.0, 0.5), "s = 0.5");
+    // s = 0.25: h00 = 0.84375, h10 = 0.140625, h01 = 0.15625, h11 = -0.046875;
+    // p = h00 p0 + h10 dt m0 + h01 p1 + h11 dt m1 = 0.28125 (1,0,1) + 0.15625 (4,2,0) - 0.09375 (3,0,-1)
+    //   = (0.625, 0.3125, 0.375).
+    assert_vec(position(&d, "cubic", 0.5), Vec3::new(0.625, 0.3125, 0.375), "s = 0.25");
+    // Clamped at both ends to the key values, not the tangents.
+    assert_vec(position(&d, "cubic", 0.0), Vec3::ZERO, "t = 0");
+    assert_vec(position(&d, "cubic", 2.0), Vec3::new(4.0, 2.0, 0.0), "t = 2");
+    assert_vec(position(&d, "cubic", 3.0), Vec3::new(4.0, 2.0, 0.0), "t = 3");
+    let c = d.channels.iter().find(|c| c.node == "cubic").unwrap();
+    assert_eq!((c.interpolation.as_str(), c.keys, c.start, c.end), ("CUBICSPLINE", 2, 0.0, 2.0));
+}
+
+#[test]
+fn cubic_spline_rotation_is_normalised() {
+    let d = load("interpolation.gltf");
+    // Identity to 90 degrees about Z with zero tangents: at s = 0.5 the Hermite value is
+    // (q0 + q1)/2, which normalises to 45 degrees about Z.
+    assert_rot(rotation(&d, "cubic_rot", 0.5), Quat::from_rotation_z(45f32.to_radians()), "s = 0.5");
+    assert_rot(rotation(&d, "cubic_rot", 1.0), Quat::from_rotation_z(90f32.to_radians()), "t = 1");
+    // The instance transform is a pure rotation (unit quaternion, scale 1).
+    let (s, _, _) = instance(&d, "cubic_rot").motion.at(0.3).to_scale_rotation_translation();
+    assert_vec(s, Vec3::ONE, "scale");
+}
+
+#[test]
+fn normalized_short_rotation_keys_are_converted() {
+    let d = load("interpolation.gltf");
+    // Keys (0,0,0,32767) and (0,0,23170,23170) as normalized SHORT: c / 32767, so identity and
+    // (0,0,0.70711,0.70711) = 90 degrees about Z; halfway is 45 degrees.
+    assert_rot(rotation(&d, "short_rot", 0.0), Quat::IDENTITY, "t = 0");
+    assert_rot(rotation(&d, "short_rot", 0.5), Quat::from_rotation_z(45f32.to_radians()), "t = 0.5");
+    assert_rot(rotation(&d, "short_rot", 1.0), Quat::from_rotation_z(90f32.to_radians()), "t = 1");
+}
+
+#[test]
+fn parent_rotation_and_child_translation_compose_per_node() {
+    let d = load("hierarchy.gltf");
+    // Parent: static translation (0,0,-2), rotation identity -> 90 degrees about Z over 0-1 s.
+    // Child: translation (1,0,0) -> (2,0,0) over 0-1 s. World = T_parent R_parent(t) T_child(t).
+    // At 0.5 s: 45 degrees, child at (1.5,0,0): (1.5 cos 45, 1.5 sin 45, -2) = (1.06066, 1.06066, -2).
+    for (t, want) in [
+        (0.0, Vec3::new(1.0, 0.0, -2.0)),
+        (0.5, Vec3::new(1.060_660_2, 1.060_660_2, -2.0)),
+        (1.0, Vec3::new(0.0, 2.0, -2.0)),
+        (4.0, Vec3::new(0.0, 2.0, -2.0)),
+    ] {
+        assert_vec(position(&d, "child", t), want, &format!("child at {t}"));
+    }
+    // Interpolating matrices instead would give the chord midpoint (0.75, 0.75, -2) scaled by
+    // 1.5: (1.125, 1.125, -2), shrunken by cos 45 = 0.7071 -> not what we get.
+    assert_rot(rotation(&d, "child", 0.5), Quat::from_rotation_z(45f32.to_radians()), "child rotation");
+    assert!(instance(&d, "child").motion.is_animated());
+    assert!(!instance(&d, "plain").motion.is_animated());
+    // The swept bounds of the moving instance cover its path (through Accel).
+    let accel = Accel::new(d.meshes.clone(), d.instances.clone());
+    let b = accel.world_bounds();
+    assert!(b.min.x <= 0.0 && b.max.x >= 2.0 && b.max.y >= 3.0 - 1e-3, "{b:?}");
+}
+
+#[test]
+fn mirrored_instances_flip_the_front_face() {
+    let d = load("hierarchy.gltf");
+    // One triangle (0,0,0), (1,0,0), (0,1,0): counter-clockwise seen from +Z, NORMAL +Z, shared
+    // by three nodes: plain, scale (-1,1,1), and a matrix diag(1,-1,1).
+    assert_eq!(d.meshes.len(), 1, "one mesh per (mesh, primitive), however many nodes use it");
+    let accel = Accel::new(d.meshes.clone(), d.instances.clone());
+    let idx = |name: &str| d.instances.iter().position(|i| i.name == name).unwrap() as u32;
+    for (name, ng_z) in [("plain", 1.0), ("mirrored", -1.0), ("mirrored_matrix", -1.0)] {
+        let sp = accel.pose(idx(name), 0, 0.25, 0.25, 0.0);
+        assert_vec(sp.ng, Vec3::new(0.0, 0.0, ng_z), &format!("{name} ng"));
+        // The shading normal (from NORMAL through the inverse transpose) is turned to ng's side.
+        assert!(sp.frame.n.dot(sp.ng) > 0.999, "{name}: {:?}", sp.frame.n);
+    }
+    let sp = accel.pose(idx("mirrored"), 0, 0.25, 0.25, 0.0);
+    assert_vec(sp.p, Vec3::new(-0.25, 0.25, 0.0), "mirrored point");
+}
+
+#[test]
+fn strips_fans_and_lists_become_triangles_and_lines_are_skipped() {
+    let d = load("modes.gltf");
+    // Two nodes use the mesh; each of its three triangle primitives is one TriangleMesh.
+    assert_eq!(d.meshes.len(), 3);
+    assert_eq!(d.instances.len(), 6);
+    let strip = &d.meshes[0];
+    // Strip 0 1 2 3: triangles (0,1,2) and (1,3,2) (spec: v_i, v_{i+1+i%2}, v_{i+2-i%2}), both
+    // counter-clockwise seen from +Z.
+    assert_eq!(strip.indices, vec![[0, 1, 2], [1, 3, 2]]);
+    // Fan 0 1 2 3: (v_{i+1}, v_{i+2}, v_0) -> (1,2,0) and (2,3,0).
+    assert_eq!(d.meshes[1].indices, vec![[1, 2, 0], [2, 3, 0]]);
+    // Non-indexed list of 6 vertices: consecutive triples.
+    assert_eq!(d.meshes[2].indices, vec![[0, 1, 2], [3, 4, 5]]);
+    for m in &d.meshes {
+        for i in 0..m.triangle_count() {
+            let [a, b, c] = m.vertices(i);
+            assert!((b - a).cross(c - a).z > 0.0, "{}: triangle {i} is wound clockwise", m.name);
+        }
+    }
+    assert_eq!(strip.name, "shapes[0]");
+    assert!(d.warnings.iter().any(|w| w.contains("meshes[0].primitives[3]: mode LINES is not supported")), "{:?}", d.warnings);
+    assert_eq!(count_warnings(&d, "mode LINES"), 1);
+    // Primitives 1 and 2 have no material: the default material is appended after the file's.
+    assert_eq!(d.materials.len(), 2);
+    assert_eq!(d.instances[1].material, 1);
+    assert_eq!(d.materials[1].name, "default");
+    assert_eq!((d.materials[1].metallic, d.materials[1].roughness), (1.0, 1.0));
+    // Unknown required extension: a warning, and the file still renders.
+    assert_eq!(count_warnings(&d, "extensionsRequired: KHR_draco_mesh_compression is not supported"), 1, "{:?}", d.warnings);
+}
+
+#[test]
+fn material_extensions_map_one_to_one() {
+    let d = load("modes.gltf");
+    let m = &d.materials[0];
+    assert_eq!(m.name, "glass");
+    assert_vec(m.base_color, Vec3::new(0.5, 0.25, 1.0), "base colour (alpha dropped)");
+    assert_eq!((m.metallic, m.roughness), (0.0, 0.0));
+    // emissiveFactor (1, 0.5, 0.25) × emissiveStrength 4.
+    assert_vec(m.emission, Vec3::new(4.0, 2.0, 1.0), "emission");
+    assert_eq!(m.transmission, 1.0);
+    assert_eq!((m.thickness, m.attenuation_distance), (0.5, 2.0));
+    assert_vec(m.attenuation_color, Vec3::new(0.5, 0.8, 1.0), "attenuation colour");
+    assert_eq!(m.specular, 0.5);
+    assert_vec(m.specular_color, Vec3::new(1.0, 0.9, 0.8), "specular colour");
+    assert!((m.ior - 1.33).abs() < 1e-6);
+    assert!(m.double_sided);
+    assert!(m.has_volume());
+    let w = |text: &str| d.warnings.iter().filter(|w| w.contains("materials[0] (\"glass\")") && w.contains(text)).count();
+    assert_eq!(w("alphaMode BLEND"), 1, "{:?}", d.warnings);
+    assert_eq!(w("KHR_materials_clearcoat is not supported"), 1, "{:?}", d.warnings);
+    // The clearcoat warning is not repeated as an extensionsUsed warning.
+    assert_eq!(count_warnings(&d, "KHR_materials_clearcoat"), 1, "{:?}", d.warnings);
+    assert!(!d.material_mappings[0].is_empty());
+}
+
+#[test]
+fn punctual_lights_on_nodes() {
+    let d = load("lights.gltf");
+    assert_eq!(d.punctual_lights.len(), 2);
+    let spot = &d.punctual_lights[0];
+    assert_eq!(spot.name, "spot");
+    // colour (1, 0.5, 0.25) × intensity 8 candela = W/sr 1:1.
+    assert_vec(spot.intensity, Vec3::new(8.0, 4.0, 2.0), "spot intensity");
+    match spot.kind {
+        PunctualKind::Spot { inner_cone, outer_cone } => assert_eq!((inner_cone, outer_cone), (0.25, 0.5)),
+        _ => panic!("not a spot light"),
+    }
+    assert_vec(spot.motion.at(0.0).transform_point3(Vec3::ZERO), Vec3::new(1.0, 2.0, 3.0), "spot position");
+    // The unnamed point light takes its node's name.
+    let bulb = &d.punctual_lights[1];
+    assert_eq!(bulb.name, "bulb node");
+    assert!(matches!(bulb.kind, PunctualKind::Point));
+    assert_vec(bulb.intensity, Vec3::splat(3.0), "point intensity");
+    assert_vec(bulb.motion.at(0.0).transform_point3(Vec3::ZERO), Vec3::new(0.0, 4.0, 0.0), "point position");
+    assert_eq!(count_warnings(&d, "lights[0]: range is ignored (physically based inverse-square falloff)"), 1, "{:?}", d.warnings);
+    assert_eq!(count_warnings(&d, "lights[2]: directional lights are not supported"), 1, "{:?}", d.warnings);
+    assert_eq!(d.warnings.len(), 2, "{:?}", d.warnings);
+}
+
+#[test]
+fn external_buffer_and_texture_files() {
+    let d = load("external.gltf");
+    assert_eq!(d.instances.len(), 1);
+    assert!(d.meshes[0].uvs.is_some());
+    let m = &d.materials[0];
+    let base = m.base_color_texture.expect("base colour texture");
+    let mr = m.metallic_roughness_texture.expect("metallic-roughness texture");
+    // One image used as sRGB colour and as linear data: two decoded textures.
+    assert_ne!(base.texture, mr.texture);
+    assert_eq!(d.textures.len(), 2);
+    let srgb = &d.textures[base.texture];
+    let lin = &d.textures[mr.texture];
+    assert_eq!((srgb.width, srgb.height), (2, 2));
+    // Row 0 is the top row of the PNG: red, grey 128; then black, white.
+    assert_eq!(srgb.texels[0], Vec4::new(1.0, 0.0, 0.0, 1.0));
+    // sRGB 128/255 = 0.50196 decodes to ((0.50196 + 0.055)/1.055)^2.4 = 0.21586.
+    assert!((srgb.texels[1].x - 0.215_86).abs() < 1e-4, "{:?}", srgb.texels[1]);
+    assert!((lin.texels[1].x - 128.0 / 255.0).abs() < 1e-6, "{:?}", lin.texels[1]);
+    assert_eq!(srgb.texels[2], Vec4::new(0.0, 0.0, 0.0, 1.0));
+    assert_eq!(srgb.texels[3], Vec4::ONE);
+    // Sampler: wrapS CLAMP_TO_EDGE, wrapT MIRRORED_REPEAT.
+    assert_eq!((srgb.wrap_s, srgb.wrap_t), (Wrap::Clamp, Wrap::Mirror));
+    assert_eq!(count_warnings(&d, "KHR_texture_transform (on baseColorTexture) is not supported"), 1, "{:?}", d.warnings);
+    // A texture without an image (materials[1]): ignored with a warning, never an error.
+    assert_eq!(d.materials[1].base_color_texture, None);
+    assert_eq!(count_warnings(&d, "textures[1]: texture has no image source"), 1, "{:?}", d.warnings);
+    assert_eq!(d.warnings.len(), 2, "{:?}", d.warnings);
+}
+
+#[test]
+fn binary_glb_with_a_bin_chunk() {
+    let d = load("triangle.glb");
+    assert_eq!(d.meshes.len(), 1);
+    assert_eq!(d.meshes[0].positions, vec![Vec3::ZERO, Vec3::X, Vec3::Y]);
+    assert_eq!(d.meshes[0].normals.as_deref(), Some(&[Vec3::Z; 3][..]));
+    assert_vec(position(&d, "node 0", 0.0), Vec3::new(0.0, 0.0, 1.0), "translation");
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+}
+
+#[test]
+fn sparse_accessors_and_quantized_attributes() {
+    let d = load("sparse_quantized.gltf");
+    // Sparse on top of the base triangle: vertex 1 (1,0,0) becomes (2,0,0).
+    let sparse = &d.meshes[d.instances[0].mesh];
+    assert_eq!(sparse.positions, vec![Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0), Vec3::Y]);
+    // No bufferView: zeros, with vertex 2 set to (0,3,0) by the sparse values.
+    let zeros = &d.meshes[d.instances[1].mesh];
+    assert_eq!(zeros.positions, vec![Vec3::ZERO, Vec3::ZERO, Vec3::new(0.0, 3.0, 0.0)]);
+    // SHORT positions (0,0,0), (4,0,0), (0,0,4) in 8-byte elements, node scale 0.25.
+    let q = &d.meshes[d.instances[2].mesh];
+    assert_eq!(q.positions, vec![Vec3::ZERO, Vec3::new(4.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 4.0)]);
+    let m = d.instances[2].motion.at(0.0);
+    assert_vec(m.transform_point3(q.positions[2]), Vec3::Z, "dequantized by the node scale");
+    // Normalized UNSIGNED_BYTE texture coordinates: c / 255.
+    let uv = q.uvs.as_ref().unwrap();
+    assert_eq!(uv[1].to_array(), [1.0, 0.0]);
+    assert_eq!(uv[2].to_array(), [0.0, 1.0]);
+    // KHR_mesh_quantization is required and read: no warning.
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+}

@@ -1,0 +1,287 @@
+//! glTF import of the third-party sample files in shared/assets/gltf-samples: every file loads,
+//! with the warnings its unsupported features call for, and animated nodes are where the spec
+//! puts them. Expected values are worked out by hand from the keyframes listed in the samples'
+//! README.
+
+use pathsweep_core::glam::{Quat, Vec3};
+use pathsweep_core::scene::gltf_import::load_gltf;
+use pathsweep_core::scene::SceneDesc;
+
+const SAMPLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/assets/gltf-samples");
+
+fn sample(name: &str) -> String {
+    format!("{SAMPLES}/{name}")
+}
+
+fn load(name: &str) -> SceneDesc {
+    let path = sample(name);
+    match load_gltf(&path) {
+        Ok(d) => d,
+        Err(e) => panic!("{name} does not load: {e}"),
+    }
+}
+
+fn instance<'a>(d: &'a SceneDesc, name: &str) -> &'a pathsweep_core::geometry::accel::Instance {
+    d.instances
+        .iter()
+        .find(|i| i.name == name)
+        .unwrap_or_else(|| panic!("no instance {name}: {:?}", d.instances.iter().map(|i| &i.name).collect::<Vec<_>>()))
+}
+
+fn assert_vec(got: Vec3, want: Vec3, what: &str) {
+    assert!((got - want).length() < 1e-4, "{what}: got {got:?}, want {want:?}");
+}
+
+/// The same rotation (q and -q), within float tolerance.
+fn assert_rot(got: Quat, want: Quat, what: &str) {
+    assert!(got.dot(want).abs() > 1.0 - 1e-5, "{what}: got {got:?}, want {want:?}");
+}
+
+fn has_warning(d: &SceneDesc, element: &str, text: &str) -> bool {
+    d.warnings.iter().any(|w| w.contains(element) && w.contains(text))
+}
+
+#[test]
+fn every_sample_loads_and_warnings_start_with_the_file() {
+    for name in [
+        "AnimatedTriangle.gltf",
+        "Box.gltf",
+        "BoxAnimated.gltf",
+        "Cameras.gltf",
+        "RiggedSimple.gltf",
+        "SimpleMorph.gltf",
+        "SimpleSkin.gltf",
+        "validator_KHR_lights_punctual_node_valid.gltf",
+        "validator_KHR_lights_punctual_spot_light_valid.gltf",
+        "validator_KHR_materials_emissive_strength_valid.gltf",
+        "validator_KHR_materials_ior_valid.gltf",
+        "validator_KHR_materials_transmission_valid.gltf",
+    ] {
+        let d = load(name);
+        let path = sample(name);
+        assert_eq!(d.source, path);
+        for w in &d.warnings {
+            assert!(w.starts_with(&format!("{path}: ")), "{w}");
+            assert!(!w.contains('\n'), "{w}");
+        }
+        assert_eq!(d.material_mappings.len(), d.materials.len(), "{name}");
+        for inst in &d.instances {
+            assert!(inst.mesh < d.meshes.len() && inst.material < d.materials.len(), "{name}: {}", inst.name);
+        }
+    }
+}
+
+#[test]
+fn files_without_unsupported_features_load_without_warnings() {
+    for name in ["AnimatedTriangle.gltf", "Box.gltf", "BoxAnimated.gltf", "validator_KHR_materials_emissive_strength_valid.gltf"] {
+        let d = load(name);
+        assert!(d.warnings.is_empty(), "{name}: {:?}", d.warnings);
+    }
+}
+
+#[test]
+fn box_animated_channels_share_one_clock() {
+    let d = load("BoxAnimated.gltf");
+    // Channels of different lengths: rotation of node 2 over 1.25-2.5 s, translation of node 0
+    // over 0-3.708 s. One clock: the duration is the longer one.
+    assert!((d.duration - 3.70833).abs() < 1e-4, "{}", d.duration);
+    assert_eq!(d.channels.len(), 2);
+    let rot = d.channels.iter().find(|c| c.path == "rotation").unwrap();
+    assert_eq!((rot.node.as_str(), rot.keys, rot.interpolation.as_str()), ("node 2", 2, "LINEAR"));
+    assert!((rot.start - 1.25).abs() < 1e-6 && (rot.end - 2.5).abs() < 1e-6);
+    let tr = d.channels.iter().find(|c| c.path == "translation").unwrap();
+    assert_eq!((tr.node.as_str(), tr.keys), ("node 0", 4));
+
+    // Scene nodes [3, 0]: node 3 (outer box) is static; node 0 -> node 1 -> node 2 (inner box).
+    assert_eq!(d.instances.len(), 2);
+    assert_eq!(d.meshes.len(), 2);
+    let outer = instance(&d, "node 3");
+    assert!(!outer.motion.is_animated());
+    let inner = instance(&d, "node 2");
+    assert!(inner.motion.is_animated());
+    assert_eq!(d.materials[inner.material].name, "inner");
+    assert!((d.materials[inner.material].metallic - 0.0).abs() < 1e-6);
+
+    // Node 0's translation keys: t=0 (0,0,0), 1.25 (0,2.52,0), 2.5 (0,2.52,0), 3.70833 (0,0,0).
+    // Node 2's rotation keys: t=1.25 (-0,-0,-0,-1) (identity), t=2.5 (1,0,0,4.49e-11) (180 deg
+    // about X). The static rotations (-0,-0,-0,-1) of nodes 0 and 2 are the identity.
+    let world = |t: f64| inner.motion.at(t);
+    let cases: [(f64, f32, Quat); 7] = [
+        // Before the first translation key is impossible (it is at 0); before the first rotation
+        // key (1.25 s) the rotation is clamped to the identity.
+        (0.0, 0.0, Quat::IDENTITY),
+        (0.625, 1.26, Quat::IDENTITY),
+        (1.25, 2.52, Quat::IDENTITY),
+        // Halfway between the rotation keys: dot(q0, q1) = -4.49e-11 < 0, so the shortest arc
+        // negates q1 to (-1,0,0,0): the midpoint (q0 + (-q1))/|..| = -(0.7071,0,0,0.7071), i.e.
+        // +90 degrees about X.
+        (1.875, 2.52, Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)),
+        // 3.0 s: y = 2.52 * (1 - (3 - 2.5) / (3.70833 - 2.5)) = 2.52 * 0.58621 = 1.47724; the
+        // rotation is clamped to its last key (180 deg about X).
+        (3.0, 1.47724, Quat::from_rotation_x(std::f32::consts::PI)),
+        (3.70833, 0.0, Quat::from_rotation_x(std::f32::consts::PI)),
+        // After the last key of every channel: clamped.
+        (10.0, 0.0, Quat::from_rotation_x(std::f32::consts::PI)),
+    ];
+    for (t, y, q) in cases {
+        let m = world(t);
+        let (_, r, tr) = m.to_scale_rotation_translation();
+        assert_vec(tr, Vec3::new(0.0, y, 0.0), &format!("translation at {t}"));
+        assert_rot(r, q, &format!("rotation at {t}"));
+    }
+    // At 1.875 s a point on +Y turns to +Z (+90 degrees about X, not -90).
+    let p = world(1.875).transform_point3(Vec3::Y) - Vec3::new(0.0, 2.52, 0.0);
+    assert_vec(p, Vec3::Z, "+Y at 1.875 s");
+}
+
+#[test]
+fn animated_triangle_keeps_turning_the_same_way() {
+    let d = load("AnimatedTriangle.gltf");
+    assert_eq!(d.instances.len(), 1);
+    // No material in the file: the glTF default material (metallic 1, roughness 1, base 1).
+    let m = &d.materials[d.instances[0].material];
+    assert_eq!((m.metallic, m.roughness, m.base_color), (1.0, 1.0, Vec3::ONE));
+    assert!((d.duration - 1.0).abs() < 1e-6);
+    let motion = &d.instances[0].motion;
+    // Keys every 0.25 s: 0, 90, 180, 270, 360 degrees about Z. At t the angle is 360 t degrees,
+    // including t = 0.875 (315 degrees), where the last key pair has a negative dot product.
+    for (t, deg) in [(0.0, 0.0f32), (0.125, 45.0), (0.375, 135.0), (0.625, 225.0), (0.875, 315.0), (1.0, 360.0), (2.0, 360.0)] {
+        let x = motion.at(t).transform_vector3(Vec3::X);
+        let a = deg.to_radians();
+        assert_vec(x, Vec3::new(a.cos(), a.sin(), 0.0), &format!("+X at {t} s"));
+    }
+}
+
+#[test]
+fn cameras_sample() {
+    let d = load("Cameras.gltf");
+    // One perspective camera; the orthographic one is skipped with a warning.
+    assert_eq!(d.cameras.len(), 1, "{:?}", d.cameras.iter().map(|c| &c.name).collect::<Vec<_>>());
+    let c = &d.cameras[0];
+    assert_eq!(c.name, "camera 0");
+    assert!((c.yfov - 0.7).abs() < 1e-6);
+    assert_eq!(c.aspect, Some(1.0));
+    assert!(!c.motion.is_animated());
+    assert_vec(c.motion.at(0.0).transform_point3(Vec3::ZERO), Vec3::new(0.5, 0.5, 3.0), "camera position");
+    assert_vec(c.motion.at(0.0).transform_vector3(-Vec3::Z), -Vec3::Z, "camera view direction");
+    assert!(has_warning(&d, "cameras[1]", "orthographic"), "{:?}", d.warnings);
+    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
+    // The quad, rotated by (-0.383, 0, 0, 0.92375) (-45 degrees about X).
+    assert_eq!(d.instances.len(), 1);
+    assert_eq!(d.meshes[0].triangle_count(), 2);
+    assert!(d.meshes[0].normals.is_none());
+}
+
+#[test]
+fn box_matrix_turns_z_up_into_y_up() {
+    let d = load("Box.gltf");
+    assert_eq!(d.instances.len(), 1);
+    assert_eq!(d.meshes.len(), 1);
+    let mesh = &d.meshes[0];
+    assert_eq!((mesh.positions.len(), mesh.triangle_count()), (24, 12));
+    assert!(mesh.normals.is_some());
+    let inst = &d.instances[0];
+    assert_eq!(inst.name, "node 1");
+    let m = inst.motion.at(0.0);
+    // Root matrix columns (1,0,0), (0,0,-1), (0,1,0): +Y goes to -Z, +Z goes to +Y.
+    assert_vec(m.transform_vector3(Vec3::Y), -Vec3::Z, "+Y");
+    assert_vec(m.transform_vector3(Vec3::Z), Vec3::Y, "+Z");
+    // World bounds: the unit cube stays the unit cube.
+    let b = mesh.bounds().transformed(&m);
+    assert_vec(b.min, Vec3::splat(-0.5), "min");
+    assert_vec(b.max, Vec3::splat(0.5), "max");
+    // A vertex with object z = +0.5 ends up at world y = +0.5.
+    let v = *mesh.positions.iter().find(|p| p.z > 0.4).unwrap();
+    assert!((m.transform_point3(v).y - 0.5).abs() < 1e-6);
+    let mat = &d.materials[inst.material];
+    assert_vec(mat.base_color, Vec3::new(0.8, 0.0, 0.0), "base colour");
+    assert_eq!((mat.metallic, mat.roughness), (1.0, 1.0));
+    assert!(!mat.double_sided);
+}
+
+#[test]
+fn skins_render_the_rest_pose_with_one_warning() {
+    for name in ["SimpleSkin.gltf", "RiggedSimple.gltf"] {
+        let d = load(name);
+        let skin_warnings: Vec<_> = d.warnings.iter().filter(|w| w.contains("skin")).collect();
+        assert_eq!(skin_warnings.len(), 1, "{name}: {:?}", d.warnings);
+        assert!(skin_warnings[0].ends_with("skins[0]: skinning is not supported yet; rendering the rest pose"), "{}", skin_warnings[0]);
+        assert_eq!(d.instances.len(), 1, "{name}");
+    }
+    let d = load("SimpleSkin.gltf");
+    // The mesh as if unskinned, in the skinned node's space (identity here): a 1 x 2 strip,
+    // also while the joint turns.
+    let b = d.meshes[0].bounds().transformed(&d.instances[0].motion.at(2.0));
+    assert_vec(b.min, Vec3::new(-0.5, 0.0, 0.0), "min");
+    assert_vec(b.max, Vec3::new(0.5, 2.0, 0.0), "max");
+    assert!((d.duration - 5.5).abs() < 1e-5);
+    // RiggedSimple: 50 keys each of translation, rotation and scale on "Bone.001".
+    let d = load("RiggedSimple.gltf");
+    assert_eq!(d.channels.len(), 3);
+    assert!(d.channels.iter().all(|c| c.node == "Bone.001" && c.keys == 50));
+}
+
+#[test]
+fn morph_targets_render_the_base_mesh_with_warnings() {
+    // SimpleMorph has no `scene` property and one scene: scene 0 is used.
+    let d = load("SimpleMorph.gltf");
+    assert_eq!(d.instances.len(), 1);
+    assert!(has_warning(&d, "meshes[0]", "morph targets are not supported yet; rendering the base mesh"), "{:?}", d.warnings);
+    assert!(has_warning(&d, "animations[0].channels[0]", "weights"), "{:?}", d.warnings);
+    assert_eq!(d.warnings.len(), 2, "{:?}", d.warnings);
+    // The weights channel is listed and sets the duration.
+    assert_eq!(d.channels.len(), 1);
+    assert_eq!(d.channels[0].path, "weights");
+    assert!((d.duration - 4.0).abs() < 1e-6);
+    assert!(!d.instances[0].motion.is_animated());
+}
+
+#[test]
+fn emissive_strength_validator_file() {
+    let d = load("validator_KHR_materials_emissive_strength_valid.gltf");
+    assert_eq!(d.materials.len(), 3);
+    assert!(d.instances.is_empty() && d.meshes.is_empty());
+    // emissiveFactor × emissiveStrength: 2, an empty object (1) and 0.
+    assert_vec(d.materials[0].emission, Vec3::new(2.0, 0.0, 0.0), "strength 2");
+    assert_vec(d.materials[1].emission, Vec3::new(0.0, 1.0, 0.0), "empty extension");
+    assert_vec(d.materials[2].emission, Vec3::ZERO, "strength 0");
+    assert!(!d.materials[2].is_emissive());
+}
+
+#[test]
+fn ior_validator_file() {
+    let d = load("validator_KHR_materials_ior_valid.gltf");
+    assert_eq!(d.materials.len(), 3);
+    assert_eq!(d.materials[0].ior, 2.0);
+    assert_eq!(d.materials[1].ior, 1.5);
+    // ior 0 is valid for the validator; it is not supported and falls back to 1.5 with a warning.
+    assert_eq!(d.materials[2].ior, 1.5);
+    assert!(has_warning(&d, "materials[2]", "ior 0"), "{:?}", d.warnings);
+    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
+}
+
+#[test]
+fn transmission_validator_file_with_an_empty_texture() {
+    let d = load("validator_KHR_materials_transmission_valid.gltf");
+    assert_eq!(d.materials.len(), 1);
+    assert_eq!(d.materials[0].transmission, 0.5);
+    assert!(d.textures.is_empty());
+    assert!(has_warning(&d, "materials[0]", "transmissionTexture is not supported"), "{:?}", d.warnings);
+}
+
+#[test]
+fn lights_punctual_validator_files() {
+    // A point light with every default, on a node, no scene: the root nodes are used.
+    let d = load("validator_KHR_lights_punctual_node_valid.gltf");
+    assert_eq!(d.punctual_lights.len(), 1);
+    let l = &d.punctual_lights[0];
+    assert!(matches!(l.kind, pathsweep_core::scene::PunctualKind::Point));
+    assert_eq!(l.name, "light 0");
+    assert_vec(l.intensity, Vec3::ONE, "colour 1 × intensity 1");
+    assert_vec(l.motion.at(0.0).transform_point3(Vec3::ZERO), Vec3::ZERO, "position");
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+    // A spot light that no node uses: nothing is placed, nothing fails.
+    let d = load("validator_KHR_lights_punctual_spot_light_valid.gltf");
+    assert!(d.punctual_lights.is_empty());
+    assert!(d.instances.is_empty());
+}

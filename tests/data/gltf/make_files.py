@@ -1,0 +1,469 @@
+#!/usr/bin/env python3
+"""Writes the small hand-made glTF files used by crates/core/tests/gltf_*.rs.
+
+Run from anywhere: `python3 tests/data/gltf/make_files.py`. The output is committed; this
+script only documents how each file was made. Key values and the expected results the tests
+check are chosen so they can be worked out by hand (see the comments in the tests).
+"""
+
+import base64
+import json
+import math
+import os
+import struct
+import zlib
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+class Buf:
+    """One binary buffer with 4-byte aligned views and accessors."""
+
+    def __init__(self):
+        self.data = bytearray()
+        self.views = []
+        self.accessors = []
+
+    def view(self, raw, stride=None):
+        while len(self.data) % 4:
+            self.data += b"\0"
+        v = {"buffer": 0, "byteOffset": len(self.data), "byteLength": len(raw)}
+        if stride:
+            v["byteStride"] = stride
+        self.data += raw
+        self.views.append(v)
+        return len(self.views) - 1
+
+    def acc(self, values, fmt, ctype, atype, ncomp, minmax=False, normalized=False):
+        flat = [x for v in values for x in (v if isinstance(v, (list, tuple)) else [v])]
+        raw = struct.pack("<" + fmt * len(flat), *flat)
+        a = {"bufferView": self.view(raw), "componentType": ctype, "count": len(values), "type": atype}
+        if normalized:
+            a["normalized"] = True
+        if minmax:
+            cols = [[v[i] for v in values] for i in range(ncomp)]
+            a["min"] = [min(c) for c in cols]
+            a["max"] = [max(c) for c in cols]
+        self.accessors.append(a)
+        return len(self.accessors) - 1
+
+    def vec3(self, values):
+        return self.acc(values, "f", 5126, "VEC3", 3, minmax=True)
+
+    def vec4(self, values):
+        return self.acc(values, "f", 5126, "VEC4", 4)
+
+    def scalars(self, values):
+        return self.acc(values, "f", 5126, "SCALAR", 1)
+
+    def indices(self, values):
+        return self.acc(values, "H", 5123, "SCALAR", 1)
+
+    def uri(self):
+        return "data:application/octet-stream;base64," + base64.b64encode(bytes(self.data)).decode()
+
+
+def doc(buf, **parts):
+    d = {"asset": {"version": "2.0", "generator": "pathsweep tests/data/gltf/make_files.py"}}
+    d.update(parts)
+    if buf is not None:
+        d["buffers"] = [{"byteLength": len(buf.data), "uri": buf.uri()}]
+        d["bufferViews"] = buf.views
+        d["accessors"] = buf.accessors
+    return d
+
+
+def write(name, d):
+    with open(os.path.join(HERE, name), "w") as f:
+        json.dump(d, f, indent=1)
+        f.write("\n")
+
+
+TRI = [(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)]
+
+
+def triangle_mesh(buf, name="triangle", normals=True):
+    pos = buf.vec3(TRI)
+    attrs = {"POSITION": pos}
+    if normals:
+        attrs["NORMAL"] = buf.vec3([(0.0, 0.0, 1.0)] * 3)
+    return {"name": name, "primitives": [{"attributes": attrs, "indices": buf.indices([0, 1, 2])}]}
+
+
+def q_axis(axis, deg):
+    s = math.sin(math.radians(deg) / 2)
+    c = math.cos(math.radians(deg) / 2)
+    return [axis[0] * s, axis[1] * s, axis[2] * s, c]
+
+
+# --- interpolation.gltf: STEP, CUBICSPLINE (translation and rotation), normalized-short rotation.
+def interpolation():
+    b = Buf()
+    mesh = triangle_mesh(b)
+    t3 = b.scalars([0.0, 1.0, 2.0])
+    step_vals = b.vec3([(0, 0, 0), (1, 0, 0), (2, 5, 0)])
+    t2 = b.scalars([0.0, 2.0])
+    # CUBICSPLINE: (in-tangent, value, out-tangent) per key.
+    # key 0: p0 = (0,0,0), out m0 = (1,0,1); key 1: in m1 = (3,0,-1), p1 = (4,2,0).
+    cubic_vals = b.vec3([(9, 9, 9), (0, 0, 0), (1, 0, 1), (3, 0, -1), (4, 2, 0), (9, 9, 9)])
+    t01 = b.scalars([0.0, 1.0])
+    # Zero tangents, identity -> 90 degrees about Z.
+    cubic_rot = b.vec4([(0, 0, 0, 0), (0, 0, 0, 1), (0, 0, 0, 0), (0, 0, 0, 0), tuple(q_axis((0, 0, 1), 90)), (0, 0, 0, 0)])
+    # Normalized SHORT rotation keys: identity and 90 degrees about Z (23170/32767 = 0.7071).
+    short_rot = b.acc([(0, 0, 0, 32767), (0, 0, 23170, 23170)], "h", 5122, "VEC4", 4, normalized=True)
+    d = doc(
+        b,
+        scene=0,
+        scenes=[{"nodes": [0, 1, 2, 3]}],
+        nodes=[
+            {"name": "step", "mesh": 0},
+            {"name": "cubic", "mesh": 0},
+            {"name": "cubic_rot", "mesh": 0},
+            {"name": "short_rot", "mesh": 0},
+        ],
+        meshes=[mesh],
+        animations=[
+            {
+                "name": "steps",
+                "samplers": [{"input": t3, "output": step_vals, "interpolation": "STEP"}],
+                "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
+            },
+            {
+                "name": "cubics",
+                "samplers": [
+                    {"input": t2, "output": cubic_vals, "interpolation": "CUBICSPLINE"},
+                    {"input": t01, "output": cubic_rot, "interpolation": "CUBICSPLINE"},
+                    {"input": t01, "output": short_rot, "interpolation": "LINEAR"},
+                ],
+                "channels": [
+                    {"sampler": 0, "target": {"node": 1, "path": "translation"}},
+                    {"sampler": 1, "target": {"node": 2, "path": "rotation"}},
+                    {"sampler": 2, "target": {"node": 3, "path": "rotation"}},
+                ],
+            },
+        ],
+    )
+    write("interpolation.gltf", d)
+
+
+# --- hierarchy.gltf: parent with a static translation and an animated rotation, child with an
+# animated translation; plus mirrored instances of one triangle.
+def hierarchy():
+    b = Buf()
+    mesh = triangle_mesh(b)
+    t01 = b.scalars([0.0, 1.0])
+    rot = b.vec4([(0, 0, 0, 1), tuple(q_axis((0, 0, 1), 90))])
+    tr = b.vec3([(1, 0, 0), (2, 0, 0)])
+    d = doc(
+        b,
+        scenes=[{"nodes": [0, 2, 3, 4]}],
+        nodes=[
+            {"name": "parent", "translation": [0, 0, -2], "children": [1]},
+            {"name": "child", "mesh": 0},
+            {"name": "plain", "mesh": 0},
+            {"name": "mirrored", "mesh": 0, "scale": [-1, 1, 1]},
+            {"name": "mirrored_matrix", "mesh": 0, "matrix": [1, 0, 0, 0, 0, -1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]},
+        ],
+        meshes=[mesh],
+        animations=[
+            {
+                "samplers": [
+                    {"input": t01, "output": rot},
+                    {"input": t01, "output": tr},
+                ],
+                "channels": [
+                    {"sampler": 0, "target": {"node": 0, "path": "rotation"}},
+                    {"sampler": 1, "target": {"node": 1, "path": "translation"}},
+                ],
+            }
+        ],
+    )
+    write("hierarchy.gltf", d)
+
+
+# --- modes.gltf: a strip, a fan, a non-indexed list, a line primitive; a material-less mesh.
+def modes():
+    b = Buf()
+    quad = b.vec3([(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0)])
+    strip_idx = b.indices([0, 1, 2, 3])
+    fan_pos = b.vec3([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)])
+    fan_idx = b.indices([0, 1, 2, 3])
+    soup = b.vec3([(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 0, 1), (0, 1, 1)])
+    d = doc(
+        b,
+        scenes=[{"nodes": [0, 1]}],
+        nodes=[{"name": "shapes", "mesh": 0}, {"name": "shapes again", "mesh": 0, "translation": [5, 0, 0]}],
+        meshes=[
+            {
+                "name": "shapes",
+                "primitives": [
+                    {"attributes": {"POSITION": quad}, "indices": strip_idx, "mode": 5, "material": 0},
+                    {"attributes": {"POSITION": fan_pos}, "indices": fan_idx, "mode": 6},
+                    {"attributes": {"POSITION": soup}, "mode": 4},
+                    {"attributes": {"POSITION": quad}, "indices": strip_idx, "mode": 1},
+                ],
+            }
+        ],
+        materials=[
+            {
+                "name": "glass",
+                "alphaMode": "BLEND",
+                "doubleSided": True,
+                "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.25, 1.0, 0.5], "metallicFactor": 0.0, "roughnessFactor": 0.0},
+                "emissiveFactor": [1.0, 0.5, 0.25],
+                "extensions": {
+                    "KHR_materials_emissive_strength": {"emissiveStrength": 4.0},
+                    "KHR_materials_transmission": {"transmissionFactor": 1.0},
+                    "KHR_materials_volume": {"thicknessFactor": 0.5, "attenuationColor": [0.5, 0.8, 1.0], "attenuationDistance": 2.0},
+                    "KHR_materials_specular": {"specularFactor": 0.5, "specularColorFactor": [1.0, 0.9, 0.8]},
+                    "KHR_materials_ior": {"ior": 1.33},
+                    "KHR_materials_clearcoat": {"clearcoatFactor": 1.0},
+                },
+            }
+        ],
+        extensionsUsed=[
+            "KHR_materials_emissive_strength",
+            "KHR_materials_transmission",
+            "KHR_materials_volume",
+            "KHR_materials_specular",
+            "KHR_materials_ior",
+            "KHR_materials_clearcoat",
+        ],
+        extensionsRequired=["KHR_draco_mesh_compression"],
+    )
+    write("modes.gltf", d)
+
+
+# --- lights.gltf: a spot light (range 10) on a rotated, translated node, a point light, a
+# directional light.
+def lights():
+    d = doc(
+        None,
+        scenes=[{"nodes": [0, 1, 2]}],
+        nodes=[
+            {"name": "spot node", "translation": [1, 2, 3], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"name": "bulb node", "translation": [0, 4, 0], "extensions": {"KHR_lights_punctual": {"light": 1}}},
+            {"name": "sun node", "extensions": {"KHR_lights_punctual": {"light": 2}}},
+        ],
+        extensionsUsed=["KHR_lights_punctual"],
+        extensions={
+            "KHR_lights_punctual": {
+                "lights": [
+                    {"name": "spot", "type": "spot", "color": [1.0, 0.5, 0.25], "intensity": 8.0, "range": 10.0, "spot": {"innerConeAngle": 0.25, "outerConeAngle": 0.5}},
+                    {"type": "point", "intensity": 3.0},
+                    {"name": "sun", "type": "directional", "intensity": 2.0},
+                ]
+            }
+        },
+    )
+    write("lights.gltf", d)
+
+
+def png_bytes(width, height, rows):
+    """A minimal 8-bit RGB PNG; rows is a list of lists of (r, g, b)."""
+    raw = b"".join(b"\0" + bytes(c for px in row for c in px) for row in rows)
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
+
+
+# --- external.gltf + external.bin + checker.png: external buffer and image files, sampler wraps.
+def external():
+    b = Buf()
+    pos = b.vec3(TRI)
+    uv = b.acc([(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)], "f", 5126, "VEC2", 2)
+    idx = b.indices([0, 1, 2])
+    with open(os.path.join(HERE, "external.bin"), "wb") as f:
+        f.write(bytes(b.data))
+    # Top row: red, grey 128; bottom row: black, white.
+    with open(os.path.join(HERE, "checker.png"), "wb") as f:
+        f.write(png_bytes(2, 2, [[(255, 0, 0), (128, 128, 128)], [(0, 0, 0), (255, 255, 255)]]))
+    d = {
+        "asset": {"version": "2.0"},
+        "buffers": [{"byteLength": len(b.data), "uri": "external.bin"}],
+        "bufferViews": b.views,
+        "accessors": b.accessors,
+        "images": [{"uri": "checker.png"}],
+        "samplers": [{"wrapS": 33071, "wrapT": 33648}],
+        # textures[1] has no image (valid glTF; ignored with a warning).
+        "textures": [{"source": 0, "sampler": 0}, {}],
+        "materials": [
+            {
+                "name": "textured",
+                "pbrMetallicRoughness": {
+                    "baseColorTexture": {"index": 0, "extensions": {"KHR_texture_transform": {"scale": [2, 2]}}},
+                    "metallicRoughnessTexture": {"index": 0},
+                },
+            },
+            {"name": "no image", "pbrMetallicRoughness": {"baseColorTexture": {"index": 1}}},
+        ],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": 0}]}],
+        "nodes": [{"mesh": 0}],
+        "extensionsUsed": ["KHR_texture_transform"],
+    }
+    write("external.gltf", d)
+
+
+# --- triangle.glb: a binary container with a BIN chunk.
+def glb():
+    b = Buf()
+    mesh = triangle_mesh(b)
+    d = {
+        "asset": {"version": "2.0"},
+        "buffers": [{"byteLength": len(b.data)}],
+        "bufferViews": b.views,
+        "accessors": b.accessors,
+        "meshes": [mesh],
+        "nodes": [{"mesh": 0, "translation": [0, 0, 1]}],
+        "scenes": [{"nodes": [0]}],
+    }
+    js = json.dumps(d).encode()
+    while len(js) % 4:
+        js += b" "
+    binary = bytes(b.data)
+    while len(binary) % 4:
+        binary += b"\0"
+    body = struct.pack("<II", len(js), 0x4E4F534A) + js + struct.pack("<II", len(binary), 0x004E4942) + binary
+    out = struct.pack("<III", 0x46546C67, 2, 12 + len(body)) + body
+    with open(os.path.join(HERE, "triangle.glb"), "wb") as f:
+        f.write(out)
+    with open(os.path.join(HERE, "bad_truncated.glb"), "wb") as f:
+        f.write(out[: len(out) - 20])
+
+
+# --- sparse_quantized.gltf: a sparse POSITION accessor and KHR_mesh_quantization attributes.
+def sparse_quantized():
+    b = Buf()
+    base = b.vec3(TRI)
+    # Sparse: vertex 1 becomes (2, 0, 0), on top of the base triangle.
+    sp_idx = b.view(struct.pack("<B", 1))
+    sp_val = b.view(struct.pack("<3f", 2.0, 0.0, 0.0))
+    sparse = dict(b.accessors[base])
+    sparse.update({"min": [0, 0, 0], "max": [2, 1, 0], "sparse": {"count": 1, "indices": {"bufferView": sp_idx, "componentType": 5121}, "values": {"bufferView": sp_val}}})
+    b.accessors.append(sparse)
+    sparse_acc = len(b.accessors) - 1
+    # Zeros with a sparse override and no bufferView at all: vertex 2 becomes (0, 3, 0).
+    sp_val2 = b.view(struct.pack("<3f", 0.0, 3.0, 0.0))
+    sp_idx2 = b.view(struct.pack("<B", 2))
+    b.accessors.append({"componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [0, 3, 0],
+                        "sparse": {"count": 1, "indices": {"bufferView": sp_idx2, "componentType": 5121}, "values": {"bufferView": sp_val2}}})
+    zeros_acc = len(b.accessors) - 1
+    # Quantized: SHORT positions (not normalized) and normalized UNSIGNED_BYTE texture coordinates,
+    # padded to 4-byte elements as the spec requires (byteStride 8 and 4).
+    qpos = b.view(b"".join(struct.pack("<3hxx", *v) for v in [(0, 0, 0), (4, 0, 0), (0, 0, 4)]), stride=8)
+    b.accessors.append({"bufferView": qpos, "componentType": 5122, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [4, 0, 4]})
+    qpos_acc = len(b.accessors) - 1
+    quv = b.view(b"".join(struct.pack("<2Bxx", *v) for v in [(0, 0), (255, 0), (0, 255)]), stride=4)
+    b.accessors.append({"bufferView": quv, "componentType": 5121, "count": 3, "type": "VEC2", "normalized": True})
+    quv_acc = len(b.accessors) - 1
+    idx = b.indices([0, 1, 2])
+    d = doc(
+        b,
+        scenes=[{"nodes": [0, 1, 2]}],
+        nodes=[{"name": "sparse", "mesh": 0}, {"name": "zeros", "mesh": 1}, {"name": "quantized", "mesh": 2, "scale": [0.25, 0.25, 0.25]}],
+        meshes=[
+            {"primitives": [{"attributes": {"POSITION": sparse_acc}, "indices": idx}]},
+            {"primitives": [{"attributes": {"POSITION": zeros_acc}, "indices": idx}]},
+            {"primitives": [{"attributes": {"POSITION": qpos_acc, "TEXCOORD_0": quv_acc}, "indices": idx}]},
+        ],
+        extensionsUsed=["KHR_mesh_quantization"],
+        extensionsRequired=["KHR_mesh_quantization"],
+    )
+    write("sparse_quantized.gltf", d)
+
+
+# --- bad inputs: each must give an error naming the element, never a panic.
+def bad():
+    with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
+        f.write('{"asset": {"version": "2.0"}, "nodes": [ {"mesh": 0 ]\n')
+
+    # A buffer file that does not exist.
+    b = Buf()
+    mesh = triangle_mesh(b)
+    d = doc(b, nodes=[{"mesh": 0}], meshes=[mesh])
+    d["buffers"][0]["uri"] = "does_not_exist.bin"
+    write("bad_missing_bin.gltf", d)
+
+    # A data: URI that holds fewer bytes than byteLength.
+    b = Buf()
+    mesh = triangle_mesh(b)
+    d = doc(b, nodes=[{"mesh": 0}], meshes=[mesh])
+    d["buffers"][0]["byteLength"] += 64
+    d["buffers"][0]["uri"] = b.uri()
+    write("bad_short_buffer.gltf", d)
+
+    # POSITION (accessors[1]) claims 30 vertices; its view holds 3.
+    b = Buf()
+    mesh = triangle_mesh(b, normals=False)
+    d = doc(b, nodes=[{"mesh": 0}], meshes=[mesh])
+    d["accessors"][0]["count"] = 30
+    write("bad_accessor_past_end.gltf", d)
+
+    # A buffer view that runs past its buffer.
+    b = Buf()
+    mesh = triangle_mesh(b, normals=False)
+    d = doc(b, nodes=[{"mesh": 0}], meshes=[mesh])
+    d["bufferViews"][0]["byteLength"] += 1000
+    write("bad_view_past_buffer.gltf", d)
+
+    # Index 5 with 3 vertices.
+    b = Buf()
+    pos = b.vec3(TRI)
+    idx = b.indices([0, 1, 5])
+    d = doc(b, nodes=[{"mesh": 0}], meshes=[{"primitives": [{"attributes": {"POSITION": pos}, "indices": idx}]}])
+    write("bad_index_out_of_range.gltf", d)
+
+    # POSITION refers to an accessor that does not exist (this makes the gltf crate's own
+    # validation panic).
+    b = Buf()
+    mesh = triangle_mesh(b, normals=False)
+    mesh["primitives"][0]["attributes"]["POSITION"] = 99
+    d = doc(b, nodes=[{"mesh": 0}], meshes=[mesh])
+    write("bad_position_index.gltf", d)
+
+    # A NaN in the keyframe values.
+    b = Buf()
+    mesh = triangle_mesh(b, normals=False)
+    t = b.scalars([0.0, 1.0])
+    v = b.vec3([(0, 0, 0), (float("nan"), 0, 0)])
+    d = doc(b, nodes=[{"mesh": 0}], meshes=[mesh], animations=[{"samplers": [{"input": t, "output": v}], "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}])
+    write("bad_nan_keyframe.gltf", d)
+
+    # Key times out of order.
+    b = Buf()
+    mesh = triangle_mesh(b, normals=False)
+    t = b.scalars([0.0, 2.0, 1.0])
+    v = b.vec3([(0, 0, 0), (1, 0, 0), (2, 0, 0)])
+    d = doc(b, nodes=[{"mesh": 0}], meshes=[mesh], animations=[{"samplers": [{"input": t, "output": v}], "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}])
+    write("bad_unsorted_times.gltf", d)
+
+    # CUBICSPLINE output with one value per key instead of three.
+    b = Buf()
+    mesh = triangle_mesh(b, normals=False)
+    t = b.scalars([0.0, 1.0])
+    v = b.vec3([(0, 0, 0), (1, 0, 0)])
+    d = doc(
+        b,
+        nodes=[{"mesh": 0}],
+        meshes=[mesh],
+        animations=[{"samplers": [{"input": t, "output": v, "interpolation": "CUBICSPLINE"}], "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}],
+    )
+    write("bad_cubic_count.gltf", d)
+
+    # A node with two parents.
+    d = doc(None, nodes=[{"children": [2]}, {"children": [2]}, {}], scenes=[{"nodes": [0, 1]}])
+    write("bad_two_parents.gltf", d)
+
+
+if __name__ == "__main__":
+    interpolation()
+    hierarchy()
+    modes()
+    lights()
+    external()
+    glb()
+    sparse_quantized()
+    bad()
