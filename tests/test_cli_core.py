@@ -25,12 +25,13 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def write_quad_scene(path: Path) -> Path:
-    positions = [(-1.0, -1.0, -2.0), (1.0, -1.0, -2.0), (1.0, 1.0, -2.0), (-1.0, 1.0, -2.0)]
+    # Wide enough for any aspect used below: yfov is vertical and the width follows the film.
+    positions = [(-3.0, -3.0, -2.0), (3.0, -3.0, -2.0), (3.0, 3.0, -2.0), (-3.0, 3.0, -2.0)]
     indices = [0, 1, 2, 0, 2, 3]  # counter-clockwise seen from the camera: the front faces it
     times = [0.0, 1.0]
     moves = [(0.0, 0.0, 0.0), (0.1, 0.0, 0.0)]
     blob = b"".join(struct.pack("<3f", *p) for p in positions)  # 0..48
-    blob += struct.pack("<6H", *indices) + b"\0\0"  # 48..60 (+2 padding)
+    blob += struct.pack("<6H", *indices) + b"\0" * 4  # 48..60, padded to 64
     blob += struct.pack("<2f", *times)  # 64..72
     blob += b"".join(struct.pack("<3f", *m) for m in moves)  # 72..96
     gltf = {
@@ -74,8 +75,8 @@ def write_quad_scene(path: Path) -> Path:
                 "componentType": 5126,
                 "count": 4,
                 "type": "VEC3",
-                "min": [-1.0, -1.0, -2.0],
-                "max": [1.0, 1.0, -2.0],
+                "min": [-3.0, -3.0, -2.0],
+                "max": [3.0, 3.0, -2.0],
             },
             {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"},
             {"bufferView": 2, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [1.0]},
