@@ -93,6 +93,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"pathsweep {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
+    for module in _command_modules():
+        module.add_parser(commands)
+
     info = commands.add_parser(
         "info",
         help="describe a scene: cameras, meshes, materials, lights, animation channels",
@@ -373,6 +376,24 @@ def _totals(job: RenderJob, records: list[dict], started: float) -> dict:
 # Entry point
 
 
+# Commands that live in their own modules (pathsweep/commands/NAME.py), each with
+# `add_parser(subparsers)` and `run(args) -> int`. A module that is absent is simply not offered.
+COMMAND_MODULES = ("reference", "compare", "report")
+
+
+def _command_modules():
+    import importlib
+
+    found = []
+    for name in COMMAND_MODULES:
+        try:
+            found.append(importlib.import_module(f"pathsweep.commands.{name}"))
+        except ModuleNotFoundError as exc:
+            if exc.name != f"pathsweep.commands.{name}":
+                raise
+    return found
+
+
 def _fail(message: object, status: int) -> int:
     print(f"pathsweep: error: {one_line(message)}", file=sys.stderr)
     return status
@@ -390,7 +411,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return int(exc.code or 0) if not isinstance(exc.code, str) else _fail(exc.code, EXIT_USAGE)
         if args.command == "info":
             return cmd_info(args)
-        return cmd_render(args, started, argv)
+        if args.command == "render":
+            return cmd_render(args, started, argv)
+        module = next(m for m in _command_modules() if m.__name__.rsplit(".", 1)[1] == args.command)
+        return module.run(args)
     except UsageError as exc:
         return _fail(exc, EXIT_USAGE)
     except (SceneError, CoreNotBuiltError) as exc:

@@ -1,0 +1,1 @@
+"""Subcommands that live in their own modules; see `pathsweep.cli.COMMAND_MODULES`."""
