@@ -4,7 +4,18 @@
 //! textures at a surface point and returns a concrete [`bsdf::SurfaceBsdf`] in the shading frame.
 
 pub mod bsdf;
+pub mod dielectric;
+pub mod fresnel;
+pub mod lambert;
+pub mod metallic_roughness;
+pub mod microfacet;
+pub mod mixture;
 pub mod texture;
+
+#[cfg(test)]
+pub mod chi2;
+#[cfg(test)]
+mod tests;
 
 pub use bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 pub use texture::{Texture, TextureRef};
@@ -88,21 +99,38 @@ impl MaterialDesc {
     }
 }
 
-pub mod lambert;
-
 use crate::math::{Vec2, Vec3};
+pub use dielectric::{Dielectric, ThinDielectric};
 pub use lambert::Lambert;
+pub use metallic_roughness::MetallicRoughness;
+pub use mixture::{Interface, Mixture};
 
 /// The BSDF of one surface point (static dispatch over the closed set of models).
+///
+/// Sidedness (all in the local shading frame, z = shading normal):
+/// * `Lambert`, `MetallicRoughness`: one-sided; zero / `None` when `wo.z <= 0` or `wi.z <= 0`.
+///   The integrator flips the frame for doubleSided materials.
+/// * `ThinDielectric`, thin `Mixture`: symmetric under z → −z; they accept `wo.z < 0` (flipping
+///   the frame first or not gives the same result).
+/// * `Dielectric`, solid `Mixture`: `wo.z > 0` is outside the solid, `wo.z < 0` inside; the frame
+///   must NOT be flipped (z must be the outward normal of the closed solid).
 #[derive(Clone, Copy, Debug)]
 pub enum SurfaceBsdf {
     Lambert(Lambert),
+    MetallicRoughness(MetallicRoughness),
+    Dielectric(Dielectric),
+    ThinDielectric(ThinDielectric),
+    Mixture(Mixture),
 }
 
 macro_rules! dispatch {
     ($self:ident, $b:ident => $e:expr) => {
         match $self {
             SurfaceBsdf::Lambert($b) => $e,
+            SurfaceBsdf::MetallicRoughness($b) => $e,
+            SurfaceBsdf::Dielectric($b) => $e,
+            SurfaceBsdf::ThinDielectric($b) => $e,
+            SurfaceBsdf::Mixture($b) => $e,
         }
     };
 }
@@ -125,7 +153,209 @@ impl Bsdf for SurfaceBsdf {
     }
 }
 
+impl SurfaceBsdf {
+    /// Whether `wo.z < 0` is meaningful (the inside of a closed solid): such BSDFs must be
+    /// evaluated in the unflipped frame.
+    pub fn is_solid_boundary(&self) -> bool {
+        match self {
+            SurfaceBsdf::Dielectric(_) => true,
+            SurfaceBsdf::Mixture(m) => matches!(m.interface, Interface::Solid(_)),
+            _ => false,
+        }
+    }
+}
+
+#[inline]
+fn clamp01(x: f32) -> f32 {
+    if x.is_finite() {
+        x.clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
+/// The ior used for the opaque F0: any finite value ≥ 0 (KHR_materials_ior allows 0, giving F0 = 1).
+#[inline]
+fn opaque_ior(ior: f32) -> f32 {
+    if ior.is_finite() && ior >= 0.0 {
+        ior
+    } else {
+        1.5
+    }
+}
+
+fn lookup(textures: &[Texture], r: &Option<TextureRef>, uv: Vec2) -> Option<crate::math::Vec4> {
+    let r = r.as_ref()?;
+    let t = textures.get(r.texture)?;
+    if t.width == 0 || t.height == 0 || t.texels.len() < (t.width as usize) * (t.height as usize) {
+        return None;
+    }
+    let v = t.lookup(uv);
+    if v.is_finite() {
+        Some(v)
+    } else {
+        None
+    }
+}
+
+/// The material's parameters at one surface point, textures applied.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointParams {
+    pub base_color: Rgb,
+    pub metallic: f32,
+    /// Effective roughness; exactly 0 only when the material's roughnessFactor is 0 (delta lobes
+    /// are fixed by the material, not by a texel).
+    pub roughness: f32,
+    pub transmission: f32,
+}
+
+/// Evaluates baseColorTexture (RGB multiplies baseColorFactor) and metallicRoughnessTexture
+/// (G multiplies roughnessFactor, B metallicFactor). Missing or malformed textures are ignored.
+pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> PointParams {
+    let mut base = desc.base_color;
+    if let Some(t) = lookup(textures, &desc.base_color_texture, uv) {
+        base *= Vec3::new(t.x, t.y, t.z);
+    }
+    let base = Vec3::new(base.x.max(0.0), base.y.max(0.0), base.z.max(0.0));
+    let base = if base.is_finite() { base } else { Rgb::ONE };
+    let mut metallic = clamp01(desc.metallic);
+    let mut roughness = clamp01(desc.roughness);
+    if let Some(t) = lookup(textures, &desc.metallic_roughness_texture, uv) {
+        metallic = clamp01(metallic * t.z);
+        roughness = clamp01(roughness * t.y);
+    }
+    if clamp01(desc.roughness) > 0.0 {
+        // A rough material stays rough where the texture is 0 (α clamps to MIN_ALPHA).
+        roughness = roughness.max(f32::MIN_POSITIVE);
+    } else {
+        roughness = 0.0;
+    }
+    PointParams { base_color: base, metallic, roughness, transmission: clamp01(desc.transmission) }
+}
+
 /// Evaluates a material's textures at a surface point and returns its BSDF there.
-pub fn bsdf_at(desc: &MaterialDesc, _textures: &[Texture], _uv: Vec2) -> SurfaceBsdf {
-    SurfaceBsdf::Lambert(Lambert { albedo: desc.base_color })
+///
+/// * transmission > 0, thickness > 0: the boundary of a closed solid, [`Dielectric`] (smooth, or
+///   rough GGX after Walter 2007) with exact Fresnel at `ior`, transmission tinted by baseColor;
+///   mixed with the opaque model ([`Mixture`]) when metallic > 0 or transmission < 1.
+/// * transmission > 0, no thickness: a thin wall, [`ThinDielectric`], mixed likewise.
+/// * otherwise the glTF metallic-roughness BRDF ([`MetallicRoughness`]), or exactly [`Lambert`]
+///   when specularFactor is 0 and metallic is 0.
+pub fn bsdf_at(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> SurfaceBsdf {
+    let p = point_params(desc, textures, uv);
+    let s = clamp01(desc.specular);
+    let spec_color = if desc.specular_color.is_finite() { desc.specular_color.max(Rgb::ZERO) } else { Rgb::ONE };
+    let opaque = MetallicRoughness::new(p.base_color, p.metallic, p.roughness, s, spec_color, opaque_ior(desc.ior));
+    if p.transmission > 0.0 {
+        let eta = dielectric::sanitize_ior(desc.ior);
+        let interface = if desc.thickness > 0.0 {
+            Interface::Solid(if opaque.is_delta() { Dielectric::smooth(eta, p.base_color) } else { Dielectric::rough(eta, opaque.alpha, p.base_color) })
+        } else {
+            Interface::Thin(if opaque.is_delta() { ThinDielectric::smooth(eta, p.base_color) } else { ThinDielectric::rough(eta, opaque.alpha, p.base_color) })
+        };
+        if p.metallic == 0.0 && p.transmission >= 1.0 {
+            return match interface {
+                Interface::Solid(d) => SurfaceBsdf::Dielectric(d),
+                Interface::Thin(d) => SurfaceBsdf::ThinDielectric(d),
+            };
+        }
+        return SurfaceBsdf::Mixture(Mixture::new(opaque, interface, p.transmission));
+    }
+    if p.metallic == 0.0 && s == 0.0 {
+        return SurfaceBsdf::Lambert(Lambert { albedo: p.base_color });
+    }
+    SurfaceBsdf::MetallicRoughness(opaque)
+}
+
+/// A number for messages: up to 4 decimals, trailing zeros trimmed.
+fn num(x: f32) -> String {
+    let s = format!("{x:.4}");
+    let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// How [`bsdf_at`] maps this material (one line, for logs), and the features that are
+/// unsupported or approximated (each a phrase naming the feature; the caller adds the material
+/// name). Describes the material's factors; textures are mentioned but not evaluated.
+pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
+    let mut issues = Vec::new();
+    let check01 = |name: &str, v: f32, issues: &mut Vec<String>| {
+        if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+            issues.push(format!("{name} {v} outside [0, 1]: clamped to {}", num(clamp01(v))));
+        }
+    };
+    check01("metallicFactor", desc.metallic, &mut issues);
+    check01("roughnessFactor", desc.roughness, &mut issues);
+    check01("transmissionFactor", desc.transmission, &mut issues);
+    check01("specularFactor", desc.specular, &mut issues);
+    for (name, r) in [("baseColorTexture", &desc.base_color_texture), ("metallicRoughnessTexture", &desc.metallic_roughness_texture)] {
+        if let Some(r) = r {
+            if r.tex_coord != 0 {
+                issues.push(format!("{name} uses TEXCOORD_{}: only TEXCOORD_0 is supported, used instead", r.tex_coord));
+            }
+        }
+    }
+    let m = clamp01(desc.metallic);
+    let r = clamp01(desc.roughness);
+    let t = clamp01(desc.transmission);
+    let s = clamp01(desc.specular);
+    let alpha = if r > 0.0 { microfacet::alpha_from_roughness(r) } else { 0.0 };
+    let mut textured = Vec::new();
+    if desc.base_color_texture.is_some() {
+        textured.push("baseColor");
+    }
+    if desc.metallic_roughness_texture.is_some() {
+        textured.push("metallicRoughness");
+    }
+    let tex_note = if textured.is_empty() { String::new() } else { format!(" (textured: {})", textured.join(", ")) };
+    let opaque_desc = || {
+        let mut d = if r == 0.0 {
+            format!("glTF metallic-roughness: smooth (delta mirror lobe) metallic {}", num(m))
+        } else {
+            format!("glTF metallic-roughness: GGX α={} metallic {}", num(alpha), num(m))
+        };
+        if s != 1.0 {
+            d += &format!(" specular {}", num(s));
+        }
+        d
+    };
+    let text = if t > 0.0 {
+        let eta = dielectric::sanitize_ior(desc.ior);
+        if eta != desc.ior {
+            issues.push(format!("ior {} unusable for refraction: {} used", desc.ior, num(eta)));
+        }
+        if s != 1.0 || desc.specular_color != Rgb::ONE {
+            issues.push(format!("KHR_materials_specular ignored on the transmissive part: exact dielectric Fresnel at ior {} used there", num(eta)));
+        }
+        let solid = desc.thickness > 0.0;
+        let iface = match (solid, r == 0.0) {
+            (true, true) => format!("smooth solid dielectric ior {}", num(eta)),
+            (true, false) => format!("rough solid dielectric ior {} GGX α={} (Walter 2007)", num(eta), num(alpha)),
+            (false, true) => format!("thin dielectric wall ior {}", num(eta)),
+            (false, false) => format!("rough thin dielectric wall ior {} GGX α={} (mirrored lobe)", num(eta), num(alpha)),
+        };
+        if m == 0.0 && t >= 1.0 && desc.metallic_roughness_texture.is_none() {
+            iface
+        } else {
+            if solid {
+                issues.push(format!(
+                    "partial transmission {} / metallic {} on a closed solid: the opaque lobes act on the outside only; from inside only the transmissive fraction scatters, the rest is absorbed",
+                    num(t),
+                    num(m)
+                ));
+            }
+            format!("{} mixed with {} × {}", opaque_desc(), num((1.0 - m) * t), iface)
+        }
+    } else if m == 0.0 && s == 0.0 && desc.metallic_roughness_texture.is_none() {
+        "Lambert (specularFactor 0)".to_string()
+    } else if m == 1.0 && r == 0.0 && desc.base_color == Rgb::ONE && desc.base_color_texture.is_none() && desc.metallic_roughness_texture.is_none() {
+        "perfect mirror".to_string()
+    } else {
+        opaque_desc()
+    };
+    (text + &tex_note, issues)
 }
