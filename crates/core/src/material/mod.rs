@@ -338,7 +338,7 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
             (false, true) => format!("thin dielectric wall ior {}", num(eta)),
             (false, false) => format!("rough thin dielectric wall ior {} GGX α={} (mirrored lobe)", num(eta), num(alpha)),
         };
-        if m == 0.0 && t >= 1.0 && desc.metallic_roughness_texture.is_none() {
+        if m == 0.0 && t >= 1.0 {
             iface
         } else {
             if solid {
@@ -350,7 +350,7 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
             }
             format!("{} mixed with {} × {}", opaque_desc(), num((1.0 - m) * t), iface)
         }
-    } else if m == 0.0 && s == 0.0 && desc.metallic_roughness_texture.is_none() {
+    } else if m == 0.0 && s == 0.0 {
         "Lambert (specularFactor 0)".to_string()
     } else if m == 1.0 && r == 0.0 && desc.base_color == Rgb::ONE && desc.base_color_texture.is_none() && desc.metallic_roughness_texture.is_none() {
         "perfect mirror".to_string()
