@@ -25,3 +25,30 @@ pub fn load_environment_map(path: &str, rotation_deg: f32) -> SceneResult<Enviro
     }
     Ok(Environment::map(w as usize, h as usize, texels, rotation_deg))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec3;
+
+    #[test]
+    fn reads_an_exr_map_and_rejects_bad_files() {
+        let dir = std::env::temp_dir().join(format!("pathsweep-env-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("sky.exr");
+        // Top half bright blue (+Y), bottom half dark red.
+        let (w, h) = (16u32, 8u32);
+        let img = image::Rgb32FImage::from_fn(w, h, |_, y| if y < h / 2 { image::Rgb([0.1, 0.2, 3.0]) } else { image::Rgb([0.5, 0.0, 0.0]) });
+        image::DynamicImage::ImageRgb32F(img).save(&path).unwrap();
+        let env = load_environment_map(path.to_str().unwrap(), 0.0).unwrap();
+        assert!((env.radiance(Vec3::Y).z - 3.0).abs() < 1e-6);
+        assert!((env.radiance(-Vec3::Y).x - 0.5).abs() < 1e-6);
+        let bad = dir.join("sky.txt");
+        std::fs::write(&bad, b"nope").unwrap();
+        assert!(load_environment_map(bad.to_str().unwrap(), 0.0).is_err());
+        let missing = dir.join("missing.exr");
+        let e = load_environment_map(missing.to_str().unwrap(), 0.0).unwrap_err();
+        assert!(e.to_string().contains("missing.exr"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
