@@ -16,5 +16,5 @@ echo "installing pathsweep (builds the Rust core; minutes the first time)"
 
 echo "rendering scenes/cornell.gltf into demo-out/"
 .venv/bin/pathsweep render scenes/cornell.gltf --out demo-out \
-    --resolution 128x128 --spp 16 --frames 0:61:2 "$@"
+    --resolution 160x160 --spp 32 --frames 0:61 "$@"
 echo "frames in demo-out/frames/, video demo-out/animation.mp4, statistics demo-out/render.json"
