@@ -169,7 +169,7 @@ impl PathTracer {
             if mat.is_emissive() {
                 if let Some(li) = scene.lights.area_light_of(sp.instance) {
                     if let Light::Area(area) = &scene.lights.lights[li as usize] {
-                        let le = area.emitted(&sp, wo);
+                        let le = area.emitted(&sp, wo, &scene.textures);
                         if !is_black(le) {
                             let w = if prev_delta || !self.nee { 1.0 } else { power_heuristic(prev_pdf, scene.lights.pdf_area_hit(accel, prev_p, &sp)) };
                             let c = beta * le * w;
@@ -197,7 +197,7 @@ impl PathTracer {
             if self.nee && bsdf.has_smooth() {
                 let u_sel = sampler.get(dims::bounce(depth, dims::LIGHT_SELECT));
                 let (u0, u1) = sampler.get2(dims::bounce(depth, dims::LIGHT_POINT));
-                if let Some(ls) = scene.lights.sample(accel, scene.environment.as_ref(), sp.p, time, u_sel, Vec2::new(u0, u1)) {
+                if let Some(ls) = scene.lights.sample(accel, &scene.textures, scene.environment.as_ref(), sp.p, time, u_sel, Vec2::new(u0, u1)) {
                     let wi_l = sh.frame.to_local(ls.wi);
                     if !is_black(ls.radiance) && ls.pdf > 0.0 && consistent_side(ls.wi, sh.ng, wi_l.z) {
                         let f = bsdf.eval(wo_l, wi_l, TransportMode::Radiance) * wi_l.z.abs();

@@ -2,6 +2,7 @@
 
 use super::LightSample;
 use crate::geometry::{Accel, SurfacePoint};
+use crate::material::{Texture, TextureRef};
 use crate::math::{Rgb, Vec2, Vec3};
 use crate::sampling::{uniform_triangle, Distribution1D};
 
@@ -11,23 +12,28 @@ pub struct AreaLight {
     /// emissiveFactor × strength.
     pub radiance: Rgb,
     pub two_sided: bool,
+    /// emissiveTexture (linear RGB after sRGB decoding), multiplying `radiance`. Points are still
+    /// chosen by area: the estimate stays unbiased, only its variance depends on the texture.
+    pub texture: Option<TextureRef>,
     /// Triangles chosen by object-space area; the area-measure pdf uses the world area at time t.
     triangles: Distribution1D,
 }
 
 impl AreaLight {
-    pub fn new(accel: &Accel, instance: u32, radiance: Rgb, two_sided: bool) -> Self {
+    pub fn new(accel: &Accel, instance: u32, radiance: Rgb, two_sided: bool, texture: Option<TextureRef>) -> Self {
         let mesh = &accel.meshes[accel.instances[instance as usize].mesh];
         let areas = (0..mesh.triangle_count()).map(|i| mesh.triangle_area(i)).collect();
-        AreaLight { instance, radiance, two_sided, triangles: Distribution1D::new(areas) }
+        AreaLight { instance, radiance, two_sided, texture, triangles: Distribution1D::new(areas) }
     }
 
     /// Emitted radiance leaving the surface towards `w` (unit, world).
-    pub fn emitted(&self, sp: &SurfacePoint, w: Vec3) -> Rgb {
-        if self.two_sided || w.dot(sp.ng) > 0.0 {
-            self.radiance
-        } else {
-            Rgb::ZERO
+    pub fn emitted(&self, sp: &SurfacePoint, w: Vec3, textures: &[Texture]) -> Rgb {
+        if !(self.two_sided || w.dot(sp.ng) > 0.0) {
+            return Rgb::ZERO;
+        }
+        match self.texture.and_then(|t| textures.get(t.texture)) {
+            Some(tex) => self.radiance * tex.lookup(sp.uv).truncate(),
+            None => self.radiance,
         }
     }
 
@@ -45,7 +51,7 @@ impl AreaLight {
         self.triangles.pmf(sp.prim as usize) / sp.triangle_area
     }
 
-    pub fn sample(&self, accel: &Accel, p: Vec3, time: f64, u: Vec2) -> Option<LightSample> {
+    pub fn sample(&self, accel: &Accel, textures: &[Texture], p: Vec3, time: f64, u: Vec2) -> Option<LightSample> {
         if self.triangles.is_empty() {
             return None;
         }
@@ -59,7 +65,7 @@ impl AreaLight {
         }
         let dist = dist2.sqrt();
         let wi = d / dist;
-        let le = self.emitted(&sp, -wi);
+        let le = self.emitted(&sp, -wi, textures);
         let cos_l = wi.dot(sp.ng).abs();
         if cos_l <= 0.0 {
             return None;

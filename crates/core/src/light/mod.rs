@@ -91,6 +91,7 @@ impl LightSampler {
     pub fn sample(
         &self,
         accel: &Accel,
+        textures: &[crate::material::Texture],
         env: Option<&Environment>,
         p: Vec3,
         time: f64,
@@ -102,7 +103,7 @@ impl LightSampler {
         }
         let (i, pmf, _) = self.select.sample(u_select);
         let mut s = match &self.lights[i] {
-            Light::Area(a) => a.sample(accel, p, time, u)?,
+            Light::Area(a) => a.sample(accel, textures, p, time, u)?,
             Light::Punctual(l) => l.sample(p, time)?,
             Light::Environment => env?.sample(p, u)?,
         };

@@ -40,8 +40,8 @@ fn two_lights() -> (Accel, LightSampler) {
     ];
     let accel = Accel::new(vec![quad, tri], instances);
     let lights = vec![
-        Light::Area(AreaLight::new(&accel, 0, Rgb::splat(1.0), false)),
-        Light::Area(AreaLight::new(&accel, 1, Rgb::splat(3.0), true)),
+        Light::Area(AreaLight::new(&accel, 0, Rgb::splat(1.0), false, None)),
+        Light::Area(AreaLight::new(&accel, 1, Rgb::splat(3.0), true, None)),
     ];
     let sampler = LightSampler::new(lights, vec![1.0, 0.7], 2);
     (accel, sampler)
@@ -83,7 +83,7 @@ fn area_light_points_follow_their_area_pdf() {
     let n = 400_000;
     let mut rng = crate::rng::SequentialRng::new(12);
     for _ in 0..n {
-        let s = lights.sample(&accel, None, p, 0.0, rng.next_f32(), Vec2::new(rng.next_f32(), rng.next_f32())).unwrap();
+        let s = lights.sample(&accel, &[], None, p, 0.0, rng.next_f32(), Vec2::new(rng.next_f32(), rng.next_f32())).unwrap();
         let sp = s.surface.unwrap();
         let (x, y) = (((sp.b1 * k as f32) as usize).min(k - 1), ((sp.b2 * k as f32) as usize).min(k - 1));
         observed[((offsets[s.light as usize] + sp.prim as usize) * k + y) * k + x] += 1.0;
@@ -107,7 +107,7 @@ fn area_light_points_follow_their_area_pdf() {
     assert!(p_value > level(), "χ² = {stat:.1} with {dof} dof, p = {p_value:.2e}");
     // And the density each sample reports is the one pdf_area_hit gives for its point.
     for _ in 0..1000 {
-        let s = lights.sample(&accel, None, p, 0.0, rng.next_f32(), Vec2::new(rng.next_f32(), rng.next_f32())).unwrap();
+        let s = lights.sample(&accel, &[], None, p, 0.0, rng.next_f32(), Vec2::new(rng.next_f32(), rng.next_f32())).unwrap();
         let again = lights.pdf_area_hit(&accel, p, &s.surface.unwrap());
         assert!((again - s.pdf).abs() <= 1e-3 * s.pdf, "pdf {} vs {}", s.pdf, again);
     }
@@ -237,7 +237,7 @@ fn area_light_estimates_solid_angles_exactly() {
     let mut sq = [0.0f64; 2];
     let mut rng = crate::rng::SequentialRng::new(8);
     for _ in 0..n {
-        if let Some(s) = lights.sample(&accel, None, p, 0.0, rng.next_f32(), Vec2::new(rng.next_f32(), rng.next_f32())) {
+        if let Some(s) = lights.sample(&accel, &[], None, p, 0.0, rng.next_f32(), Vec2::new(rng.next_f32(), rng.next_f32())) {
             let v = 1.0 / s.pdf as f64;
             sums[s.light as usize] += v;
             sq[s.light as usize] += v * v;

@@ -299,6 +299,14 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
             }
         }
     }
+    if desc.normal_texture.is_some() {
+        issues.push("normalTexture is not supported yet: shading uses the mesh's interpolated normals".to_string());
+    }
+    if let Some(r) = &desc.emissive_texture {
+        if r.tex_coord != 0 {
+            issues.push(format!("emissiveTexture uses TEXCOORD_{}: only TEXCOORD_0 is supported, used instead", r.tex_coord));
+        }
+    }
     let m = clamp01(desc.metallic);
     let r = clamp01(desc.roughness);
     let t = clamp01(desc.transmission);

@@ -120,7 +120,7 @@ fn build_lights(
             continue;
         }
         let two_sided = m.double_sided;
-        let a = AreaLight::new(accel, i as u32, m.emission, two_sided);
+        let a = AreaLight::new(accel, i as u32, m.emission, two_sided, m.emissive_texture);
         // doubleSided emitters radiate from both faces: twice the power.
         let area = a.world_area(accel, 0.0) * if two_sided { 2.0 } else { 1.0 };
         powers.push(LightSampler::power_of(m.emission, area * std::f32::consts::PI));
