@@ -15,6 +15,14 @@ echo "installing pathsweep with test extras (builds the Rust core; minutes the f
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
 .venv/bin/python -m pip install --quiet --disable-pip-version-check ".[test]"
 
+# The report's browser test (tests/test_report_browser.py) drives the system chromium through
+# Playwright; install Debian's package when it is missing and we may (root, apt-get).
+if ! command -v chromium >/dev/null 2>&1 && [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then
+    echo "installing chromium (for the report's browser test)"
+    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } ||
+        echo "warning: could not install chromium; the browser test will fail under CI" >&2
+fi
+
 echo "cargo test"
 # The binding crate is a Python extension module and cannot link a test binary on its own;
 # its behaviour is covered by the Python tests below.
