@@ -16,7 +16,7 @@ import os
 import resource
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from contextlib import nullcontext
 from pathlib import Path
 
@@ -116,63 +116,9 @@ def build_parser() -> argparse.ArgumentParser:
         ),
         allow_abbrev=False,
     )
-    render.add_argument("scene", metavar="SCENE", help="glTF 2.0 file (.gltf or .glb)")
-    render.add_argument("--out", metavar="DIR", required=True, type=Path, help="output folder (replaced)")
-    render.add_argument(
-        "--frames",
-        metavar="A:B[:STEP]",
-        type=_spec(framespec.parse_frames),
-        help="half-open frame range, every STEP-th frame (default: the whole animation, 0:floor(duration*fps)+1)",
-    )
-    render.add_argument("--fps", type=number, default=30.0, help="frames per second (default 30)")
-    render.add_argument(
-        "--resolution",
-        metavar="WxH",
-        type=_spec(framespec.parse_resolution),
-        help="image size (default 256 wide at the camera's aspect)",
-    )
-    render.add_argument(
-        "--spp",
-        type=integer,
-        metavar="N",
-        help=f"samples per pixel (default {DEFAULT_SPP}; unlimited with --time-budget alone)",
-    )
-    render.add_argument(
-        "--max-depth",
-        type=integer,
-        default=8,
-        metavar="D",
-        help="maximum number of path segments from the camera; 1 sees emitters only (default 8)",
-    )
-    render.add_argument(
-        "--shutter",
-        type=number,
-        default=0.0,
-        metavar="S",
-        help="shutter open time as a fraction of the frame interval, 0..1 (default 0: no motion blur)",
-    )
-    render.add_argument("--seed", type=integer, default=0, metavar="S", help="random seed (default 0)")
-    render.add_argument("--method", choices=METHODS, default="pt", help="light transport method (default pt)")
-    render.add_argument("--threads", type=integer, metavar="N", help="render threads (default: all cores)")
-    render.add_argument(
-        "--time-budget",
-        type=number,
-        metavar="SECONDS",
-        help="wall-clock budget of the command; renders whole passes over all frames until it is spent",
-    )
-    render.add_argument("--camera", metavar="NAME", help="camera to render through (default: the first)")
-    render.add_argument(
-        "--environment",
-        metavar="R,G,B|FILE",
-        type=_spec(framespec.parse_environment),
-        help="constant environment radiance R,G,B, or a latitude-longitude environment map file",
-    )
-    render.add_argument(
-        "--environment-rotation",
-        type=number,
-        default=0.0,
-        metavar="DEG",
-        help="rotation of the environment map about the vertical axis, degrees (default 0)",
+    add_scene_flags(
+        render,
+        after={"--resolution": _add_spp_flag, "--seed": _add_method_flag, "--threads": _add_time_budget_flag},
     )
     render.add_argument(
         "--no-nee",
@@ -181,6 +127,96 @@ def build_parser() -> argparse.ArgumentParser:
         help="turn off next-event estimation (light sampling); for testing",
     )
     return parser
+
+
+def add_scene_flags(
+    parser: argparse.ArgumentParser,
+    *,
+    after: Mapping[str, Callable[[argparse.ArgumentParser], object]] | None = None,
+) -> None:
+    """Add the arguments ``render`` and ``reference`` share: the scene, the output folder, which
+    frames, their size and timing, the path depth, the seed, the threads, the camera and the
+    environment.
+
+    ``after`` maps one of these flags to a function that adds the caller's own flags right after it,
+    so that each command's ``--help`` lists its flags in its own order.
+    """
+    after = dict(after or {})
+
+    def add(flag: str, **kwargs) -> None:
+        parser.add_argument(flag, **kwargs)
+        if flag in after:
+            after.pop(flag)(parser)
+
+    add("scene", metavar="SCENE", help="glTF 2.0 file (.gltf or .glb)")
+    add("--out", metavar="DIR", required=True, type=Path, help="output folder (replaced)")
+    add(
+        "--frames",
+        metavar="A:B[:STEP]",
+        type=_spec(framespec.parse_frames),
+        help="half-open frame range, every STEP-th frame (default: the whole animation, 0:floor(duration*fps)+1)",
+    )
+    add("--fps", type=number, default=30.0, help="frames per second (default 30)")
+    add(
+        "--resolution",
+        metavar="WxH",
+        type=_spec(framespec.parse_resolution),
+        help="image size (default 256 wide at the camera's aspect)",
+    )
+    add(
+        "--max-depth",
+        type=integer,
+        default=8,
+        metavar="D",
+        help="maximum number of path segments from the camera; 1 sees emitters only (default 8)",
+    )
+    add(
+        "--shutter",
+        type=number,
+        default=0.0,
+        metavar="S",
+        help="shutter open time as a fraction of the frame interval, 0..1 (default 0: no motion blur)",
+    )
+    add("--seed", type=integer, default=0, metavar="S", help="random seed (default 0)")
+    add("--threads", type=integer, metavar="N", help="render threads (default: all cores)")
+    add("--camera", metavar="NAME", help="camera to render through (default: the first)")
+    add(
+        "--environment",
+        metavar="R,G,B|FILE",
+        type=_spec(framespec.parse_environment),
+        help="constant environment radiance R,G,B, or a latitude-longitude environment map file",
+    )
+    add(
+        "--environment-rotation",
+        type=number,
+        default=0.0,
+        metavar="DEG",
+        help="rotation of the environment map about the vertical axis, degrees (default 0)",
+    )
+    if after:
+        raise ValueError(f"add_scene_flags: no shared flag {', '.join(after)} to add after")
+
+
+def _add_spp_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--spp",
+        type=integer,
+        metavar="N",
+        help=f"samples per pixel (default {DEFAULT_SPP}; unlimited with --time-budget alone)",
+    )
+
+
+def _add_method_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--method", choices=METHODS, default="pt", help="light transport method (default pt)")
+
+
+def _add_time_budget_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--time-budget",
+        type=number,
+        metavar="SECONDS",
+        help="wall-clock budget of the command; renders whole passes over all frames until it is spent",
+    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -261,14 +297,22 @@ def peak_memory_bytes() -> int:
     return int(maxrss if sys.platform == "darwin" else maxrss * 1024)
 
 
-def cmd_render(args: argparse.Namespace, started: float, argv: Sequence[str]) -> int:
+def _check_out(args: argparse.Namespace) -> None:
+    """``--out`` must be a folder that may be replaced (a usage error otherwise)."""
     try:
         output.check_output_folder(args.out)
     except output.OutputFolderError as exc:
         raise UsageError(f"argument --out: {exc}") from None
 
-    # Check the settings before loading the scene; the resolution may depend on the camera.
-    settings = _check_settings(args)
+
+def _load_scene(
+    args: argparse.Namespace, settings: RenderSettings
+) -> tuple[Scene, RenderSettings, framespec.FrameRange]:
+    """Load the scene of the scene flags and print its warnings.
+
+    Returns the scene, ``settings`` with the camera's default resolution where ``--resolution`` is
+    not given, and the frame range (``--frames``, or the whole animation).
+    """
     scene = load_scene(
         args.scene, camera=args.camera, environment=args.environment, environment_rotation=args.environment_rotation
     )
@@ -276,6 +320,25 @@ def cmd_render(args: argparse.Namespace, started: float, argv: Sequence[str]) ->
     if args.resolution is None:
         settings = dataclasses.replace(settings, resolution=scene.default_resolution())
     frame_range = args.frames or scene.default_frames(settings.fps)
+    return scene, settings, frame_range
+
+
+def _settings_report(args: argparse.Namespace, settings: RenderSettings, frame_range: framespec.FrameRange) -> dict:
+    """The ``settings`` of render.json: the render settings and what the scene flags chose."""
+    return {
+        **settings.to_dict(),
+        "frames": {"start": frame_range.start, "stop": frame_range.stop, "step": frame_range.step},
+        "camera": args.camera,
+        "environment": _environment_setting(args.environment),
+        "environment_rotation_deg": args.environment_rotation,
+    }
+
+
+def cmd_render(args: argparse.Namespace, started: float, argv: Sequence[str]) -> int:
+    _check_out(args)
+    # Check the settings before loading the scene; the resolution may depend on the camera.
+    settings = _check_settings(args)
+    scene, settings, frame_range = _load_scene(args, settings)
     frames = frame_range.frames()
     spp = settings.spp
     deadline = started + args.time_budget if args.time_budget is not None else None
@@ -288,13 +351,7 @@ def cmd_render(args: argparse.Namespace, started: float, argv: Sequence[str]) ->
                 "version": __version__,
                 "command": ["pathsweep", *argv],
                 "scene": str(args.scene),
-                "settings": {
-                    **settings.to_dict(),
-                    "frames": {"start": frame_range.start, "stop": frame_range.stop, "step": frame_range.step},
-                    "camera": args.camera,
-                    "environment": _environment_setting(args.environment),
-                    "environment_rotation_deg": args.environment_rotation,
-                },
+                "settings": _settings_report(args, settings, frame_range),
                 "camera": scene.info().get("camera"),
                 "warnings": scene.warnings,
                 "frames": records,

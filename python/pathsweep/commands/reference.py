@@ -21,23 +21,22 @@ import argparse
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from .. import __version__, framespec, metrics, output
+from .. import __version__, metrics, output
 from .._native import core
-from ..api import load_scene
 from ..cli import (
     EXIT_OK,
     UsageError,
+    _check_out,
     _check_settings,
     _environment_setting,
-    _print_warnings,
-    _spec,
+    _load_scene,
+    _settings_report,
     _totals,
+    add_scene_flags,
     integer,
-    number,
     peak_memory_bytes,
 )
 from ..progress import Progress
@@ -59,8 +58,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         ),
         allow_abbrev=False,
     )
-    parser.add_argument("scene", metavar="SCENE", help="glTF 2.0 file (.gltf or .glb)")
-    parser.add_argument("--out", metavar="DIR", required=True, type=Path, help="output folder (replaced)")
+    add_scene_flags(parser, after={"--out": _add_sample_flags})
+    # What `render` has and a reference does not vary: always path tracing with NEE, no budget.
+    parser.set_defaults(method="pt", nee=True, time_budget=None)
+    return parser
+
+
+def _add_sample_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--spp", type=integer, metavar="N", required=True, help="samples per pixel (>= --passes)")
     parser.add_argument(
         "--passes",
@@ -70,52 +74,6 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help=f"independent passes the samples are split into for the variance estimate (>= {MIN_PASSES}, "
         f"default {DEFAULT_PASSES})",
     )
-    parser.add_argument(
-        "--frames",
-        metavar="A:B[:STEP]",
-        type=_spec(framespec.parse_frames),
-        help="half-open frame range, every STEP-th frame (default: the whole animation, 0:floor(duration*fps)+1)",
-    )
-    parser.add_argument("--fps", type=number, default=30.0, help="frames per second (default 30)")
-    parser.add_argument(
-        "--resolution",
-        metavar="WxH",
-        type=_spec(framespec.parse_resolution),
-        help="image size (default 256 wide at the camera's aspect)",
-    )
-    parser.add_argument(
-        "--max-depth",
-        type=integer,
-        default=8,
-        metavar="D",
-        help="maximum number of path segments from the camera; 1 sees emitters only (default 8)",
-    )
-    parser.add_argument(
-        "--shutter",
-        type=number,
-        default=0.0,
-        metavar="S",
-        help="shutter open time as a fraction of the frame interval, 0..1 (default 0: no motion blur)",
-    )
-    parser.add_argument("--seed", type=integer, default=0, metavar="S", help="random seed (default 0)")
-    parser.add_argument("--threads", type=integer, metavar="N", help="render threads (default: all cores)")
-    parser.add_argument("--camera", metavar="NAME", help="camera to render through (default: the first)")
-    parser.add_argument(
-        "--environment",
-        metavar="R,G,B|FILE",
-        type=_spec(framespec.parse_environment),
-        help="constant environment radiance R,G,B, or a latitude-longitude environment map file",
-    )
-    parser.add_argument(
-        "--environment-rotation",
-        type=number,
-        default=0.0,
-        metavar="DEG",
-        help="rotation of the environment map about the vertical axis, degrees (default 0)",
-    )
-    # What `render` has and a reference does not vary: always path tracing with NEE, no budget.
-    parser.set_defaults(method="pt", nee=True, time_budget=None)
-    return parser
 
 
 # ---------------------------------------------------------------------------------------------
@@ -187,23 +145,14 @@ def expected_relmse(image: np.ndarray, variance: np.ndarray) -> float:
 
 def run(args: argparse.Namespace) -> int:
     started = time.monotonic()
-    try:
-        output.check_output_folder(args.out)
-    except output.OutputFolderError as exc:
-        raise UsageError(f"argument --out: {exc}") from None
+    _check_out(args)
     settings = _check_settings(args)
     if args.passes < MIN_PASSES:
         raise UsageError(f"argument --passes: must be >= {MIN_PASSES}, got {args.passes}")
     if args.spp < args.passes:
         raise UsageError(f"argument --spp: must be >= --passes ({args.passes}), got {args.spp}")
 
-    scene = load_scene(
-        args.scene, camera=args.camera, environment=args.environment, environment_rotation=args.environment_rotation
-    )
-    _print_warnings(scene)
-    if args.resolution is None:
-        settings = _replace_resolution(settings, scene.default_resolution())
-    frame_range = args.frames or scene.default_frames(settings.fps)
+    scene, settings, frame_range = _load_scene(args, settings)
     frames = frame_range.frames()
 
     with Progress(len(frames) * args.spp, desc="reference") as progress:
@@ -231,14 +180,7 @@ def run(args: argparse.Namespace) -> int:
                 "command": _command(args, settings, frame_range),
                 "scene": str(args.scene),
                 "reference": True,
-                "settings": {
-                    **settings.to_dict(),
-                    "frames": {"start": frame_range.start, "stop": frame_range.stop, "step": frame_range.step},
-                    "camera": args.camera,
-                    "environment": _environment_setting(args.environment),
-                    "environment_rotation_deg": args.environment_rotation,
-                    "passes": args.passes,
-                },
+                "settings": {**_settings_report(args, settings, frame_range), "passes": args.passes},
                 "camera": scene.info().get("camera"),
                 "warnings": scene.warnings,
                 "frames": records,
@@ -260,12 +202,6 @@ def run(args: argparse.Namespace) -> int:
         f"expected relmse {report['expected_relmse']:.3g}, {report['total_wall_time_s']:.1f} s"
     )
     return EXIT_OK
-
-
-def _replace_resolution(settings: RenderSettings, resolution: tuple[int, int]) -> RenderSettings:
-    import dataclasses
-
-    return dataclasses.replace(settings, resolution=resolution)
 
 
 def _command(args: argparse.Namespace, settings: RenderSettings, frame_range) -> list[str]:
