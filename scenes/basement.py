@@ -21,7 +21,6 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -33,17 +32,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from gltf_writer import (  # noqa: E402
     Document,
     Track,
+    add_sky_and_sun,
     box,
     cylinder,
     diffuse,
     emitter,
     lathe,
-    look_at,
     merge,
     opening_reveal,
     quad,
     quat_axis_angle,
-    sky_and_sun,
+    run_generator,
     wall,
 )
 
@@ -60,8 +59,6 @@ DOOR_ANGLE_DEG = (4.0, 12.0)  # opening angle at 0 s and at the end
 SKY_RADIANCE = (6.3, 7.0, 8.4)
 SUN_RADIANCE = (67000.0, 61000.0, 48000.0)
 SUN_DIRECTION = (0.3, -0.8, 1.0)  # the way sunlight travels, into the cellar
-SUN_DISTANCE = 40.0
-SUN_ANGULAR_RADIUS = math.radians(0.7)
 HALL_RADIANCE = (20.0, 15.0, 9.0)  # warm light beyond the door
 
 DURATION_S = 4.0
@@ -79,8 +76,6 @@ CARDBOARD = diffuse("cardboard", (0.50, 0.37, 0.22))
 CRATE = diffuse("crate", (0.45, 0.34, 0.20))
 BARREL = diffuse("barrel", (0.28, 0.17, 0.10))
 GLASS_JAR = diffuse("jars", (0.55, 0.60, 0.45))
-SKY = emitter("sky", SKY_RADIANCE)
-SUN = emitter("sun", SUN_RADIANCE)
 HALL = emitter("hall_light", HALL_RADIANCE)
 
 
@@ -187,12 +182,10 @@ def build() -> Document:
     doc.static("jars", jars, GLASS_JAR)
 
     x, y, z = np.eye(3)
-    sky, sun = sky_and_sun(
-        (0, 0, Z0), x, y, WINDOW, WALL_THICKNESS, sky_gap=2.0, sky_extent=((-6.0, 3.0), (-2.0, 7.0)),
-        sun_direction=SUN_DIRECTION, sun_distance=SUN_DISTANCE, sun_angular_radius=SUN_ANGULAR_RADIUS,
+    add_sky_and_sun(
+        doc, (0, 0, Z0), x, y, WINDOW, WALL_THICKNESS, sky_extent=((-6.0, 3.0), (-2.0, 7.0)),
+        sky_radiance=SKY_RADIANCE, sun_radiance=SUN_RADIANCE, sun_direction=SUN_DIRECTION,
     )  # fmt: skip
-    doc.static("sky", sky, SKY)
-    doc.static("sun", sun, SUN)
     # The lit stairwell beyond the door: one quad facing the door, 0.5 m behind the wall.
     doc.static("hall_light", quad((2.5, 1.7, Z0 - WALL_THICKNESS - 0.5), 1.0 * x, 1.1 * y), HALL)
 
@@ -205,22 +198,12 @@ def build() -> Document:
         rotation_track=Track(tuple(times), tuple(rots)),
     )  # fmt: skip
 
-    cam_rots = [look_at(e, t) for e, t in zip(CAMERA_KEY_EYES, CAMERA_KEY_TARGETS, strict=True)]
-    doc.camera(
-        "camera", CAMERA_YFOV, CAMERA_KEY_EYES[0], cam_rots[0],
-        translation_track=Track(CAMERA_KEY_TIMES, CAMERA_KEY_EYES),
-        rotation_track=Track(CAMERA_KEY_TIMES, tuple(cam_rots)),
-    )  # fmt: skip
+    doc.look_at_camera("camera", CAMERA_YFOV, CAMERA_KEY_TIMES, CAMERA_KEY_EYES, CAMERA_KEY_TARGETS)
     return doc
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", required=True, help="output .gltf path")
-    args = parser.parse_args(argv)
-    doc = build()
-    doc.write(args.out)
-    print(doc.summary(args.out))
+    run_generator(build, __doc__, argv)
 
 
 if __name__ == "__main__":

@@ -21,7 +21,6 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -38,10 +37,10 @@ from gltf_writer import (  # noqa: E402
     emitter,
     glossy,
     lathe,
-    look_at,
     merge,
     mirror,
     quad,
+    run_generator,
     wall,
 )
 
@@ -244,26 +243,16 @@ def build() -> Document:
         doc.instance(name, kind, material, translation=track.values[0], translation_track=track)
 
     times = np.linspace(0.0, DURATION_S, 7)
-    eyes, rots = [], []
+    eyes = []
     for t in times:
         az = math.radians(CAMERA_AZIMUTH_DEG[0] + (CAMERA_AZIMUTH_DEG[1] - CAMERA_AZIMUTH_DEG[0]) * t / DURATION_S)
-        eye = (CAMERA_RADIUS * math.sin(az), CAMERA_HEIGHT, CAMERA_RADIUS * math.cos(az))
-        eyes.append(eye)
-        rots.append(look_at(eye, CAMERA_TARGET))
-    doc.camera(
-        "camera", CAMERA_YFOV, eyes[0], rots[0],
-        translation_track=Track(tuple(times), tuple(eyes)), rotation_track=Track(tuple(times), tuple(rots)),
-    )  # fmt: skip
+        eyes.append((CAMERA_RADIUS * math.sin(az), CAMERA_HEIGHT, CAMERA_RADIUS * math.cos(az)))
+    doc.look_at_camera("camera", CAMERA_YFOV, times, eyes, [CAMERA_TARGET] * len(eyes))
     return doc
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", required=True, help="output .gltf path")
-    args = parser.parse_args(argv)
-    doc = build()
-    doc.write(args.out)
-    print(doc.summary(args.out))
+    run_generator(build, __doc__, argv)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
-"""Small helpers shared by the scene generators: geometry, materials, and a glTF 2.0 writer.
+"""Small helpers shared by the scene generators: geometry, materials, a glTF 2.0 writer and the command line.
 
 The generators in ``scenes/`` (``room.py``, ``chess.py``, ``basement.py``) describe a scene as data
-with these helpers and write it as one ``.gltf`` file with an embedded (base64) buffer. Output is
+with these helpers and write it as one ``.gltf`` file with an embedded (base64) buffer
+(:func:`run_generator`: ``python scenes/NAME.py --out FILE``). Output is
 deterministic: the same script gives the same bytes (arrays are packed in the order they are
 added, JSON numbers outside the buffer are rounded to 6 decimals).
 
@@ -23,9 +24,11 @@ the Mitsuba comparison and must not change).
 
 from __future__ import annotations
 
+import argparse
 import base64
 import json
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -538,6 +541,14 @@ class Document:
         self._animate(i, "rotation", rotation_track)
         return i
 
+    def look_at_camera(self, name: str, yfov: float, times, eyes, targets) -> int:
+        """A camera keyed (LINEAR) at ``times``: at ``eyes[k]``, looking at ``targets[k]``."""
+        rotations = tuple(look_at(e, t) for e, t in zip(eyes, targets, strict=True))
+        return self.camera(
+            name, yfov, eyes[0], rotations[0],
+            translation_track=Track(tuple(times), tuple(eyes)), rotation_track=Track(tuple(times), rotations),
+        )  # fmt: skip
+
     def _animate(self, node: int, path: str, track: Track | None) -> None:
         if track is None:
             return
@@ -598,6 +609,10 @@ class Document:
 # Daylight through an opening
 # ---------------------------------------------------------------------------------------------
 
+#: The sun disc of the daylight scenes: how far it is from the opening, and its angular radius.
+SUN_DISTANCE = 40.0
+SUN_ANGULAR_RADIUS = math.radians(0.7)
+
 
 def sky_and_sun(
     origin,
@@ -648,3 +663,46 @@ def sky_and_sun(
     centre = o + 0.5 * (s0 + s1) * u + 0.5 * (t0 + t1) * v - thickness * n
     sun = disc(centre - sun_distance * d, d, sun_distance * math.tan(sun_angular_radius), segments=16)
     return sky, sun
+
+
+def add_sky_and_sun(
+    doc: Document,
+    origin,
+    u_axis,
+    v_axis,
+    opening,
+    thickness: float,
+    *,
+    sky_extent,
+    sky_radiance,
+    sun_radiance,
+    sun_direction,
+    sky_gap: float = 2.0,
+    sun_distance: float = SUN_DISTANCE,
+    sun_angular_radius: float = SUN_ANGULAR_RADIUS,
+) -> None:
+    """The sky quad and sun disc of :func:`sky_and_sun` as static emitters "sky" and "sun" of ``doc``."""
+    sky, sun = sky_and_sun(
+        origin, u_axis, v_axis, opening, thickness, sky_gap=sky_gap, sky_extent=sky_extent,
+        sun_direction=sun_direction, sun_distance=sun_distance, sun_angular_radius=sun_angular_radius,
+    )  # fmt: skip
+    doc.static("sky", sky, emitter("sky", sky_radiance))
+    doc.static("sun", sun, emitter("sun", sun_radiance))
+
+
+# ---------------------------------------------------------------------------------------------
+# Command line
+# ---------------------------------------------------------------------------------------------
+
+
+def run_generator(build: Callable[[], Document], doc_string: str, argv: Sequence[str] | None = None) -> None:
+    """The command line of a generator, ``python scenes/NAME.py --out FILE``: write ``build()`` to FILE.
+
+    The first paragraph of ``doc_string`` (the script's docstring) is the ``--help`` description.
+    """
+    parser = argparse.ArgumentParser(description=doc_string.split("\n\n")[0])
+    parser.add_argument("--out", required=True, help="output .gltf path")
+    args = parser.parse_args(argv)
+    doc = build()
+    doc.write(args.out)
+    print(doc.summary(args.out))

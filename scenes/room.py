@@ -22,7 +22,6 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -34,16 +33,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from gltf_writer import (  # noqa: E402
     Document,
     Track,
+    add_sky_and_sun,
     box,
     diffuse,
-    emitter,
     glossy,
     lathe,
-    look_at,
     merge,
     opening_reveal,
     quat_axis_angle,
-    sky_and_sun,
+    run_generator,
     uv_sphere,
     wall,
 )
@@ -58,10 +56,8 @@ TABLE = (-0.7, -0.6)  # table centre (x, z)
 CHAIRS = ((-1.0, 0.05, -1.0), (-0.3, -1.25, 1.0))  # (x, z, facing)
 
 SKY_RADIANCE = (2.2, 2.6, 3.2)  # bluish daylight
-SUN_RADIANCE = (24000.0, 21500.0, 17500.0)  # warm; ~0.7 deg radius disc, 40 m away
+SUN_RADIANCE = (24000.0, 21500.0, 17500.0)  # warm; the writer's sun disc: ~0.7 deg radius, 40 m away
 SUN_DIRECTION = (1.0, -0.85, -0.8)  # the way sunlight travels: into the room, down, towards the back wall
-SUN_DISTANCE = 40.0
-SUN_ANGULAR_RADIUS = math.radians(0.7)
 
 DURATION_S = 3.0
 
@@ -91,8 +87,6 @@ BOOK_COLORS = (
     (0.60, 0.60, 0.55), (0.30, 0.15, 0.30),
 )  # fmt: skip
 BOOKS = [diffuse(f"book_{i}", c) for i, c in enumerate(BOOK_COLORS)]
-SKY = emitter("sky", SKY_RADIANCE)
-SUN = emitter("sun", SUN_RADIANCE)
 
 
 def _lcg(seed: int):
@@ -219,12 +213,10 @@ def build() -> Document:
     doc.static("picture", box((-0.4, 1.25, Z0 + 0.03), (0.4, 1.8, Z0 + 0.035), "+z"), PICTURE)
 
     x, y, z = np.eye(3)
-    sky, sun = sky_and_sun(
-        (X0, 0, 0), y, z, WINDOW, WALL_THICKNESS, sky_gap=2.0, sky_extent=((-4.0, 8.0), (-8.0, 7.0)),
-        sun_direction=SUN_DIRECTION, sun_distance=SUN_DISTANCE, sun_angular_radius=SUN_ANGULAR_RADIUS,
+    add_sky_and_sun(
+        doc, (X0, 0, 0), y, z, WINDOW, WALL_THICKNESS, sky_extent=((-4.0, 8.0), (-8.0, 7.0)),
+        sky_radiance=SKY_RADIANCE, sun_radiance=SUN_RADIANCE, sun_direction=SUN_DIRECTION,
     )  # fmt: skip
-    doc.static("sky", sky, SKY)
-    doc.static("sun", sun, SUN)
 
     # The rolling ball: translation along a line, rotation about the horizontal axis normal to it.
     times = np.linspace(0.0, DURATION_S, 7)
@@ -242,22 +234,12 @@ def build() -> Document:
         rotation_track=Track(tuple(times), tuple(rotations)),
     )  # fmt: skip
 
-    rots = [look_at(e, t) for e, t in zip(CAMERA_KEY_EYES, CAMERA_KEY_TARGETS, strict=True)]
-    doc.camera(
-        "camera", CAMERA_YFOV, CAMERA_KEY_EYES[0], rots[0],
-        translation_track=Track(CAMERA_KEY_TIMES, CAMERA_KEY_EYES),
-        rotation_track=Track(CAMERA_KEY_TIMES, tuple(rots)),
-    )  # fmt: skip
+    doc.look_at_camera("camera", CAMERA_YFOV, CAMERA_KEY_TIMES, CAMERA_KEY_EYES, CAMERA_KEY_TARGETS)
     return doc
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", required=True, help="output .gltf path")
-    args = parser.parse_args(argv)
-    doc = build()
-    doc.write(args.out)
-    print(doc.summary(args.out))
+    run_generator(build, __doc__, argv)
 
 
 if __name__ == "__main__":
