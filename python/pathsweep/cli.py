@@ -363,11 +363,15 @@ def cmd_render(args: argparse.Namespace, started: float, argv: Sequence[str]) ->
             stage.commit()
 
     print(
-        f"wrote {args.out}: {len(records)} frame{'s' if len(records) != 1 else ''} "
-        f"{settings.width}x{settings.height}, {min(r['spp'] for r in records)} spp, "
-        f"{report['total_wall_time_s']:.1f} s"
+        f"{_wrote(args, records, settings)}, {min(r['spp'] for r in records)} spp, {report['total_wall_time_s']:.1f} s"
     )
     return EXIT_OK
+
+
+def _wrote(args: argparse.Namespace, records: list[dict], settings: RenderSettings) -> str:
+    """The start of the line a command prints when it has written its folder."""
+    frames = f"{len(records)} frame{'s' if len(records) != 1 else ''}"
+    return f"wrote {args.out}: {frames} {settings.width}x{settings.height}"
 
 
 def _check_settings(args: argparse.Namespace) -> RenderSettings:

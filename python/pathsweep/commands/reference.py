@@ -35,6 +35,7 @@ from ..cli import (
     _load_scene,
     _settings_report,
     _totals,
+    _wrote,
     add_scene_flags,
     integer,
     peak_memory_bytes,
@@ -197,8 +198,7 @@ def run(args: argparse.Namespace) -> int:
             stage.commit()
 
     print(
-        f"wrote {args.out}: {len(records)} frame{'s' if len(records) != 1 else ''} "
-        f"{settings.width}x{settings.height}, {args.spp} spp in {args.passes} passes, "
+        f"{_wrote(args, records, settings)}, {args.spp} spp in {args.passes} passes, "
         f"expected relmse {report['expected_relmse']:.3g}, {report['total_wall_time_s']:.1f} s"
     )
     return EXIT_OK
