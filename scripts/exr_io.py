@@ -1,4 +1,7 @@
-"""Small EXR helpers on the ``OpenEXR`` Python package: RGB float32 images, row 0 at the top."""
+"""EXR output for the scripts, on the ``OpenEXR`` Python package: RGB float32 images, row 0 at the top.
+
+To read an EXR, use ``pathsweep.output.read_exr``.
+"""
 
 from __future__ import annotations
 
@@ -18,13 +21,3 @@ def write_rgb(path: str | Path, image: np.ndarray) -> None:
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     with OpenEXR.File(header, channels) as f:
         f.write(str(path))
-
-
-def read_rgb(path: str | Path) -> np.ndarray:
-    """Read the R, G, B channels of an EXR as an (H, W, 3) float32 array."""
-    with OpenEXR.File(str(path), separate_channels=True) as f:
-        channels = f.channels()
-        missing = [c for c in "RGB" if c not in channels]
-        if missing:
-            raise ValueError(f"{path}: no channel(s) {', '.join(missing)} (has {sorted(channels)})")
-        return np.stack([np.asarray(channels[c].pixels, dtype=np.float32) for c in "RGB"], axis=-1)
