@@ -1,202 +1,1021 @@
-//! A binned-SAH bounding volume hierarchy over boxes, flattened depth-first.
+//! A binned-SAH bounding volume hierarchy over boxes, collapsed to a 4-wide tree.
 //!
 //! The same structure serves the per-mesh bottom level (triangles in object space) and the
 //! top level (instances' swept bounds); leaves call back into the owner to test primitives.
+//!
+//! Build: a binary tree by SAH (binned over all three centroid axes, 32 bins for large nodes and
+//! 16 below; an exact sweep for nodes of at most 16 primitives; plus a split of the largest boxes
+//! from the rest, which keeps big triangles such as walls near the root), then collapsed greedily
+//! (largest surface area first) into nodes of up to four children. Each node stores its children's
+//! boxes as a structure of arrays, so one visit tests four boxes with the same arithmetic lane by
+//! lane (it compiles to 4-wide SIMD). The children hit are visited nearest entry first; the others
+//! wait on a stack with their entry distance and are skipped once a closer hit is known. The build
+//! is deterministic (ties are broken by primitive index).
+
+use std::mem::MaybeUninit;
 
 use crate::math::{Aabb, Vec3};
 
-const BINS: usize = 12;
+/// SAH bins per axis: more for large nodes, where a split decides most.
+const BINS_LARGE: usize = 32;
+const BINS_SMALL: usize = 16;
+const LARGE_NODE: usize = 1024;
+/// Nodes with at most this many primitives get an exact SAH sweep instead of bins.
+const SWEEP: usize = 16;
 const MAX_LEAF: usize = 4;
 const TRAVERSAL_COST: f32 = 1.0;
 const INTERSECT_COST: f32 = 1.0;
+/// Size classes for the large-versus-small split: class c holds boxes whose area is in
+/// [2^-(c+1), 2^-c) of the node's (the last class holds everything smaller).
+const SIZE_CLASSES: usize = 10;
+/// Below this binary depth splits follow the SAH; deeper ones split at the median, which
+/// bounds the binary depth by `SAH_DEPTH + 32` and so the traversal stack (see `STACK`).
+const SAH_DEPTH: usize = 48;
+/// Traversal stack entries: at most 3 per 4-wide level on the current path, and a 4-wide path
+/// has no more interior nodes than the binary one (≤ SAH_DEPTH + 32).
+const STACK: usize = 3 * (SAH_DEPTH + 32) + 4;
+/// Far-bound scale 1 + 2γ3, so a ray grazing a box face is not lost to rounding (pbrt).
+const FAR_SCALE: f32 = 1.000_000_4;
 
+/// Four children of an interior node.
 #[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
 pub struct BvhNode {
-    pub min: Vec3,
-    /// Interior: index of the second child (the first follows the node). Leaf: first primitive.
-    pub offset: u32,
-    pub max: Vec3,
-    /// 0 for an interior node, else the number of primitives in the leaf.
-    pub count: u16,
-    pub axis: u16,
+    /// Child boxes, structure of arrays: rows min x, max x, min y, max y, min z, max z; one lane
+    /// per child. Unused lanes hold an empty box.
+    pub bounds: [[f32; 4]; 6],
+    /// Interior child: index of its node. Leaf child: index of its first primitive in `order`.
+    pub child: [u32; 4],
+    /// 0 for an interior child, else the number of primitives in the leaf.
+    pub count: [u8; 4],
+    /// Bit i set when lane i holds a child.
+    pub valid: u8,
 }
 
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
+    /// 4-wide nodes; node 0 is the root (it may hold a single leaf).
     pub nodes: Vec<BvhNode>,
     /// Primitive indices in leaf order.
     pub order: Vec<u32>,
+    /// Union of all primitive boxes.
+    root_bounds: Aabb,
 }
 
-struct BuildItem {
+/// Binary build node.
+struct BinNode {
     bounds: Aabb,
-    centroid: Vec3,
-    index: u32,
+    /// Interior: left and right child. Leaf: first primitive in `order` and count.
+    a: u32,
+    b: u32,
+    leaf: bool,
+}
+
+#[derive(Clone, Copy)]
+struct Entry {
+    child: u32,
+    count: u32,
+    tn: f32,
 }
 
 impl Bvh {
     pub fn build(boxes: &[Aabb]) -> Bvh {
-        let mut items: Vec<BuildItem> =
-            boxes.iter().enumerate().map(|(i, b)| BuildItem { bounds: *b, centroid: b.center(), index: i as u32 }).collect();
-        let mut bvh = Bvh { nodes: Vec::with_capacity(2 * boxes.len().max(1)), order: Vec::with_capacity(boxes.len()) };
-        if items.is_empty() {
+        let mut bvh = Bvh { nodes: Vec::new(), order: Vec::with_capacity(boxes.len()), root_bounds: Aabb::EMPTY };
+        if boxes.is_empty() {
             return bvh;
         }
-        bvh.build_recursive(&mut items);
+        // A NaN bound would be ignored by `Aabb::union` (f32::min/max); make that explicit so
+        // every union below is NaN-free: a NaN min is +∞, a NaN max −∞.
+        let lane = |v: f32, nan: f32| if v.is_nan() { nan } else { v };
+        let (inf, ninf) = (f32::INFINITY, f32::NEG_INFINITY);
+        let mut items: Vec<Item> = boxes
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
+                let c = b.center();
+                let mut b = Bounds {
+                    min: V4([lane(b.min.x, inf), lane(b.min.y, inf), lane(b.min.z, inf), 0.0]),
+                    max: V4([lane(b.max.x, ninf), lane(b.max.y, ninf), lane(b.max.z, ninf), 0.0]),
+                };
+                b.max.0[3] = b.area();
+                Item { b, c: V4([c.x, c.y, c.z, f32::from_bits(i as u32)]) }
+            })
+            .collect();
+        let (bounds, cb) = bounds_of(&items);
+        bvh.root_bounds = bounds.aabb();
+        let mut bin = Vec::with_capacity(2 * boxes.len());
+        Builder { nodes: &mut bin, order: &mut bvh.order }.build(&mut items, bounds, cb, 0);
+        bvh.nodes.reserve(bin.len() / 3 + 1);
+        let root = &bin[0];
+        if root.leaf {
+            let mut node = empty_node();
+            set_lane(&mut node, 0, &root.bounds, root.a, root.b as u8);
+            bvh.nodes.push(node);
+        } else {
+            bvh.collapse(&bin, 0);
+        }
         bvh
     }
 
-    fn build_recursive(&mut self, items: &mut [BuildItem]) -> usize {
-        let mut bounds = Aabb::EMPTY;
-        let mut cbounds = Aabb::EMPTY;
-        for it in items.iter() {
-            bounds = bounds.union(&it.bounds);
-            cbounds.grow(it.centroid);
-        }
-        let node_index = self.nodes.len();
-        self.nodes.push(BvhNode { min: bounds.min, max: bounds.max, offset: 0, count: 0, axis: 0 });
-        let n = items.len();
-        let make_leaf = |bvh: &mut Bvh, items: &mut [BuildItem]| {
-            let first = bvh.order.len() as u32;
-            bvh.order.extend(items.iter().map(|i| i.index));
-            bvh.nodes[node_index].offset = first;
-            bvh.nodes[node_index].count = items.len() as u16;
-        };
-        if n <= 1 {
-            make_leaf(self, items);
-            return node_index;
-        }
-        let ext = cbounds.extent();
-        let axis = if ext.x >= ext.y && ext.x >= ext.z { 0 } else if ext.y >= ext.z { 1 } else { 2 };
-        let mid_split = |items: &mut [BuildItem]| {
-            let m = items.len() / 2;
-            items.select_nth_unstable_by(m, |a, b| a.centroid[axis].partial_cmp(&b.centroid[axis]).unwrap());
-            m
-        };
-        let split = if ext[axis] <= 0.0 {
-            if n <= MAX_LEAF {
-                make_leaf(self, items);
-                return node_index;
-            }
-            mid_split(items)
-        } else {
-            // Binned SAH along the widest centroid axis.
-            let lo = cbounds.min[axis];
-            let scale = BINS as f32 / ext[axis];
-            let bin_of = |c: Vec3| (((c[axis] - lo) * scale) as usize).min(BINS - 1);
-            let mut bin_bounds = [Aabb::EMPTY; BINS];
-            let mut bin_count = [0usize; BINS];
-            for it in items.iter() {
-                let b = bin_of(it.centroid);
-                bin_count[b] += 1;
-                bin_bounds[b] = bin_bounds[b].union(&it.bounds);
-            }
-            let mut right_area = [0.0f32; BINS];
-            let mut right_count = [0usize; BINS];
-            let mut acc = Aabb::EMPTY;
-            let mut cnt = 0;
-            for i in (1..BINS).rev() {
-                acc = acc.union(&bin_bounds[i]);
-                cnt += bin_count[i];
-                right_area[i] = acc.surface_area();
-                right_count[i] = cnt;
-            }
-            let mut best = (f32::INFINITY, 0usize);
-            let mut acc = Aabb::EMPTY;
-            let mut cnt = 0;
-            for i in 0..BINS - 1 {
-                acc = acc.union(&bin_bounds[i]);
-                cnt += bin_count[i];
-                if cnt == 0 || right_count[i + 1] == 0 {
-                    continue;
-                }
-                let cost = acc.surface_area() * cnt as f32 + right_area[i + 1] * right_count[i + 1] as f32;
-                if cost < best.0 {
-                    best = (cost, i);
-                }
-            }
-            let parent_area = bounds.surface_area().max(1e-30);
-            let split_cost = TRAVERSAL_COST + INTERSECT_COST * best.0 / parent_area;
-            let leaf_cost = INTERSECT_COST * n as f32;
-            if n <= MAX_LEAF && leaf_cost <= split_cost {
-                make_leaf(self, items);
-                return node_index;
-            }
-            if best.0.is_finite() {
-                let mut l = 0;
-                for i in 0..n {
-                    if bin_of(items[i].centroid) <= best.1 {
-                        items.swap(i, l);
-                        l += 1;
+    /// Appends the 4-wide node for binary interior node `b` (and its subtree); returns its index.
+    fn collapse(&mut self, bin: &[BinNode], b: usize) -> u32 {
+        let mut kids = [0u32; 4];
+        kids[0] = bin[b].a;
+        kids[1] = bin[b].b;
+        let mut n = 2;
+        while n < 4 {
+            // Open the interior child with the largest surface area.
+            let mut best: Option<(usize, f32)> = None;
+            for (i, &k) in kids[..n].iter().enumerate() {
+                let c = &bin[k as usize];
+                if !c.leaf {
+                    let a = c.bounds.surface_area();
+                    if best.is_none_or(|(_, ba)| a > ba) {
+                        best = Some((i, a));
                     }
                 }
-                if l == 0 || l == n {
-                    mid_split(items)
-                } else {
-                    l
-                }
-            } else {
-                mid_split(items)
             }
-        };
-        let (left, right) = items.split_at_mut(split);
-        self.build_recursive(left);
-        let second = self.build_recursive(right);
-        self.nodes[node_index].offset = second as u32;
-        self.nodes[node_index].axis = axis as u16;
-        node_index
+            let Some((i, _)) = best else { break };
+            let c = &bin[kids[i] as usize];
+            kids[i] = c.a;
+            kids[n] = c.b;
+            n += 1;
+        }
+        let index = self.nodes.len();
+        self.nodes.push(empty_node());
+        for (lane, &k) in kids[..n].iter().enumerate() {
+            let c = &bin[k as usize];
+            let (child, count) = if c.leaf { (c.a, c.b as u8) } else { (self.collapse(bin, k as usize), 0) };
+            set_lane(&mut self.nodes[index], lane, &c.bounds, child, count);
+        }
+        index as u32
     }
 
     pub fn bounds(&self) -> Aabb {
-        self.nodes.first().map_or(Aabb::EMPTY, |n| Aabb { min: n.min, max: n.max })
+        self.root_bounds
     }
 
     /// Visits leaves front to back along the ray. `leaf(prim, t_max) -> new t_max` may shorten the
     /// ray; returning a negative value stops traversal at once (for occlusion queries).
+    ///
+    /// A leaf is visited when its box, and every box above it, passes the slab test against the
+    /// current `[0, t_max]` with the far bound scaled by 1 + 2γ3; a ray lying in a box's face
+    /// plane (0 · ∞ in the slab test) counts as inside that slab.
     #[inline]
     pub fn traverse(&self, o: Vec3, d: Vec3, mut t_max: f32, mut leaf: impl FnMut(u32, f32) -> f32) -> f32 {
         if self.nodes.is_empty() {
             return t_max;
         }
-        let inv = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
-        let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
-        let mut stack = [0u32; 64];
+        let ray = PreRay::new(o, d);
+        let mut stack = [const { MaybeUninit::<Entry>::uninit() }; STACK];
         let mut sp = 0usize;
-        let mut idx = 0usize;
-        loop {
-            let node = &self.nodes[idx];
-            if slab(node.min, node.max, o, inv, t_max) {
-                if node.count > 0 {
-                    let first = node.offset as usize;
-                    for k in first..first + node.count as usize {
-                        t_max = leaf(self.order[k], t_max);
-                        if t_max < 0.0 {
-                            return t_max;
+        let mut cur = Entry { child: 0, count: 0, tn: 0.0 };
+        'visit: loop {
+            if cur.count == 0 {
+                let node = &self.nodes[cur.child as usize];
+                let (mask, tn) = ray.hit4(node, clean(t_max));
+                let mut mask = mask & node.valid as u32;
+                if mask != 0 {
+                    let entry = |lane: u32| {
+                        let l = lane as usize & 3;
+                        Entry { child: node.child[l], count: node.count[l] as u32, tn: tn[l] }
+                    };
+                    let i0 = mask.trailing_zeros();
+                    mask &= mask - 1;
+                    if mask == 0 {
+                        cur = entry(i0);
+                        continue 'visit;
+                    }
+                    let i1 = mask.trailing_zeros();
+                    mask &= mask - 1;
+                    let (mut a, mut b) = (entry(i0), entry(i1));
+                    if b.tn < a.tn {
+                        std::mem::swap(&mut a, &mut b);
+                    }
+                    if mask == 0 {
+                        stack[sp].write(b);
+                        sp += 1;
+                        cur = a;
+                        continue 'visit;
+                    }
+                    // Three or four hits: push them far to near, visit the nearest.
+                    let i2 = mask.trailing_zeros();
+                    mask &= mask - 1;
+                    let mut c = entry(i2);
+                    // a <= b; insert c.
+                    if c.tn < b.tn {
+                        std::mem::swap(&mut b, &mut c);
+                        if b.tn < a.tn {
+                            std::mem::swap(&mut a, &mut b);
                         }
                     }
-                } else {
-                    let (near, far) = if neg[node.axis as usize] { (node.offset as usize, idx + 1) } else { (idx + 1, node.offset as usize) };
-                    stack[sp] = far as u32;
-                    sp += 1;
-                    idx = near;
-                    continue;
+                    if mask != 0 {
+                        let mut e = entry(mask.trailing_zeros());
+                        if e.tn < c.tn {
+                            std::mem::swap(&mut c, &mut e);
+                            if c.tn < b.tn {
+                                std::mem::swap(&mut b, &mut c);
+                                if b.tn < a.tn {
+                                    std::mem::swap(&mut a, &mut b);
+                                }
+                            }
+                        }
+                        stack[sp].write(e);
+                        sp += 1;
+                    }
+                    stack[sp].write(c);
+                    stack[sp + 1].write(b);
+                    sp += 2;
+                    cur = a;
+                    continue 'visit;
+                }
+            } else {
+                let first = cur.child as usize;
+                for &prim in &self.order[first..first + cur.count as usize] {
+                    t_max = leaf(prim, t_max);
+                    if t_max < 0.0 {
+                        return t_max;
+                    }
                 }
             }
-            if sp == 0 {
-                return t_max;
+            // Pop the nearest waiting child whose entry is still within reach.
+            loop {
+                if sp == 0 {
+                    return t_max;
+                }
+                sp -= 1;
+                // SAFETY: entries 0..sp (before the decrement) were all written by pushes above.
+                let e = unsafe { stack[sp].assume_init() };
+                // The box passed `tn <= min(far, t_max_then) * FAR_SCALE` when pushed; with the
+                // current t_max that test is exactly this one.
+                if e.tn <= clean(t_max) * FAR_SCALE {
+                    cur = e;
+                    continue 'visit;
+                }
             }
-            sp -= 1;
-            idx = stack[sp] as usize;
         }
     }
 }
 
+/// The ray's t_max for the box test: a NaN counts as unbounded (as `f32::min` did before).
 #[inline(always)]
-fn slab(min: Vec3, max: Vec3, o: Vec3, inv: Vec3, t_max: f32) -> bool {
-    let t0 = (min - o) * inv;
-    let t1 = (max - o) * inv;
-    let tn = t0.min(t1).max_element().max(0.0);
-    // Scale the far bound by 1 + 2γ3 so a ray grazing a box face is not lost to rounding (pbrt).
-    let tf = t0.max(t1).min_element().min(t_max) * 1.000_000_4;
-    tn <= tf
+fn clean(t_max: f32) -> f32 {
+    if t_max.is_nan() {
+        f32::INFINITY
+    } else {
+        t_max
+    }
+}
+
+fn empty_node() -> BvhNode {
+    let (lo, hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    BvhNode { bounds: [[lo; 4], [hi; 4], [lo; 4], [hi; 4], [lo; 4], [hi; 4]], child: [0; 4], count: [0; 4], valid: 0 }
+}
+
+/// Stores a child box in a lane. An inverted axis (min > max, as in an empty box) is stored
+/// swapped: the slab test with min and max taken per axis (`t0.min(t1)`, `t0.max(t1)`) does not
+/// tell them apart, so an empty box still passes it as before, while the lane test assumes
+/// min ≤ max.
+fn set_lane(node: &mut BvhNode, lane: usize, b: &Aabb, child: u32, count: u8) {
+    for axis in 0..3 {
+        let (lo, hi) = (b.min[axis], b.max[axis]);
+        let (lo, hi) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        node.bounds[2 * axis][lane] = lo;
+        node.bounds[2 * axis + 1][lane] = hi;
+    }
+    node.child[lane] = child;
+    node.count[lane] = count;
+    node.valid |= 1 << lane;
+}
+
+/// A ray prepared for slab tests: origin, inverse direction, and which row (min or max) is the
+/// near plane on each axis.
+struct PreRay {
+    o: [f32; 3],
+    inv: [f32; 3],
+    neg: [bool; 3],
+}
+
+impl PreRay {
+    #[inline(always)]
+    fn new(o: Vec3, d: Vec3) -> PreRay {
+        let inv = [1.0 / d.x, 1.0 / d.y, 1.0 / d.z];
+        PreRay { o: o.to_array(), inv, neg: [inv[0] < 0.0, inv[1] < 0.0, inv[2] < 0.0] }
+    }
+
+    /// Slab test of the four child boxes against [0, t_max]: bit i of the mask is set when lane i
+    /// is hit; the array holds each lane's entry distance (clamped to 0).
+    ///
+    /// The near plane of each axis is chosen by the sign of the inverse direction, so per lane
+    /// this computes exactly `(min - o) * inv` and `(max - o) * inv` and takes the smaller as the
+    /// entry, as `t0.min(t1)` would. A NaN (a ray in a face plane, 0 · ∞) drops out of the
+    /// max/min chains: `if x > acc { x } else { acc }` keeps `acc` when `x` is NaN.
+    #[inline(always)]
+    fn hit4(&self, node: &BvhNode, t_max: f32) -> (u32, [f32; 4]) {
+        let b = &node.bounds;
+        let [nx, ny, nz] = self.neg;
+        let (near_x, far_x) = (&b[nx as usize], &b[1 - nx as usize]);
+        let (near_y, far_y) = (&b[2 + ny as usize], &b[3 - ny as usize]);
+        let (near_z, far_z) = (&b[4 + nz as usize], &b[5 - nz as usize]);
+        let [ox, oy, oz] = self.o;
+        let [ix, iy, iz] = self.inv;
+        let mut tn = [0.0f32; 4];
+        let mut hit = [false; 4];
+        for i in 0..4 {
+            let n_x = (near_x[i] - ox) * ix;
+            let n_y = (near_y[i] - oy) * iy;
+            let n_z = (near_z[i] - oz) * iz;
+            let f_x = (far_x[i] - ox) * ix;
+            let f_y = (far_y[i] - oy) * iy;
+            let f_z = (far_z[i] - oz) * iz;
+            let n = if n_z > 0.0 { n_z } else { 0.0 };
+            let n = if n_y > n { n_y } else { n };
+            let n = if n_x > n { n_x } else { n };
+            let f = if f_z < t_max { f_z } else { t_max };
+            let f = if f_y < f { f_y } else { f };
+            let f = if f_x < f { f_x } else { f };
+            tn[i] = n;
+            hit[i] = n <= f * FAR_SCALE;
+        }
+        let mask = hit[0] as u32 | (hit[1] as u32) << 1 | (hit[2] as u32) << 2 | (hit[3] as u32) << 3;
+        (mask, tn)
+    }
+}
+
+/// Four floats in a 16-byte lane group, with min/max spelled so that they compile to one SIMD
+/// instruction: `min(a, b)` is `if a < b { a } else { b }` per lane, so a NaN in `a` yields `b`.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+struct V4([f32; 4]);
+
+impl V4 {
+    #[inline(always)]
+    fn min(self, o: V4) -> V4 {
+        let (a, b) = (self.0, o.0);
+        V4([
+            if a[0] < b[0] { a[0] } else { b[0] },
+            if a[1] < b[1] { a[1] } else { b[1] },
+            if a[2] < b[2] { a[2] } else { b[2] },
+            if a[3] < b[3] { a[3] } else { b[3] },
+        ])
+    }
+    #[inline(always)]
+    fn max(self, o: V4) -> V4 {
+        let (a, b) = (self.0, o.0);
+        V4([
+            if a[0] > b[0] { a[0] } else { b[0] },
+            if a[1] > b[1] { a[1] } else { b[1] },
+            if a[2] > b[2] { a[2] } else { b[2] },
+            if a[3] > b[3] { a[3] } else { b[3] },
+        ])
+    }
+}
+
+/// A box during the build. Its lanes never hold NaN (see `Builder::build`), so unions are exact
+/// and independent of order.
+#[derive(Clone, Copy, Debug)]
+struct Bounds {
+    min: V4,
+    max: V4,
+}
+
+impl Bounds {
+    const EMPTY: Bounds = Bounds { min: V4([f32::INFINITY; 4]), max: V4([f32::NEG_INFINITY; 4]) };
+
+    #[inline(always)]
+    fn union(self, o: Bounds) -> Bounds {
+        Bounds { min: self.min.min(o.min), max: self.max.max(o.max) }
+    }
+    /// Grows by a centroid; a NaN centroid lane is ignored.
+    #[inline(always)]
+    fn grow(self, c: V4) -> Bounds {
+        Bounds { min: c.min(self.min), max: c.max(self.max) }
+    }
+    /// `Aabb::surface_area` of the xyz lanes.
+    #[inline(always)]
+    fn area(&self) -> f32 {
+        let (lo, hi) = (self.min.0, self.max.0);
+        if lo[0] > hi[0] {
+            return 0.0;
+        }
+        let e = [(hi[0] - lo[0]).max(0.0), (hi[1] - lo[1]).max(0.0), (hi[2] - lo[2]).max(0.0)];
+        2.0 * (e[0] * e[1] + e[1] * e[2] + e[2] * e[0])
+    }
+    fn aabb(&self) -> Aabb {
+        let (lo, hi) = (self.min.0, self.max.0);
+        Aabb { min: Vec3::new(lo[0], lo[1], lo[2]), max: Vec3::new(hi[0], hi[1], hi[2]) }
+    }
+}
+
+/// A primitive during the build: its box and centroid. Lane 3 of the centroid holds the index's
+/// bits, lane 3 of the box's max its surface area (lane 3 means nothing in a union).
+#[derive(Clone, Copy, Debug)]
+struct Item {
+    b: Bounds,
+    c: V4,
+}
+
+impl Item {
+    #[inline(always)]
+    fn index(&self) -> u32 {
+        self.c.0[3].to_bits()
+    }
+    #[inline(always)]
+    fn area(&self) -> f32 {
+        self.b.max.0[3]
+    }
+}
+
+struct Builder<'a> {
+    nodes: &'a mut Vec<BinNode>,
+    order: &'a mut Vec<u32>,
+}
+
+impl Builder<'_> {
+    fn leaf(&mut self, node: usize, items: &[Item]) -> u32 {
+        let first = self.order.len() as u32;
+        self.order.extend(items.iter().map(Item::index));
+        let nd = &mut self.nodes[node];
+        nd.a = first;
+        nd.b = items.len() as u32;
+        nd.leaf = true;
+        node as u32
+    }
+
+    /// Builds the subtree over `items`, whose boxes' union is `bounds` and centroids' is `cb`.
+    fn build(&mut self, items: &mut [Item], bounds: Bounds, cb: Bounds, depth: usize) -> u32 {
+        let node = self.nodes.len();
+        self.nodes.push(BinNode { bounds: bounds.aabb(), a: 0, b: 0, leaf: false });
+        let n = items.len();
+        if n <= 1 {
+            return self.leaf(node, items);
+        }
+        let ext = cb.aabb().extent();
+        let widest = if ext.x >= ext.y && ext.x >= ext.z {
+            0
+        } else if ext.y >= ext.z {
+            1
+        } else {
+            2
+        };
+        let (mid, lb, rb) = if ext[widest] <= 0.0 {
+            if n <= MAX_LEAF {
+                return self.leaf(node, items);
+            }
+            mid_split(items, widest)
+        } else if depth >= SAH_DEPTH {
+            mid_split(items, widest)
+        } else {
+            let best =
+                if n <= SWEEP { sweep_sah(items, &ext, bounds.area()) } else { binned_sah(items, &cb, &ext, bounds.area()) };
+            let split_cost = TRAVERSAL_COST + INTERSECT_COST * best.cost / bounds.area().max(1e-30);
+            let leaf_cost = INTERSECT_COST * n as f32;
+            if n <= MAX_LEAF && leaf_cost <= split_cost {
+                return self.leaf(node, items);
+            }
+            match best.apply(items, &cb) {
+                Some(s) => s,
+                None => mid_split(items, widest),
+            }
+        };
+        let (left, right) = items.split_at_mut(mid);
+        let a = self.build(left, lb.0, lb.1, depth + 1);
+        let b = self.build(right, rb.0, rb.1, depth + 1);
+        self.nodes[node].a = a;
+        self.nodes[node].b = b;
+        node as u32
+    }
+}
+
+type Split = (usize, (Bounds, Bounds), (Bounds, Bounds));
+
+fn bounds_of(items: &[Item]) -> (Bounds, Bounds) {
+    items.iter().fold((Bounds::EMPTY, Bounds::EMPTY), |(b, c), it| (b.union(it.b), c.grow(it.c)))
+}
+
+fn mid_split(items: &mut [Item], axis: usize) -> Split {
+    let m = items.len() / 2;
+    items.select_nth_unstable_by(m, |a, b| a.c.0[axis].total_cmp(&b.c.0[axis]).then(a.index().cmp(&b.index())));
+    (m, bounds_of(&items[..m]), bounds_of(&items[m..]))
+}
+
+/// The cheapest split found: SAH cost (unnormalised), axis, and where.
+struct Best {
+    cost: f32,
+    axis: usize,
+    how: How,
+}
+
+enum How {
+    /// Items whose centroid falls in bin ≤ `last` of `bins` over the centroid box go left.
+    Bins { bins: usize, last: usize },
+    /// Sorted by centroid on the axis (ties by index), the first `count` go left.
+    Sorted { count: usize },
+    /// Items whose box area is in size class ≤ `last` (the largest ones) go left.
+    Size { inv_area: f32, last: usize },
+}
+
+/// The size class of a box of `area` in a node of area `1 / inv_area`, from the exponent of the
+/// ratio (≤ 1): 0 for [1/2, 1], 1 for [1/4, 1/2), and so on.
+#[inline(always)]
+fn size_class(area: f32, inv_area: f32) -> usize {
+    let e = ((area * inv_area).to_bits() >> 23) & 0xff;
+    (127u32.saturating_sub(e) as usize).min(SIZE_CLASSES - 1)
+}
+
+impl Best {
+    fn apply(&self, items: &mut [Item], cb: &Bounds) -> Option<Split> {
+        if !self.cost.is_finite() {
+            return None;
+        }
+        let axis = self.axis;
+        match self.how {
+            How::Bins { bins, last } => {
+                let (lo, scale) = bin_params(cb, axis, bins);
+                partition(items, |it| bin_index(it.c.0[axis], lo, scale, bins) <= last)
+            }
+            How::Size { inv_area, last } => partition(items, |it| size_class(it.area(), inv_area) <= last),
+            How::Sorted { count } => {
+                items.sort_unstable_by(|a, b| a.c.0[axis].total_cmp(&b.c.0[axis]).then(a.index().cmp(&b.index())));
+                Some((count, bounds_of(&items[..count]), bounds_of(&items[count..])))
+            }
+        }
+    }
+}
+
+/// Moves the items that satisfy `left` to the front; `None` when that leaves a side empty.
+fn partition(items: &mut [Item], left: impl Fn(&Item) -> bool) -> Option<Split> {
+    let n = items.len();
+    let mut l = (Bounds::EMPTY, Bounds::EMPTY);
+    let mut r = (Bounds::EMPTY, Bounds::EMPTY);
+    let (mut i, mut j) = (0, n);
+    while i < j {
+        let it = items[i];
+        if left(&it) {
+            l = (l.0.union(it.b), l.1.grow(it.c));
+            i += 1;
+        } else {
+            r = (r.0.union(it.b), r.1.grow(it.c));
+            j -= 1;
+            items.swap(i, j);
+        }
+    }
+    if i == 0 || i == n {
+        return None;
+    }
+    Some((i, l, r))
+}
+
+#[inline(always)]
+fn bin_params(cb: &Bounds, axis: usize, bins: usize) -> (f32, f32) {
+    let lo = cb.min.0[axis];
+    let ext = (cb.max.0[axis] - lo).max(0.0);
+    (lo, bins as f32 / ext)
+}
+
+#[inline(always)]
+fn bin_index(c: f32, lo: f32, scale: f32, bins: usize) -> usize {
+    (((c - lo) * scale) as usize).min(bins - 1)
+}
+
+fn binned_sah(items: &[Item], cb: &Bounds, ext: &Vec3, node_area: f32) -> Best {
+    let n = items.len();
+    let bins = if n >= LARGE_NODE { BINS_LARGE } else { BINS_SMALL };
+    let mut best = Best { cost: f32::INFINITY, axis: 0, how: How::Bins { bins, last: 0 } };
+    let mut bin_b = [[Bounds::EMPTY; BINS_LARGE]; 3];
+    let mut bin_n = [[0u32; BINS_LARGE]; 3];
+    let p: [(f32, f32); 3] = std::array::from_fn(|a| if ext[a] > 0.0 { bin_params(cb, a, bins) } else { (0.0, 0.0) });
+    for it in items {
+        for a in 0..3 {
+            let i = bin_index(it.c.0[a], p[a].0, p[a].1, bins);
+            bin_n[a][i] += 1;
+            bin_b[a][i] = bin_b[a][i].union(it.b);
+        }
+    }
+    size_sah(items, node_area, &mut best);
+    for a in 0..3 {
+        if ext[a] <= 0.0 {
+            continue;
+        }
+        let (bb, bc) = (&bin_b[a], &bin_n[a]);
+        let mut right_cost = [0.0f32; BINS_LARGE];
+        let mut acc = Bounds::EMPTY;
+        let mut cnt = 0u32;
+        for i in (1..bins).rev() {
+            acc = acc.union(bb[i]);
+            cnt += bc[i];
+            right_cost[i] = acc.area() * cnt as f32;
+        }
+        let mut acc = Bounds::EMPTY;
+        let mut cnt = 0u32;
+        for i in 0..bins - 1 {
+            acc = acc.union(bb[i]);
+            cnt += bc[i];
+            if cnt == 0 || cnt as usize == n {
+                continue;
+            }
+            let cost = acc.area() * cnt as f32 + right_cost[i + 1];
+            if cost < best.cost {
+                best = Best { cost, axis: a, how: How::Bins { bins, last: i } };
+            }
+        }
+    }
+    best
+}
+
+/// Splits the largest boxes from the rest: binned by size class (area relative to the node's).
+fn size_sah(items: &[Item], node_area: f32, best: &mut Best) {
+    let n = items.len();
+    let inv_area = 1.0 / node_area;
+    let mut size_b = [Bounds::EMPTY; SIZE_CLASSES];
+    let mut size_n = [0u32; SIZE_CLASSES];
+    for it in items {
+        let c = size_class(it.area(), inv_area);
+        size_n[c] += 1;
+        size_b[c] = size_b[c].union(it.b);
+    }
+    let mut right_cost = [0.0f32; SIZE_CLASSES];
+    let mut acc = Bounds::EMPTY;
+    let mut cnt = 0u32;
+    for i in (1..SIZE_CLASSES).rev() {
+        acc = acc.union(size_b[i]);
+        cnt += size_n[i];
+        right_cost[i] = acc.area() * cnt as f32;
+    }
+    let mut acc = Bounds::EMPTY;
+    let mut cnt = 0u32;
+    for i in 0..SIZE_CLASSES - 1 {
+        acc = acc.union(size_b[i]);
+        cnt += size_n[i];
+        if cnt == 0 || cnt as usize == n {
+            continue;
+        }
+        let cost = acc.area() * cnt as f32 + right_cost[i + 1];
+        if cost < best.cost {
+            *best = Best { cost, axis: 3, how: How::Size { inv_area, last: i } };
+        }
+    }
+}
+
+/// Exact SAH over every split of the centroid-sorted items on each axis (small nodes).
+fn sweep_sah(items: &[Item], ext: &Vec3, node_area: f32) -> Best {
+    let n = items.len();
+    let mut best = Best { cost: f32::INFINITY, axis: 0, how: How::Sorted { count: 0 } };
+    let mut idx = [0u8; SWEEP];
+    let mut right_cost = [0.0f32; SWEEP];
+    for a in 0..3 {
+        if ext[a] <= 0.0 {
+            continue;
+        }
+        for (i, x) in idx[..n].iter_mut().enumerate() {
+            *x = i as u8;
+        }
+        idx[..n].sort_unstable_by(|&x, &y| {
+            let (p, q) = (&items[x as usize], &items[y as usize]);
+            p.c.0[a].total_cmp(&q.c.0[a]).then(p.index().cmp(&q.index()))
+        });
+        let mut acc = Bounds::EMPTY;
+        for i in (1..n).rev() {
+            acc = acc.union(items[idx[i] as usize].b);
+            right_cost[i] = acc.area() * (n - i) as f32;
+        }
+        let mut acc = Bounds::EMPTY;
+        for i in 0..n - 1 {
+            acc = acc.union(items[idx[i] as usize].b);
+            let cost = acc.area() * (i + 1) as f32 + right_cost[i + 1];
+            if cost < best.cost {
+                best = Best { cost, axis: a, how: How::Sorted { count: i + 1 } };
+            }
+        }
+    }
+    size_sah(items, node_area, &mut best);
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reference: every box hit by the plain slab test (pbrt's far-bound scaling).
+    fn slab(b: &Aabb, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        let inv = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+        let t0 = (b.min - o) * inv;
+        let t1 = (b.max - o) * inv;
+        let tn = t0.min(t1).max_element().max(0.0);
+        let tf = t0.max(t1).min_element().min(t_max) * FAR_SCALE;
+        tn <= tf
+    }
+
+    struct Rng(u64);
+    impl Rng {
+        fn f(&mut self) -> f32 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((self.0 >> 40) as u32) as f32 / (1u32 << 24) as f32
+        }
+        fn v(&mut self, s: f32) -> Vec3 {
+            Vec3::new(self.f() * 2.0 - 1.0, self.f() * 2.0 - 1.0, self.f() * 2.0 - 1.0) * s
+        }
+    }
+
+    fn random_boxes(n: usize, rng: &mut Rng) -> Vec<Aabb> {
+        (0..n)
+            .map(|i| {
+                let c = rng.v(10.0);
+                // Some flat boxes (axis-aligned triangles) and some duplicates.
+                let mut e = rng.v(0.5).abs();
+                if i % 7 == 0 {
+                    e.y = 0.0;
+                }
+                let c = if i % 11 == 0 { Vec3::new(1.0, 2.0, 3.0) } else { c };
+                Aabb { min: c - e, max: c + e }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn structure_covers_every_primitive_once() {
+        let mut rng = Rng(1);
+        for &n in &[0usize, 1, 2, 3, 4, 5, 17, 100, 3000] {
+            let boxes = random_boxes(n, &mut rng);
+            let bvh = Bvh::build(&boxes);
+            let mut seen = bvh.order.clone();
+            seen.sort();
+            assert_eq!(seen, (0..n as u32).collect::<Vec<_>>());
+            if n == 0 {
+                assert!(bvh.nodes.is_empty());
+                assert!(bvh.bounds().is_empty());
+                continue;
+            }
+            let mut all = Aabb::EMPTY;
+            for b in &boxes {
+                all = all.union(b);
+            }
+            let bb = bvh.bounds();
+            assert_eq!((bb.min, bb.max), (all.min, all.max));
+            // Every child box holds its subtree's primitive boxes.
+            fn check(bvh: &Bvh, boxes: &[Aabb], node: usize, lane_box: Aabb, leaves: &mut usize) {
+                let nd = &bvh.nodes[node];
+                for lane in 0..4 {
+                    if nd.valid & (1 << lane) == 0 {
+                        continue;
+                    }
+                    let b = &nd.bounds;
+                    let cb = Aabb {
+                        min: Vec3::new(b[0][lane], b[2][lane], b[4][lane]),
+                        max: Vec3::new(b[1][lane], b[3][lane], b[5][lane]),
+                    };
+                    assert!(cb.min.cmpge(lane_box.min).all() && cb.max.cmple(lane_box.max).all());
+                    if nd.count[lane] > 0 {
+                        *leaves += nd.count[lane] as usize;
+                        let f = nd.child[lane] as usize;
+                        for &p in &bvh.order[f..f + nd.count[lane] as usize] {
+                            let pb = boxes[p as usize];
+                            assert!(pb.min.cmpge(cb.min).all() && pb.max.cmple(cb.max).all());
+                        }
+                    } else {
+                        check(bvh, boxes, nd.child[lane] as usize, cb, leaves);
+                    }
+                }
+            }
+            let mut leaves = 0;
+            check(&bvh, &boxes, 0, bb, &mut leaves);
+            assert_eq!(leaves, n);
+        }
+    }
+
+    #[test]
+    fn traversal_visits_every_box_the_slab_test_hits() {
+        let mut rng = Rng(7);
+        let boxes = random_boxes(2000, &mut rng);
+        let bvh = Bvh::build(&boxes);
+        for k in 0..3000 {
+            let o = rng.v(12.0);
+            let mut d = rng.v(1.0);
+            if k % 5 == 0 {
+                d[k % 3] = 0.0; // axis-parallel rays
+            }
+            if k % 10 == 0 {
+                d[(k / 10) % 3] = -0.0;
+            }
+            let t_max = if k % 3 == 0 { f32::INFINITY } else { rng.f() * 20.0 };
+            let mut visited = vec![false; boxes.len()];
+            let r = bvh.traverse(o, d, t_max, |p, t| {
+                visited[p as usize] = true;
+                t
+            });
+            assert_eq!(r, t_max);
+            for (i, b) in boxes.iter().enumerate() {
+                if slab(b, o, d, t_max) {
+                    assert!(visited[i], "ray {k}: box {i} hit by the slab test but not visited");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn closest_hit_with_shrinking_t_max_and_early_exit() {
+        // Primitives are the boxes themselves; "hit" at the entry distance.
+        let mut rng = Rng(3);
+        let boxes = random_boxes(1500, &mut rng);
+        let bvh = Bvh::build(&boxes);
+        for _ in 0..2000 {
+            let o = rng.v(12.0);
+            let d = rng.v(1.0);
+            let entry = |b: &Aabb| {
+                let inv = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+                let t0 = (b.min - o) * inv;
+                let t1 = (b.max - o) * inv;
+                let tn = t0.min(t1).max_element().max(0.0);
+                let tf = t0.max(t1).min_element();
+                (tn <= tf).then_some(tn)
+            };
+            let want = boxes.iter().filter_map(entry).fold(f32::INFINITY, f32::min);
+            let got = bvh.traverse(o, d, f32::INFINITY, |p, t| match entry(&boxes[p as usize]) {
+                Some(h) if h < t => h,
+                _ => t,
+            });
+            assert_eq!(got, want);
+            let mut calls = 0;
+            let stop = bvh.traverse(o, d, f32::INFINITY, |p, t| {
+                calls += 1;
+                if entry(&boxes[p as usize]).is_some() {
+                    -1.0
+                } else {
+                    t
+                }
+            });
+            assert_eq!(stop < 0.0, want.is_finite());
+            assert!(calls <= boxes.len());
+        }
+    }
+
+    #[test]
+    fn nan_ray_visits_no_garbage() {
+        let mut rng = Rng(5);
+        let boxes = random_boxes(300, &mut rng);
+        let bvh = Bvh::build(&boxes);
+        let mut seen = 0;
+        bvh.traverse(Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 1.0), f32::INFINITY, |p, t| {
+            assert!((p as usize) < boxes.len());
+            seen += 1;
+            t
+        });
+        assert!(seen <= boxes.len());
+    }
+
+    #[test]
+    fn rays_in_a_face_plane_and_nan_t_max_are_conservative() {
+        // A floor of flat boxes at y = 0 and one unit cube; rays exactly in their face planes.
+        let mut boxes: Vec<Aabb> = (0..64)
+            .map(|i| {
+                let (x, z) = ((i % 8) as f32 - 4.0, (i / 8) as f32 - 4.0);
+                Aabb { min: Vec3::new(x, 0.0, z), max: Vec3::new(x + 1.0, 0.0, z + 1.0) }
+            })
+            .collect();
+        boxes.push(Aabb { min: Vec3::new(-0.5, 1.0, -0.5), max: Vec3::new(0.5, 2.0, 0.5) });
+        let bvh = Bvh::build(&boxes);
+        let visits = |o: Vec3, d: Vec3, t_max: f32| {
+            let mut v = vec![false; boxes.len()];
+            bvh.traverse(o, d, t_max, |p, t| {
+                v[p as usize] = true;
+                t
+            });
+            v
+        };
+        // Along the floor (d.y = ±0): every floor box on the line is visited.
+        for d in [Vec3::new(1.0, 0.0, 0.0), Vec3::new(1.0, -0.0, 0.0)] {
+            let v = visits(Vec3::new(-10.0, 0.0, 0.5), d, f32::INFINITY);
+            assert!(v[32..40].iter().all(|&hit| hit), "a floor box (z in [0, 1]) missed by a ray in its plane");
+        }
+        // Along the cube's top face and its edge.
+        assert!(visits(Vec3::new(-3.0, 2.0, 0.0), Vec3::new(1.0, 0.0, 0.0), f32::INFINITY)[64]);
+        assert!(visits(Vec3::new(-3.0, 2.0, 0.5), Vec3::new(1.0, 0.0, 0.0), f32::INFINITY)[64]);
+        // A NaN t_max bounds nothing in the box test (as `f32::min` ignored it before).
+        let v = visits(Vec3::new(0.0, 5.0, 0.0), Vec3::new(0.0, -1.0, 0.0), f32::NAN);
+        assert!(v[64] && v[36]);
+        // A box entered exactly at t_max is visited, one entered beyond it is not.
+        for (o, d) in [
+            (Vec3::new(0.0, 1.5, 3.0), Vec3::new(0.0, 0.0, -1.0)),
+            (Vec3::new(0.0, 1.5, -3.0), Vec3::new(0.0, 0.0, 1.0)),
+            (Vec3::new(3.0, 1.5, 0.1), Vec3::new(-1.0, 0.0, 0.0)),
+        ] {
+            assert!(visits(o, d, 2.5)[64]);
+            assert!(!visits(o, d, 2.4)[64]);
+        }
+    }
+
+    #[test]
+    fn degenerate_boxes() {
+        let mut rng = Rng(11);
+        let mut boxes = random_boxes(500, &mut rng);
+        for i in (0..500).step_by(13) {
+            boxes[i] = Aabb::EMPTY;
+        }
+        for i in (5..500).step_by(17) {
+            boxes[i].min.x = f32::NAN;
+        }
+        boxes.extend(std::iter::repeat_n(Aabb { min: Vec3::ONE, max: Vec3::ONE }, 300)); // one point, many times
+        let bvh = Bvh::build(&boxes);
+        let mut seen = bvh.order.clone();
+        seen.sort();
+        assert_eq!(seen, (0..boxes.len() as u32).collect::<Vec<_>>());
+        let mut want = Aabb::EMPTY;
+        for b in &boxes {
+            want = want.union(b);
+        }
+        let got = bvh.bounds();
+        assert_eq!((got.min, got.max), (want.min, want.max));
+        for _ in 0..500 {
+            let (o, d) = (rng.v(12.0), rng.v(1.0));
+            let mut visited = vec![false; boxes.len()];
+            bvh.traverse(o, d, f32::INFINITY, |p, t| {
+                visited[p as usize] = true;
+                t
+            });
+            for (i, b) in boxes.iter().enumerate() {
+                // Boxes as a leaf of their own saw them (NaN bounds ignored); an inverted one
+                // holds nothing that could be hit and shares its leaf's fate.
+                let b = Aabb::EMPTY.union(b);
+                if b.min.cmple(b.max).all() && slab(&b, o, d, f32::INFINITY) {
+                    assert!(visited[i], "box {i} ({b:?}) not visited");
+                }
+            }
+        }
+        // The point boxes: a ray through the point visits all 300 of them.
+        let mut n = 0;
+        bvh.traverse(Vec3::new(1.0, 1.0, -5.0), Vec3::Z, f32::INFINITY, |p, t| {
+            n += (p >= 500) as usize;
+            t
+        });
+        assert_eq!(n, 300);
+    }
+
+    #[test]
+    fn build_is_deterministic_and_deep_inputs_stay_within_the_stack() {
+        let mut rng = Rng(9);
+        let boxes = random_boxes(5000, &mut rng);
+        let (a, b) = (Bvh::build(&boxes), Bvh::build(&boxes));
+        assert_eq!(a.order, b.order);
+        assert_eq!(a.nodes.len(), b.nodes.len());
+        for (x, y) in a.nodes.iter().zip(&b.nodes) {
+            assert_eq!(format!("{x:?}"), format!("{y:?}"));
+        }
+        // Nested boxes halving in size, which the SAH splits unevenly: the 4-wide depth stays within
+        // the bound the traversal stack is sized for, and a ray through all of them visits all.
+        let boxes: Vec<Aabb> = (0..120).map(|i| Aabb { min: Vec3::ZERO, max: Vec3::splat(0.5f32.powi(i)) }).collect();
+        let bvh = Bvh::build(&boxes);
+        fn depth(bvh: &Bvh, node: usize) -> usize {
+            let nd = &bvh.nodes[node];
+            (0..4)
+                .filter(|&l| nd.valid & (1 << l) != 0 && nd.count[l] == 0)
+                .map(|l| depth(bvh, nd.child[l] as usize))
+                .max()
+                .unwrap_or(0)
+                + 1
+        }
+        assert!(depth(&bvh, 0) <= SAH_DEPTH + 32);
+        let mut n = 0;
+        bvh.traverse(Vec3::new(-1.0, 0.0, 0.0), Vec3::X, f32::INFINITY, |_, t| {
+            n += 1;
+            t
+        });
+        assert_eq!(n, boxes.len());
+    }
+
+    #[test]
+    fn big_boxes_are_split_from_small_ones() {
+        // Six big walls around many small boxes: the walls end up near the root, so a ray that
+        // hits a wall first tests few primitives.
+        let mut rng = Rng(13);
+        let mut boxes: Vec<Aabb> = (0..2000)
+            .map(|_| {
+                let c = rng.v(0.8);
+                Aabb { min: c - Vec3::splat(0.01), max: c + Vec3::splat(0.01) }
+            })
+            .collect();
+        for axis in 0..3 {
+            for s in [-1.0f32, 1.0] {
+                let mut min = Vec3::splat(-1.0);
+                let mut max = Vec3::splat(1.0);
+                min[axis] = s;
+                max[axis] = s;
+                boxes.push(Aabb { min, max });
+            }
+        }
+        let bvh = Bvh::build(&boxes);
+        fn leaf_depth(bvh: &Bvh, node: usize, prim: u32, d: usize) -> Option<usize> {
+            let nd = &bvh.nodes[node];
+            (0..4).filter(|&l| nd.valid & (1 << l) != 0).find_map(|l| {
+                if nd.count[l] > 0 {
+                    let f = nd.child[l] as usize;
+                    bvh.order[f..f + nd.count[l] as usize].contains(&prim).then_some(d)
+                } else {
+                    leaf_depth(bvh, nd.child[l] as usize, prim, d + 1)
+                }
+            })
+        }
+        for wall in 2000..2006 {
+            assert!(leaf_depth(&bvh, 0, wall, 0).unwrap() <= 2, "wall {wall} is deep in the tree");
+        }
+    }
 }
