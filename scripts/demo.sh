@@ -4,15 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-PYTHON=${PYTHON:-python3}
-if [ ! -x .venv/bin/python ]; then
-    echo "creating .venv with $("$PYTHON" --version 2>&1)"
-    "$PYTHON" -m venv .venv
-fi
-
-echo "installing pathsweep (builds the Rust core; minutes the first time)"
-.venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
-.venv/bin/python -m pip install --quiet --disable-pip-version-check .
+source scripts/install.sh ""
 
 echo "rendering scenes/cornell.gltf into demo-out/"
 .venv/bin/pathsweep render scenes/cornell.gltf --out demo-out \

@@ -5,15 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-PYTHON=${PYTHON:-python3}
-if [ ! -x .venv/bin/python ]; then
-    echo "creating .venv with $("$PYTHON" --version 2>&1)"
-    "$PYTHON" -m venv .venv
-fi
-
-echo "installing pathsweep with test extras (builds the Rust core; minutes the first time)"
-.venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
-.venv/bin/python -m pip install --quiet --disable-pip-version-check ".[test]"
+source scripts/install.sh test
 
 # The report's browser test (tests/test_report_browser.py) drives the system chromium through
 # Playwright; install Debian's package when it is missing and we may (root, apt-get).
