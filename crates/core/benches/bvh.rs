@@ -13,7 +13,8 @@
 //! machine the latter is the one to compare, and the report gives the wall/CPU ratio.
 //!
 //! Variants:
-//! - `ours`: `TriangleMesh::new` (12-bin SAH, ≤4 triangles per leaf, BVH2), `intersect`/`occluded`.
+//! - `ours`: `TriangleMesh::new` (binned SAH on three axes, ≤4 triangles per leaf, collapsed into a
+//!   4-wide tree with ordered traversal), `intersect`/`occluded`.
 //! - `obvhs CWBVH`: `build_cwbvh_from_tris` with the `medium_build` preset (PLOC + reinsertion,
 //!   collapsed to a compressed 8-wide BVH, ≤3 prims per leaf, SSE node test), triangles re-laid
 //!   out as `RtTriangle` in BVH order (the crate's CPU fast path, as in its examples).
@@ -332,7 +333,7 @@ const KINDS: [Kind; 5] = [Kind::Ours, Kind::CwMedium, Kind::CwFast, Kind::Bvh2Me
 impl Kind {
     fn label(self) -> &'static str {
         match self {
-            Kind::Ours => "ours (SAH BVH2)",
+            Kind::Ours => "ours (SAH, 4-wide)",
             Kind::OursInline => "ours, inline verts",
             Kind::CwMedium => "obvhs CWBVH",
             Kind::CwFast => "obvhs CWBVH fast",
