@@ -127,16 +127,11 @@ impl PathTracer {
                 pdf_rev: 0.0,
             });
         }
-        let emit = |vertices: &Vec<PathVertex>, last: Option<PathVertex>, estimate: Rgb, w: f32, sink: &mut Option<(&mut dyn PathSink, Vec2, u32, f64)>| {
+        // Records the path made of the vertices so far and `tail` (ending on the light vertex).
+        let emit = |prefix: &[PathVertex], tail: &[PathVertex], estimate: Rgb, w: f32, sink: &mut Option<(&mut dyn PathSink, Vec2, u32, f64)>| {
             if let Some((s, film, frame, tau)) = sink {
-                let mut v = vertices.clone();
-                if let Some(lv) = last {
-                    v.push(lv);
-                }
-                if let Some(end) = v.last_mut() {
-                    end.kind = VertexKind::Light;
-                }
-                s.push(PathRecord { vertices: v, estimate, mis_weight: w, film: *film, frame: *frame, tau: *tau });
+                let vertices = [prefix, tail].concat();
+                s.push(PathRecord { vertices, estimate, mis_weight: w, film: *film, frame: *frame, tau: *tau });
             }
         };
 
@@ -151,7 +146,7 @@ impl PathTracer {
                         l += c;
                         if recording {
                             let lv = PathVertex { kind: VertexKind::Light, surface: None, p: ray.d, ng: -ray.d, ns: -ray.d, material: u32::MAX, component: None, lobe_probability: 1.0, pdf_fwd: 0.0, pdf_rev: 0.0 };
-                            emit(&vertices, Some(lv), c, w, &mut sink);
+                            emit(&vertices, &[lv], c, w, &mut sink);
                         }
                     }
                 }
@@ -175,7 +170,7 @@ impl PathTracer {
                             let c = beta * le * w;
                             l += c;
                             if recording {
-                                emit(&vertices, Some(surface_vertex(&sp, VertexKind::Light)), c, w, &mut sink);
+                                emit(&vertices, &[surface_vertex(&sp, VertexKind::Light)], c, w, &mut sink);
                             }
                         }
                     }
@@ -221,9 +216,8 @@ impl PathTracer {
                                         Some(lsp) => surface_vertex(lsp, VertexKind::Light),
                                         None => PathVertex { kind: VertexKind::Light, surface: None, p: ls.p, ng: -ls.wi, ns: -ls.wi, material: u32::MAX, component: None, lobe_probability: 1.0, pdf_fwd: ls.pdf, pdf_rev: 0.0 },
                                     };
-                                    let mut v = vertices.clone();
-                                    v.extend(here);
-                                    emit(&v, Some(lv), c, w, &mut sink);
+                                    // `here` is Some whenever recording.
+                                    emit(&vertices, &[here.unwrap(), lv], c, w, &mut sink);
                                 }
                             }
                         }

@@ -56,13 +56,12 @@ impl Scene {
         let height = ((DEFAULT_RES as f32 / aspect).round() as u32).max(1);
         let camera = Camera::new(camera_motion, yfov, width, height);
 
-        let has_lights = materials.iter().enumerate().any(|(i, m)| m.is_emissive() && accel.instances.iter().any(|inst| inst.material == i))
-            || !punctual_lights.is_empty();
-        if !has_lights && environment.is_none() {
+        let (mut lights, mut light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref());
+        if lights.is_empty() {
             warnings.push(format!("{source}: scene has no light; using a uniform environment of radiance 1"));
             environment = Some(Environment::Constant(Rgb::ONE));
+            (lights, light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref());
         }
-        let (lights, light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref());
         let info = SceneInfo {
             cameras: cameras.iter().map(|c| (c.name.clone(), c.yfov, c.aspect, c.motion.is_animated())).collect(),
             meshes: accel.meshes.iter().map(|m| (m.name.clone(), m.triangle_count())).collect(),
