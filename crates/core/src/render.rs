@@ -45,6 +45,26 @@ fn camera_sample(sampler: &mut impl Sampler, x: u32, y: u32, frame: u32, time: &
     (film, time.sample_time(frame, sampler.get(dims::TIME)))
 }
 
+/// One camera sample of pixel (x, y): its stream, film position, time and radiance estimate.
+#[allow(clippy::too_many_arguments)]
+fn trace_sample(
+    pt: &PathTracer,
+    scene: &Scene,
+    camera: &Camera,
+    s: &RenderSettings,
+    frame: u32,
+    (x, y): (u32, u32),
+    k: u32,
+    stats: &mut SampleStats,
+    records: Option<&mut Vec<PathRecord>>,
+) -> crate::math::Rgb {
+    let mut sampler = IndependentSampler::new(sample_key(s.seed, frame, (y * s.width + x) as u64, k));
+    let (film, t) = camera_sample(&mut sampler, x, y, frame, &s.time);
+    let ray = camera.generate_ray(film, t);
+    let sink = records.map(|r| (r as &mut dyn crate::integrator::path_tracer::PathSink, film, frame, t - s.time.frame_open(frame)));
+    pt.radiance(scene, ray, &mut sampler, stats, sink)
+}
+
 /// Path-traced sums for one frame (divide by the total samples per pixel for the image).
 /// Runs on the current rayon pool; rows are merged in order, so the result is thread-count free.
 pub fn render_frame(scene: &Scene, frame: u32, s: &RenderSettings) -> FrameResult {
@@ -56,13 +76,9 @@ pub fn render_frame(scene: &Scene, frame: u32, s: &RenderSettings) -> FrameResul
             let mut row = vec![0.0f64; (s.width * 3) as usize];
             let mut stats = SampleStats::default();
             for x in 0..s.width {
-                let pixel = (y * s.width + x) as u64;
                 let mut acc = [0.0f64; 3];
                 for k in s.spp_start..s.spp_start + s.spp_count {
-                    let mut sampler = IndependentSampler::new(sample_key(s.seed, frame, pixel, k));
-                    let (film, t) = camera_sample(&mut sampler, x, y, frame, &s.time);
-                    let ray = camera.generate_ray(film, t);
-                    let c = pt.radiance(scene, ray, &mut sampler, &mut stats, None);
+                    let c = trace_sample(&pt, scene, &camera, s, frame, (x, y), k, &mut stats, None);
                     if is_finite_rgb(c) {
                         acc[0] += c.x as f64;
                         acc[1] += c.y as f64;
@@ -91,14 +107,9 @@ pub fn render_frame(scene: &Scene, frame: u32, s: &RenderSettings) -> FrameResul
 pub fn sample_pixel_paths(scene: &Scene, camera: &Camera, frame: u32, x: u32, y: u32, s: &RenderSettings) -> Vec<PathRecord> {
     let pt = PathTracer { max_depth: s.max_depth, nee: s.nee, ..PathTracer::default() };
     let mut records: Vec<PathRecord> = Vec::new();
-    let pixel = (y * s.width + x) as u64;
     let mut stats = SampleStats::default();
     for k in s.spp_start..s.spp_start + s.spp_count {
-        let mut sampler = IndependentSampler::new(sample_key(s.seed, frame, pixel, k));
-        let (film, t) = camera_sample(&mut sampler, x, y, frame, &s.time);
-        let ray = camera.generate_ray(film, t);
-        let tau = t - s.time.frame_open(frame);
-        pt.radiance(scene, ray, &mut sampler, &mut stats, Some((&mut records, film, frame, tau)));
+        trace_sample(&pt, scene, camera, s, frame, (x, y), k, &mut stats, Some(&mut records));
     }
     records
 }
