@@ -68,32 +68,9 @@ impl Frame {
 
 /// Conservative bound on the relative error of n floating-point operations (pbrt's γ_n).
 #[inline]
-pub fn gamma(n: i32) -> f32 {
+pub const fn gamma(n: i32) -> f32 {
     let e = f32::EPSILON * 0.5;
     (n as f32 * e) / (1.0 - n as f32 * e)
-}
-
-/// Next float towards +inf / -inf, for pushing ray origins off surfaces robustly.
-#[inline]
-pub fn next_float_up(v: f32) -> f32 {
-    if v.is_infinite() && v > 0.0 {
-        return v;
-    }
-    let v = if v == -0.0 { 0.0 } else { v };
-    let bits = v.to_bits();
-    let bits = if v >= 0.0 { bits + 1 } else { bits - 1 };
-    f32::from_bits(bits)
-}
-
-#[inline]
-pub fn next_float_down(v: f32) -> f32 {
-    if v.is_infinite() && v < 0.0 {
-        return v;
-    }
-    let v = if v == 0.0 { -0.0 } else { v };
-    let bits = v.to_bits();
-    let bits = if v > 0.0 { bits - 1 } else { bits + 1 };
-    f32::from_bits(bits)
 }
 
 /// Axis-aligned bounding box.

@@ -70,6 +70,8 @@ pub fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
 pub struct Distribution1D {
     pub weights: Vec<f32>,
     cdf: Vec<f64>,
+    /// weight / total, kept because light sampling asks for it at every vertex.
+    pmf: Vec<f32>,
     pub total: f64,
 }
 
@@ -82,7 +84,8 @@ impl Distribution1D {
             acc += w.max(0.0) as f64;
             cdf.push(acc);
         }
-        Distribution1D { weights, cdf, total: acc }
+        let pmf = weights.iter().map(|&w| if acc > 0.0 { (w.max(0.0) as f64 / acc) as f32 } else { 0.0 }).collect();
+        Distribution1D { weights, cdf, pmf, total: acc }
     }
 
     pub fn len(&self) -> usize {
@@ -92,16 +95,18 @@ impl Distribution1D {
         self.total <= 0.0
     }
 
+    #[inline]
     pub fn pmf(&self, i: usize) -> f32 {
-        if self.total <= 0.0 {
-            return 0.0;
-        }
-        (self.weights[i].max(0.0) as f64 / self.total) as f32
+        self.pmf[i]
     }
 
     /// Picks an index with probability proportional to its weight; also returns the pmf and the
     /// uniform number remapped to [0, 1) inside the chosen bin (so it can be reused).
+    #[inline]
     pub fn sample(&self, u: f32) -> (usize, f32, f32) {
+        if self.weights.len() == 1 {
+            return (0, self.pmf[0], u);
+        }
         let target = u as f64 * self.total;
         let mut i = self.cdf.partition_point(|&c| c <= target).saturating_sub(1);
         i = i.min(self.weights.len() - 1);
@@ -111,7 +116,7 @@ impl Distribution1D {
         }
         let w = self.cdf[i + 1] - self.cdf[i];
         let rem = if w > 0.0 { ((target - self.cdf[i]) / w).clamp(0.0, 0.999_999_94) as f32 } else { 0.0 };
-        (i, self.pmf(i), rem)
+        (i, self.pmf[i], rem)
     }
 }
 

@@ -9,6 +9,7 @@
 
 use super::bvh::Bvh;
 use super::mesh::{intersect_triangle, TriangleMesh};
+use super::placement::{self, Placement};
 use super::ray::Ray;
 use crate::animation::Motion;
 use crate::math::{Aabb, Affine3A, Vec3};
@@ -49,36 +50,18 @@ pub struct Accel {
     flat_address: Vec<(u32, u32)>,
     flat: Bvh,
     bounds: Aabb,
-    /// (object→world, world→object) for instances that do not move.
-    fixed: Vec<Option<(Affine3A, Affine3A)>>,
-    /// Identifies this structure in the per-thread transform cache.
+    /// Placements of the instances that do not move.
+    fixed: Vec<Option<Placement>>,
+    /// Identifies this structure in the per-thread placement cache.
     id: u64,
-}
-
-type TransformPair = (Affine3A, Affine3A);
-
-thread_local! {
-    /// Transforms of animated instances at the last time queried on this thread. Paths keep
-    /// one time for all their rays, so consecutive queries almost always hit.
-    static TRANSFORM_CACHE: std::cell::RefCell<(u64, u64, Vec<(usize, TransformPair)>)> =
-        const { std::cell::RefCell::new((u64::MAX, 0, Vec::new())) };
 }
 
 static NEXT_ACCEL_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 impl Accel {
     pub fn new(meshes: Vec<TriangleMesh>, instances: Vec<Instance>) -> Accel {
-        let fixed: Vec<Option<TransformPair>> = instances
-            .iter()
-            .map(|i| {
-                if i.motion.is_animated() {
-                    None
-                } else {
-                    let m = i.motion.at(0.0);
-                    Some((m, m.inverse()))
-                }
-            })
-            .collect();
+        let fixed: Vec<Option<Placement>> =
+            instances.iter().map(|i| if i.motion.is_animated() { None } else { Some(Placement::new(i.motion.at(0.0))) }).collect();
         let mut static_uses = vec![0usize; meshes.len()];
         for (i, inst) in instances.iter().enumerate() {
             if fixed[i].is_some() {
@@ -99,7 +82,7 @@ impl Accel {
                 _ => false,
             };
             if flatten {
-                let (o2w, _) = fixed[i].unwrap();
+                let o2w = fixed[i].as_ref().unwrap().object_to_world;
                 for prim in 0..mesh.triangle_count() {
                     let tri = mesh.vertices(prim).map(|v| o2w.transform_point3(v));
                     tri.iter().for_each(|v| bounds.grow(*v));
@@ -142,28 +125,19 @@ impl Accel {
         }
     }
 
+    /// Runs `f` on the placement of an instance at time t (no copy for static instances).
+    #[inline]
+    pub fn with_placement<R>(&self, instance: usize, time: f64, f: impl FnOnce(&Placement) -> R) -> R {
+        match &self.fixed[instance] {
+            Some(p) => f(p),
+            None => placement::with_cached(self.id, instance, time, || self.instances[instance].motion.at(time), f),
+        }
+    }
+
     /// Object→world and world→object transforms of an instance at time t.
     #[inline]
     pub fn transforms(&self, instance: usize, time: f64) -> (Affine3A, Affine3A) {
-        match self.fixed[instance] {
-            Some(p) => p,
-            None => TRANSFORM_CACHE.with(|c| {
-                let mut c = c.borrow_mut();
-                if c.0 != self.id || c.1 != time.to_bits() {
-                    c.0 = self.id;
-                    c.1 = time.to_bits();
-                    c.2.clear();
-                }
-                // Only the animated instances this path has met: a short list.
-                if let Some((_, p)) = c.2.iter().find(|(i, _)| *i == instance) {
-                    return *p;
-                }
-                let m = self.instances[instance].motion.at(time);
-                let p = (m, m.inverse());
-                c.2.push((instance, p));
-                p
-            }),
-        }
+        self.with_placement(instance, time, |p| (p.object_to_world, p.world_to_object))
     }
 
     /// Bounds of everything over the whole animation.

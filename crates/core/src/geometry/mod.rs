@@ -3,6 +3,7 @@
 pub mod accel;
 pub mod bvh;
 pub mod mesh;
+pub mod placement;
 pub mod ray;
 pub mod surface;
 

@@ -4,8 +4,10 @@
 //! re-poses the same address at another moment.
 
 use super::accel::{Accel, Hit};
+use super::mesh::TriangleMesh;
+use super::placement::Placement;
 use super::ray::Ray;
-use crate::math::{gamma, next_float_down, next_float_up, Frame, Vec2, Vec3};
+use crate::math::{gamma, Frame, Vec2, Vec3, Vec3A};
 
 #[derive(Clone, Copy, Debug)]
 pub struct SurfacePoint {
@@ -32,73 +34,79 @@ impl Accel {
     /// World-space geometry of a surface address at time t.
     pub fn pose(&self, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> SurfacePoint {
         let inst = &self.instances[instance as usize];
-        let mesh = &self.meshes[inst.mesh];
-        let (o2w, w2o) = self.transforms(instance as usize, time);
-        let [i0, i1, i2] = mesh.indices[prim as usize];
-        let [p0, p1, p2] = mesh.vertices(prim as usize);
-        let b0 = 1.0 - b1 - b2;
-        let p_obj = p0 * b0 + p1 * b1 + p2 * b2;
-        let err_obj = (p0 * b0).abs() + (p1 * b1).abs() + (p2 * b2).abs();
-        let err_obj = err_obj * gamma(7);
-        let m3 = glam::Mat3::from(o2w.matrix3);
-        let abs_m = glam::Mat3::from_cols(m3.x_axis.abs(), m3.y_axis.abs(), m3.z_axis.abs());
-        let p = o2w.transform_point3(p_obj);
-        let p_error = abs_m * err_obj + (abs_m * p_obj.abs() + Vec3::from(o2w.translation).abs()) * gamma(3);
-
-        let e1 = o2w.transform_vector3(p1 - p0);
-        let e2 = o2w.transform_vector3(p2 - p0);
-        let c = e1.cross(e2);
-        let area2 = c.length();
-        // Transformed edges already carry any mirroring, so the cross product is the world front face.
-        let ng = if area2 > 0.0 { c / area2 } else { Vec3::Z };
-        let normal_matrix = glam::Mat3::from(w2o.matrix3).transpose();
-        let ns = match &mesh.normals {
-            Some(n) => {
-                let v = n[i0 as usize] * b0 + n[i1 as usize] * b1 + n[i2 as usize] * b2;
-                let w = normal_matrix * v;
-                let l = w.length();
-                if l > 0.0 && l.is_finite() {
-                    let w = w / l;
-                    if w.dot(ng) < 0.0 {
-                        -w
-                    } else {
-                        w
-                    }
-                } else {
-                    ng
-                }
-            }
-            None => ng,
-        };
-        let uv = match &mesh.uvs {
-            Some(t) => t[i0 as usize] * b0 + t[i1 as usize] * b1 + t[i2 as usize] * b2,
-            None => Vec2::new(b1, b2),
-        };
-        let frame = match &mesh.tangents {
-            Some(t) => {
-                let tv = t[i0 as usize] * b0 + t[i1 as usize] * b1 + t[i2 as usize] * b2;
-                Frame::from_normal_tangent(ns, o2w.transform_vector3(tv.truncate()))
-            }
-            None => Frame::from_normal(ns),
-        };
-        SurfacePoint {
-            p,
-            p_error,
-            ng,
-            frame,
-            uv,
-            instance,
-            prim,
-            b1,
-            b2,
-            time,
-            material: inst.material as u32,
-            triangle_area: 0.5 * area2,
-        }
+        let material = inst.material as u32;
+        self.with_placement(instance as usize, time, |pl| {
+            pose_on_mesh(&self.meshes[inst.mesh], pl, prim, b1, b2, time, instance, material)
+        })
     }
 
     pub fn pose_hit(&self, hit: &Hit, time: f64) -> SurfacePoint {
         self.pose(hit.instance, hit.prim, hit.b1, hit.b2, time)
+    }
+}
+
+/// Posing proper, in SIMD lanes (`Vec3A`): this runs at every hit and every light sample.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn pose_on_mesh(mesh: &TriangleMesh, pl: &Placement, prim: u32, b1: f32, b2: f32, time: f64, instance: u32, material: u32) -> SurfacePoint {
+    let o2w = &pl.object_to_world;
+    let [i0, i1, i2] = mesh.indices[prim as usize];
+    let [p0, p1, p2] = mesh.vertices(prim as usize).map(Vec3A::from);
+    let b0 = 1.0 - b1 - b2;
+    let (w0, w1, w2) = (p0 * b0, p1 * b1, p2 * b2);
+    let p_obj = w0 + w1 + w2;
+    let err_obj = (w0.abs() + w1.abs() + w2.abs()) * gamma(7);
+    let p = o2w.transform_point3a(p_obj);
+    // |M|·e + (|M|·|p| + |t|)·γ3, with the two products folded into one.
+    let p_error = pl.abs_linear * (err_obj + p_obj.abs() * gamma(3)) + pl.abs_translation * gamma(3);
+
+    // Transformed edges already carry any mirroring, so the cross product is the world front face.
+    let c = o2w.transform_vector3a(p1 - p0).cross(o2w.transform_vector3a(p2 - p0));
+    let area2 = c.length();
+    let ng = if area2 > 0.0 { c / area2 } else { Vec3A::Z };
+    let ns = match &mesh.normals {
+        Some(n) => {
+            let v = Vec3A::from(n[i0 as usize]) * b0 + Vec3A::from(n[i1 as usize]) * b1 + Vec3A::from(n[i2 as usize]) * b2;
+            let w = pl.normal_matrix * v;
+            let l = w.length();
+            if l > 0.0 && l.is_finite() {
+                let w = w / l;
+                if w.dot(ng) < 0.0 {
+                    -w
+                } else {
+                    w
+                }
+            } else {
+                ng
+            }
+        }
+        None => ng,
+    };
+    let uv = match &mesh.uvs {
+        Some(t) => t[i0 as usize] * b0 + t[i1 as usize] * b1 + t[i2 as usize] * b2,
+        None => Vec2::new(b1, b2),
+    };
+    let ns = Vec3::from(ns);
+    let frame = match &mesh.tangents {
+        Some(t) => {
+            let tv = t[i0 as usize] * b0 + t[i1 as usize] * b1 + t[i2 as usize] * b2;
+            Frame::from_normal_tangent(ns, o2w.transform_vector3(tv.truncate()))
+        }
+        None => Frame::from_normal(ns),
+    };
+    SurfacePoint {
+        p: p.into(),
+        p_error: p_error.into(),
+        ng: ng.into(),
+        frame,
+        uv,
+        instance,
+        prim,
+        b1,
+        b2,
+        time,
+        material,
+        triangle_area: 0.5 * area2,
     }
 }
 
@@ -108,19 +116,18 @@ impl SurfacePoint {
     pub fn offset_origin(&self, w: Vec3) -> Vec3 {
         let n = self.ng;
         let d = n.abs().dot(self.p_error);
-        let mut offset = n * d;
-        if w.dot(n) < 0.0 {
-            offset = -offset;
-        }
-        let mut po = self.p + offset;
-        for i in 0..3 {
-            if offset[i] > 0.0 {
-                po[i] = next_float_up(po[i]);
-            } else if offset[i] < 0.0 {
-                po[i] = next_float_down(po[i]);
+        let offset = if w.dot(n) < 0.0 { n * -d } else { n * d };
+        let po = self.p + offset;
+        let nudge = |x: f32, dir: f32| {
+            if dir > 0.0 {
+                x.next_up()
+            } else if dir < 0.0 {
+                x.next_down()
+            } else {
+                x
             }
-        }
-        po
+        };
+        Vec3::new(nudge(po.x, offset.x), nudge(po.y, offset.y), nudge(po.z, offset.z))
     }
 
     pub fn spawn_ray(&self, w: Vec3) -> Ray {

@@ -7,7 +7,7 @@
 
 use crate::geometry::{Ray, SurfacePoint};
 use crate::light::Light;
-use crate::material::{bsdf_at, Bsdf, TransportMode};
+use crate::material::{Bsdf, TransportMode};
 use crate::math::{is_black, max_component, Frame, Rgb, Vec2, Vec3};
 use crate::path::{PathRecord, PathVertex, SurfaceAddress, VertexKind};
 use crate::rng::{dims, Sampler};
@@ -181,7 +181,7 @@ impl PathTracer {
             }
             let transmissive = mat.transmission > 0.0;
             let Some(sh) = resolve_sides(&sp, wo, mat.is_two_sided(), transmissive) else { break };
-            let bsdf = bsdf_at(mat, &scene.textures, sp.uv);
+            let bsdf = scene.bsdf_at(sp.material, sp.uv);
             let wo_l = sh.frame.to_local(wo);
             if wo_l.z == 0.0 {
                 break;

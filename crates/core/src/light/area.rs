@@ -51,6 +51,7 @@ impl AreaLight {
         self.triangles.pmf(sp.prim as usize) / sp.triangle_area
     }
 
+    #[inline]
     pub fn sample(&self, accel: &Accel, textures: &[Texture], p: Vec3, time: f64, u: Vec2) -> Option<LightSample> {
         if self.triangles.is_empty() {
             return None;

@@ -88,6 +88,7 @@ impl LightSampler {
     }
 
     /// Samples a light point for NEE from `p` at time `time`.
+    #[inline]
     pub fn sample(
         &self,
         accel: &Accel,

@@ -267,6 +267,15 @@ pub fn bsdf_at(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> SurfaceBs
     SurfaceBsdf::MetallicRoughness(opaque)
 }
 
+/// The BSDF of a material whose parameters no texture modulates: the same at every point, so
+/// a scene computes it once instead of at every hit.
+pub fn uniform_bsdf(desc: &MaterialDesc) -> Option<SurfaceBsdf> {
+    if desc.base_color_texture.is_some() || desc.metallic_roughness_texture.is_some() {
+        return None;
+    }
+    Some(bsdf_at(desc, &[], Vec2::ZERO))
+}
+
 /// A number for messages: up to 4 decimals, trailing zeros trimmed.
 fn num(x: f32) -> String {
     let s = format!("{x:.4}");

@@ -9,6 +9,7 @@ use crate::light::area::AreaLight;
 use crate::light::environment::Environment;
 use crate::light::punctual::PunctualLight;
 use crate::light::{Light, LightSampler};
+use crate::material::uniform_bsdf;
 use crate::math::{luminance, Affine3A, Rgb, Vec3};
 use crate::scene::PunctualKind;
 
@@ -74,6 +75,7 @@ impl Scene {
             channels,
         };
         Ok(Scene {
+            uniform_bsdfs: materials.iter().map(uniform_bsdf).collect(),
             source,
             accel,
             materials,

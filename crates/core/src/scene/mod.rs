@@ -11,9 +11,9 @@ use crate::geometry::accel::Instance;
 use crate::geometry::{Accel, TriangleMesh};
 use crate::light::environment::Environment;
 use crate::light::LightSampler;
-use crate::material::{MaterialDesc, Texture};
+use crate::material::{bsdf_at, MaterialDesc, SurfaceBsdf, Texture};
 use crate::camera::Camera;
-use crate::math::Rgb;
+use crate::math::{Rgb, Vec2};
 
 /// A perspective camera as the file describes it.
 #[derive(Clone, Debug)]
@@ -91,6 +91,19 @@ pub struct Scene {
     pub duration: f32,
     pub info: SceneInfo,
     pub warnings: Vec<String>,
+    /// `material::uniform_bsdf` of each material (parallel to `materials`).
+    uniform_bsdfs: Vec<Option<SurfaceBsdf>>,
+}
+
+impl Scene {
+    /// The BSDF of `material` at texture coordinate `uv`.
+    #[inline]
+    pub fn bsdf_at(&self, material: u32, uv: Vec2) -> SurfaceBsdf {
+        match self.uniform_bsdfs[material as usize] {
+            Some(b) => b,
+            None => bsdf_at(&self.materials[material as usize], &self.textures, uv),
+        }
+    }
 }
 
 /// What `pathsweep info` prints.

@@ -1,0 +1,59 @@
+//! An instance's placement in the world at one time, with what posing and ray transforms derive
+//! from it. Static instances keep theirs for good; animated ones are evaluated per time and kept
+//! in a per-thread cache, because every ray of a path shares the path's time.
+
+use crate::math::{Affine3A, Mat3A, Vec3A};
+
+#[derive(Clone, Copy, Debug)]
+pub struct Placement {
+    pub object_to_world: Affine3A,
+    pub world_to_object: Affine3A,
+    /// Entry-wise |linear part| of object→world, for the rounding-error bounds of posed points.
+    pub abs_linear: Mat3A,
+    pub abs_translation: Vec3A,
+    /// Inverse transpose of the linear part: carries normals to world space.
+    pub normal_matrix: Mat3A,
+}
+
+impl Placement {
+    pub fn new(object_to_world: Affine3A) -> Placement {
+        let world_to_object = object_to_world.inverse();
+        let m = object_to_world.matrix3;
+        Placement {
+            object_to_world,
+            world_to_object,
+            abs_linear: Mat3A::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs()),
+            abs_translation: object_to_world.translation.abs(),
+            normal_matrix: world_to_object.matrix3.transpose(),
+        }
+    }
+}
+
+thread_local! {
+    /// Placements of animated instances at the last (structure, time) queried on this thread.
+    static CACHE: std::cell::RefCell<(u64, u64, Vec<(usize, Placement)>)> =
+        const { std::cell::RefCell::new((u64::MAX, 0, Vec::new())) };
+}
+
+/// Runs `f` on the placement of animated `instance` of structure `owner` at `time`, computing
+/// it with `evaluate` only on a miss of this thread's cache.
+#[inline]
+pub fn with_cached<R>(owner: u64, instance: usize, time: f64, evaluate: impl FnOnce() -> Affine3A, f: impl FnOnce(&Placement) -> R) -> R {
+    CACHE.with(|c| {
+        let mut c = c.borrow_mut();
+        if c.0 != owner || c.1 != time.to_bits() {
+            c.0 = owner;
+            c.1 = time.to_bits();
+            c.2.clear();
+        }
+        // Only the animated instances this path has met: a short list.
+        let slot = match c.2.iter().position(|(i, _)| *i == instance) {
+            Some(k) => k,
+            None => {
+                c.2.push((instance, Placement::new(evaluate())));
+                c.2.len() - 1
+            }
+        };
+        f(&c.2[slot].1)
+    })
+}
