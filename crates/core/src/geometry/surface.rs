@@ -110,6 +110,30 @@ fn pose_on_mesh(mesh: &TriangleMesh, pl: &Placement, prim: u32, b1: f32, b2: f32
     }
 }
 
+/// The float next to finite `x` on the side of `dir`'s sign (x itself when dir is 0), as integer
+/// selects: the offsets' signs are random, so branches on them would mispredict.
+#[inline]
+fn step_towards(x: f32, dir: f32) -> f32 {
+    let bits = x.to_bits();
+    let grows = (bits >> 31 == 0) == (dir > 0.0);
+    let stepped = if x == 0.0 {
+        if dir > 0.0 {
+            1
+        } else {
+            0x8000_0001
+        }
+    } else if grows {
+        bits + 1
+    } else {
+        bits - 1
+    };
+    if dir == 0.0 || !x.is_finite() {
+        x
+    } else {
+        f32::from_bits(stepped)
+    }
+}
+
 impl SurfacePoint {
     /// Ray origin pushed off the surface along the geometric normal by the error bound, to the
     /// side `w` leaves from (pbrt-v4's scheme). Symmetric: the same rule is used at both ends.
@@ -118,16 +142,7 @@ impl SurfacePoint {
         let d = n.abs().dot(self.p_error);
         let offset = if w.dot(n) < 0.0 { n * -d } else { n * d };
         let po = self.p + offset;
-        let nudge = |x: f32, dir: f32| {
-            if dir > 0.0 {
-                x.next_up()
-            } else if dir < 0.0 {
-                x.next_down()
-            } else {
-                x
-            }
-        };
-        Vec3::new(nudge(po.x, offset.x), nudge(po.y, offset.y), nudge(po.z, offset.z))
+        Vec3::new(step_towards(po.x, offset.x), step_towards(po.y, offset.y), step_towards(po.z, offset.z))
     }
 
     pub fn spawn_ray(&self, w: Vec3) -> Ray {
