@@ -1,19 +1,20 @@
 //! Warps from uniform numbers to distributions, and discrete / piecewise-constant distributions.
 
 use crate::math::{Vec2, Vec3};
-use std::f32::consts::{FRAC_1_PI, PI};
+use std::f32::consts::{FRAC_1_PI, FRAC_PI_2, FRAC_PI_4, PI};
+use std::hint::select_unpredictable;
 
-/// Concentric map of the square onto the unit disk (Shirley–Chiu).
+/// Concentric map of the square onto the unit disk (Shirley–Chiu). The octant tests pick with
+/// `select_unpredictable`: they are coin flips, which branches mispredict half the time.
 pub fn concentric_disk(u: Vec2) -> Vec2 {
     let o = u * 2.0 - Vec2::ONE;
     if o.x == 0.0 && o.y == 0.0 {
         return Vec2::ZERO;
     }
-    let (r, theta) = if o.x.abs() > o.y.abs() {
-        (o.x, std::f32::consts::FRAC_PI_4 * (o.y / o.x))
-    } else {
-        (o.y, std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (o.x / o.y))
-    };
+    let x_major = o.x.abs() > o.y.abs();
+    let (r, minor) = select_unpredictable(x_major, (o.x, o.y), (o.y, o.x));
+    let angle = FRAC_PI_4 * (minor / r);
+    let theta = select_unpredictable(x_major, angle, FRAC_PI_2 - angle);
     Vec2::new(r * theta.cos(), r * theta.sin())
 }
 
@@ -39,14 +40,7 @@ pub const UNIFORM_SPHERE_PDF: f32 = 1.0 / (4.0 * PI);
 
 /// Uniform barycentrics (b1, b2) on a triangle (Heitz's low-distortion map, area preserving).
 pub fn uniform_triangle(u: Vec2) -> (f32, f32) {
-    let (b0, b1);
-    if u.x < u.y {
-        b0 = u.x / 2.0;
-        b1 = u.y - b0;
-    } else {
-        b1 = u.y / 2.0;
-        b0 = u.x - b1;
-    }
+    let (b0, b1) = select_unpredictable(u.x < u.y, (u.x / 2.0, u.y - u.x / 2.0), (u.x - u.y / 2.0, u.y / 2.0));
     (b1, 1.0 - b0 - b1)
 }
 
