@@ -14,14 +14,16 @@
 //!
 //! Variants:
 //! - `ours`: `TriangleMesh::new` (binned SAH on three axes, ≤4 triangles per leaf, collapsed into a
-//!   4-wide tree with ordered traversal), `intersect`/`occluded`.
+//!   4-wide tree with ordered traversal; each leaf's triangles stored as one structure-of-arrays
+//!   group and tested 4-wide, `geometry::tri4`), `intersect`/`occluded`.
 //! - `obvhs CWBVH`: `build_cwbvh_from_tris` with the `medium_build` preset (PLOC + reinsertion,
 //!   collapsed to a compressed 8-wide BVH, ≤3 prims per leaf, SSE node test), triangles re-laid
 //!   out as `RtTriangle` in BVH order (the crate's CPU fast path, as in its examples).
 //! - `obvhs CWBVH fast`: the same with the `fast_build` preset.
 //! - `obvhs BVH2`: `build_bvh2_from_tris` with `medium_build`, `RtTriangle` in BVH order.
-//! - `ours, inline verts`: our `Bvh` and traversal with each triangle's vertices stored inline
-//!   (not through `indices`), to separate data layout from tree quality and traversal.
+//! - `ours, inline verts`: our `Bvh` and traversal, testing one triangle at a time (scalar
+//!   `intersect_triangle`) with its vertices stored inline (not through `indices`): the leaf test
+//!   before the 4-wide groups, to separate the leaf test from tree quality and traversal.
 //!
 //! Build times start from the same indexed mesh (positions + indices) and include everything a
 //! renderer would need before tracing: our per-triangle boxes, or obvhs's triangle conversion and
@@ -460,7 +462,11 @@ impl Structure {
     /// Bytes of acceleration data beyond the indexed mesh itself.
     fn accel_bytes(&self) -> usize {
         match self {
-            Structure::Ours(m) => m.bvh.nodes.len() * std::mem::size_of_val(&m.bvh.nodes[0]) + m.bvh.order.len() * 4,
+            Structure::Ours(m) => {
+                m.bvh.nodes.len() * std::mem::size_of_val(&m.bvh.nodes[0])
+                    + m.bvh.order.len() * 4
+                    + m.packs.len() * std::mem::size_of_val(&m.packs[0])
+            }
             Structure::OursInline { bvh, tris } => {
                 bvh.nodes.len() * std::mem::size_of_val(&bvh.nodes[0]) + bvh.order.len() * 4 + tris.len() * 36
             }
@@ -817,7 +823,7 @@ fn main() {
     let _ = writeln!(
         md,
         "\nLast column: obvhs CWBVH (`medium_build`) against ours — its throughput over ours, or our build time over its. \
-         Memory: our nodes + index permutation; obvhs nodes + index permutation + its re-laid-out `RtTriangle`s \
+         Memory: our nodes + index permutation (+ the 4-wide leaf groups for `ours`, inline triangles for `inline verts`); obvhs nodes + index permutation + its re-laid-out `RtTriangle`s \
          (64 B each); neither counts the indexed mesh itself.\n"
     );
     let _ = writeln!(md, "### Agreement with our closest hits\n");

@@ -7,11 +7,12 @@
 //! instance boxes. Hits still report (instance, primitive, barycentrics), and posing always goes
 //! through the object-space mesh and the instance transform, so the address stays the truth.
 
-use super::bvh::Bvh;
-use super::mesh::{intersect_triangle, TriangleMesh};
+use super::bvh::{Bvh, LEAF_SLOTS};
+use super::mesh::TriangleMesh;
+use super::tri4::{pack_leaves, Tri4};
 use super::ray::Ray;
 use crate::animation::Motion;
-use crate::math::{Aabb, Affine3A, Vec3};
+use crate::math::{Aabb, Affine3A};
 
 /// Static instances of meshes used more than once are copied into the flat world-space BVH only
 /// while the copies stay under this many triangles; beyond that they are instanced.
@@ -44,10 +45,11 @@ pub struct Accel {
     /// Top level over the instances not flattened (`top_instances[i]` for leaf i).
     top: Bvh,
     top_instances: Vec<u32>,
-    /// World-space triangles of flattened static instances, with their addresses.
-    flat_triangles: Vec<[Vec3; 3]>,
-    flat_address: Vec<(u32, u32)>,
+    /// World-space triangles of flattened static instances: their BVH, its leaves' triangles
+    /// (see `tri4`), and each triangle's (instance, primitive) address.
     flat: Bvh,
+    flat_packs: Vec<Tri4>,
+    flat_address: Vec<(u32, u32)>,
     bounds: Aabb,
     /// (object→world, world→object) for instances that do not move.
     fixed: Vec<Option<(Affine3A, Affine3A)>>,
@@ -127,12 +129,14 @@ impl Accel {
                 b
             })
             .collect();
+        let flat = Bvh::build(&flat_boxes);
+        let flat_packs = pack_leaves(&flat.order, |i| flat_triangles[i as usize]);
         let id = NEXT_ACCEL_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Accel {
             top: Bvh::build(&boxes),
             top_instances,
-            flat: Bvh::build(&flat_boxes),
-            flat_triangles,
+            flat,
+            flat_packs,
             flat_address,
             bounds,
             meshes,
@@ -173,14 +177,20 @@ impl Accel {
 
     /// Closest hit along the ray at the ray's time.
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        let mut best: Option<Hit> = None;
-        let t_max = self.flat.traverse(ray.o, ray.d, ray.t_max, |leaf, t_max| match intersect_triangle(self.flat_triangles[leaf as usize], ray.o, ray.d, t_max) {
-            Some(h) => {
-                let (instance, prim) = self.flat_address[leaf as usize];
-                best = Some(Hit { instance, prim, b1: h.b1, b2: h.b2, t: h.t });
-                h.t
+        let mut flat_best = None;
+        let t_max = self.flat.traverse_leaves(ray.o, ray.d, ray.t_max, |first, _, t_max| {
+            match self.flat_packs[first as usize / LEAF_SLOTS].intersect(ray.o, ray.d, t_max) {
+                Some((lane, h)) => {
+                    flat_best = Some((first + lane, h));
+                    h.t
+                }
+                None => t_max,
             }
-            None => t_max,
+        });
+        // The address is looked up once, for the closest hit only.
+        let mut best = flat_best.map(|(slot, h)| {
+            let (instance, prim) = self.flat_address[self.flat.order[slot as usize] as usize];
+            Hit { instance, prim, b1: h.b1, b2: h.b2, t: h.t }
         });
         self.top.traverse(ray.o, ray.d, t_max, |leaf, t_max| {
             let inst = self.top_instances[leaf as usize];
@@ -201,8 +211,8 @@ impl Accel {
 
     /// Whether anything blocks the open segment (0, t_max) of the ray.
     pub fn occluded(&self, ray: &Ray) -> bool {
-        let blocked = self.flat.traverse(ray.o, ray.d, ray.t_max, |leaf, t_max| {
-            if intersect_triangle(self.flat_triangles[leaf as usize], ray.o, ray.d, t_max).is_some() {
+        let blocked = self.flat.traverse_leaves(ray.o, ray.d, ray.t_max, |first, _, t_max| {
+            if self.flat_packs[first as usize / LEAF_SLOTS].occluded(ray.o, ray.d, t_max) {
                 -1.0
             } else {
                 t_max

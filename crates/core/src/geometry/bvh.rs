@@ -2,6 +2,8 @@
 //!
 //! The same structure serves the per-mesh bottom level (triangles in object space) and the
 //! top level (instances' swept bounds); leaves call back into the owner to test primitives.
+//! Every leaf owns `LEAF_SLOTS` consecutive slots of the primitive order, so an owner can keep
+//! its primitives in leaf order, in fixed-size groups that it tests a whole leaf at a time.
 //!
 //! Build: a binary tree by SAH (binned over all three centroid axes, 32 bins for large nodes and
 //! 16 below; an exact sweep for nodes of at most 16 primitives; plus a split of the largest boxes
@@ -22,7 +24,10 @@ const BINS_SMALL: usize = 16;
 const LARGE_NODE: usize = 1024;
 /// Nodes with at most this many primitives get an exact SAH sweep instead of bins.
 const SWEEP: usize = 16;
-const MAX_LEAF: usize = 4;
+/// Primitives per leaf at most, and the slots in `Bvh::order` each leaf owns.
+pub const LEAF_SLOTS: usize = 4;
+/// An unused slot in `Bvh::order`.
+pub const EMPTY_SLOT: u32 = u32::MAX;
 const TRAVERSAL_COST: f32 = 1.0;
 const INTERSECT_COST: f32 = 1.0;
 /// Size classes for the large-versus-small split: class c holds boxes whose area is in
@@ -44,7 +49,8 @@ pub struct BvhNode {
     /// Child boxes, structure of arrays: rows min x, max x, min y, max y, min z, max z; one lane
     /// per child. Unused lanes hold an empty box.
     pub bounds: [[f32; 4]; 6],
-    /// Interior child: index of its node. Leaf child: index of its first primitive in `order`.
+    /// Interior child: index of its node. Leaf child: index of its first slot in `order` (a
+    /// multiple of `LEAF_SLOTS`).
     pub child: [u32; 4],
     /// 0 for an interior child, else the number of primitives in the leaf.
     pub count: [u8; 4],
@@ -56,7 +62,8 @@ pub struct BvhNode {
 pub struct Bvh {
     /// 4-wide nodes; node 0 is the root (it may hold a single leaf).
     pub nodes: Vec<BvhNode>,
-    /// Primitive indices in leaf order.
+    /// Primitive indices in leaf order, `LEAF_SLOTS` slots per leaf; the slots after a leaf's
+    /// primitives hold `EMPTY_SLOT`.
     pub order: Vec<u32>,
     /// Union of all primitive boxes.
     root_bounds: Aabb,
@@ -155,14 +162,30 @@ impl Bvh {
         self.root_bounds
     }
 
-    /// Visits leaves front to back along the ray. `leaf(prim, t_max) -> new t_max` may shorten the
-    /// ray; returning a negative value stops traversal at once (for occlusion queries).
+    /// Visits the primitives of the leaves front to back along the ray (see `traverse_leaves`);
+    /// `leaf(prim, t_max) -> new t_max`.
+    #[inline]
+    pub fn traverse(&self, o: Vec3, d: Vec3, t_max: f32, mut leaf: impl FnMut(u32, f32) -> f32) -> f32 {
+        self.traverse_leaves(o, d, t_max, |first, count, mut t_max| {
+            for &prim in &self.order[first as usize..(first + count) as usize] {
+                t_max = leaf(prim, t_max);
+                if t_max < 0.0 {
+                    break;
+                }
+            }
+            t_max
+        })
+    }
+
+    /// Visits leaves front to back along the ray. `leaf(first, count, t_max) -> new t_max` gets
+    /// the leaf's first slot in `order` and its number of primitives; it may shorten the ray, and
+    /// returning a negative value stops traversal at once (for occlusion queries).
     ///
     /// A leaf is visited when its box, and every box above it, passes the slab test against the
     /// current `[0, t_max]` with the far bound scaled by 1 + 2γ3; a ray lying in a box's face
     /// plane (0 · ∞ in the slab test) counts as inside that slab.
     #[inline]
-    pub fn traverse(&self, o: Vec3, d: Vec3, mut t_max: f32, mut leaf: impl FnMut(u32, f32) -> f32) -> f32 {
+    pub fn traverse_leaves(&self, o: Vec3, d: Vec3, mut t_max: f32, mut leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
         if self.nodes.is_empty() {
             return t_max;
         }
@@ -230,12 +253,9 @@ impl Bvh {
                     continue 'visit;
                 }
             } else {
-                let first = cur.child as usize;
-                for &prim in &self.order[first..first + cur.count as usize] {
-                    t_max = leaf(prim, t_max);
-                    if t_max < 0.0 {
-                        return t_max;
-                    }
+                t_max = leaf(cur.child, cur.count, t_max);
+                if t_max < 0.0 {
+                    return t_max;
                 }
             }
             // Pop the nearest waiting child whose entry is still within reach.
@@ -435,6 +455,7 @@ impl Builder<'_> {
     fn leaf(&mut self, node: usize, items: &[Item]) -> u32 {
         let first = self.order.len() as u32;
         self.order.extend(items.iter().map(Item::index));
+        self.order.resize(first as usize + LEAF_SLOTS, EMPTY_SLOT);
         let nd = &mut self.nodes[node];
         nd.a = first;
         nd.b = items.len() as u32;
@@ -459,7 +480,7 @@ impl Builder<'_> {
             2
         };
         let (mid, lb, rb) = if ext[widest] <= 0.0 {
-            if n <= MAX_LEAF {
+            if n <= LEAF_SLOTS {
                 return self.leaf(node, items);
             }
             mid_split(items, widest)
@@ -470,7 +491,7 @@ impl Builder<'_> {
                 if n <= SWEEP { sweep_sah(items, &ext, bounds.area()) } else { binned_sah(items, &cb, &ext, bounds.area()) };
             let split_cost = TRAVERSAL_COST + INTERSECT_COST * best.cost / bounds.area().max(1e-30);
             let leaf_cost = INTERSECT_COST * n as f32;
-            if n <= MAX_LEAF && leaf_cost <= split_cost {
+            if n <= LEAF_SLOTS && leaf_cost <= split_cost {
                 return self.leaf(node, items);
             }
             match best.apply(items, &cb) {
@@ -717,6 +738,13 @@ mod tests {
         }
     }
 
+    /// The primitives in `order`, sorted.
+    fn prims(bvh: &Bvh) -> Vec<u32> {
+        let mut p: Vec<u32> = bvh.order.iter().copied().filter(|&p| p != EMPTY_SLOT).collect();
+        p.sort();
+        p
+    }
+
     fn random_boxes(n: usize, rng: &mut Rng) -> Vec<Aabb> {
         (0..n)
             .map(|i| {
@@ -738,9 +766,7 @@ mod tests {
         for &n in &[0usize, 1, 2, 3, 4, 5, 17, 100, 3000] {
             let boxes = random_boxes(n, &mut rng);
             let bvh = Bvh::build(&boxes);
-            let mut seen = bvh.order.clone();
-            seen.sort();
-            assert_eq!(seen, (0..n as u32).collect::<Vec<_>>());
+            assert_eq!(prims(&bvh), (0..n as u32).collect::<Vec<_>>());
             if n == 0 {
                 assert!(bvh.nodes.is_empty());
                 assert!(bvh.bounds().is_empty());
@@ -767,11 +793,13 @@ mod tests {
                     assert!(cb.min.cmpge(lane_box.min).all() && cb.max.cmple(lane_box.max).all());
                     if nd.count[lane] > 0 {
                         *leaves += nd.count[lane] as usize;
-                        let f = nd.child[lane] as usize;
-                        for &p in &bvh.order[f..f + nd.count[lane] as usize] {
+                        let (f, c) = (nd.child[lane] as usize, nd.count[lane] as usize);
+                        assert_eq!(f % LEAF_SLOTS, 0);
+                        for &p in &bvh.order[f..f + c] {
                             let pb = boxes[p as usize];
                             assert!(pb.min.cmpge(cb.min).all() && pb.max.cmple(cb.max).all());
                         }
+                        assert!(bvh.order[f + c..f + LEAF_SLOTS].iter().all(|&p| p == EMPTY_SLOT));
                     } else {
                         check(bvh, boxes, nd.child[lane] as usize, cb, leaves);
                     }
@@ -916,9 +944,7 @@ mod tests {
         }
         boxes.extend(std::iter::repeat_n(Aabb { min: Vec3::ONE, max: Vec3::ONE }, 300)); // one point, many times
         let bvh = Bvh::build(&boxes);
-        let mut seen = bvh.order.clone();
-        seen.sort();
-        assert_eq!(seen, (0..boxes.len() as u32).collect::<Vec<_>>());
+        assert_eq!(prims(&bvh), (0..boxes.len() as u32).collect::<Vec<_>>());
         let mut want = Aabb::EMPTY;
         for b in &boxes {
             want = want.union(b);

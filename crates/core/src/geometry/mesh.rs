@@ -1,6 +1,7 @@
 //! Triangle meshes in object space with their own BVH.
 
-use super::bvh::Bvh;
+use super::bvh::{Bvh, LEAF_SLOTS};
+use super::tri4::{pack_leaves, Tri4};
 use crate::math::{Aabb, Vec2, Vec3};
 
 #[derive(Clone, Debug, Default)]
@@ -14,6 +15,8 @@ pub struct TriangleMesh {
     pub tangents: Option<Vec<glam::Vec4>>,
     pub indices: Vec<[u32; 3]>,
     pub bvh: Bvh,
+    /// The triangles of each BVH leaf (see `tri4`), for ray queries.
+    pub packs: Vec<Tri4>,
 }
 
 /// A ray-triangle hit in the mesh's own space.
@@ -34,6 +37,7 @@ impl TriangleMesh {
     pub fn build_bvh(&mut self) {
         let boxes: Vec<Aabb> = (0..self.indices.len()).map(|i| self.triangle_bounds(i)).collect();
         self.bvh = Bvh::build(&boxes);
+        self.packs = pack_leaves(&self.bvh.order, |prim| self.vertices(prim as usize));
     }
 
     pub fn triangle_count(&self) -> usize {
@@ -67,19 +71,19 @@ impl TriangleMesh {
     /// Closest hit with t in (0, t_max). Both faces are hit; sidedness is the material's business.
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
         let mut best: Option<(u32, TriangleHit)> = None;
-        self.bvh.traverse(o, d, t_max, |prim, tmax| match intersect_triangle(self.vertices(prim as usize), o, d, tmax) {
-            Some(h) => {
-                best = Some((prim, h));
+        self.bvh.traverse_leaves(o, d, t_max, |first, _, tmax| match self.packs[first as usize / LEAF_SLOTS].intersect(o, d, tmax) {
+            Some((lane, h)) => {
+                best = Some((first + lane, h));
                 h.t
             }
             None => tmax,
         });
-        best
+        best.map(|(slot, h)| (self.bvh.order[slot as usize], h))
     }
 
     pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
-        self.bvh.traverse(o, d, t_max, |prim, tmax| {
-            if intersect_triangle(self.vertices(prim as usize), o, d, tmax).is_some() {
+        self.bvh.traverse_leaves(o, d, t_max, |first, _, tmax| {
+            if self.packs[first as usize / LEAF_SLOTS].occluded(o, d, tmax) {
                 -1.0
             } else {
                 tmax

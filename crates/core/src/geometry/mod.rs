@@ -5,6 +5,7 @@ pub mod bvh;
 pub mod mesh;
 pub mod ray;
 pub mod surface;
+pub mod tri4;
 
 pub use accel::{Accel, Hit};
 pub use mesh::TriangleMesh;

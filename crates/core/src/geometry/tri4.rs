@@ -1,0 +1,203 @@
+//! Triangles in groups of four, one group per BVH leaf, tested together.
+//!
+//! Each group stores its triangles as a structure of arrays of what Möller–Trumbore needs (p0 and
+//! the edges p1 − p0, p2 − p0), so one test runs the same arithmetic on four lanes. The lanes are
+//! glam's `Vec4`, which is SSE2 on x86-64, NEON on aarch64 and scalar elsewhere: written as plain
+//! arrays, the test was vectorised or not at the optimiser's whim (split into halves, or mixed
+//! across x, y, z) once inlined into the traversal. A lane without a triangle holds zero edges,
+//! whose determinant is 0, so it never hits.
+//!
+//! The arithmetic is that of `mesh::intersect_triangle`, operation for operation, so a lane
+//! reports bit for bit what the scalar test reports for its triangle.
+
+use super::bvh::{EMPTY_SLOT, LEAF_SLOTS};
+use super::mesh::TriangleHit;
+use crate::math::{Vec3, Vec4};
+use glam::BVec4A;
+
+// One lane of a `Vec4` per leaf slot.
+const _: () = assert!(LEAF_SLOTS == 4);
+
+/// Rows x, y, z of p0, e1 = p1 − p0 and e2 = p2 − p0; one lane per triangle.
+#[derive(Clone, Copy, Debug)]
+pub struct Tri4 {
+    p0: [Vec4; 3],
+    e1: [Vec4; 3],
+    e2: [Vec4; 3],
+}
+
+/// The groups for the leaves of a BVH with primitive order `order` (`Bvh::order`): group k holds
+/// the primitives of slots 4k .. 4k + 4, lane by lane; `vertices(prim)` gives a primitive's
+/// corners.
+pub fn pack_leaves(order: &[u32], vertices: impl Fn(u32) -> [Vec3; 3]) -> Vec<Tri4> {
+    order
+        .chunks_exact(LEAF_SLOTS)
+        .map(|slots| {
+            let mut g = Tri4 { p0: [Vec4::ZERO; 3], e1: [Vec4::ZERO; 3], e2: [Vec4::ZERO; 3] };
+            for (lane, &prim) in slots.iter().enumerate() {
+                if prim != EMPTY_SLOT {
+                    let [p0, p1, p2] = vertices(prim);
+                    let (e1, e2) = (p1 - p0, p2 - p0);
+                    for a in 0..3 {
+                        g.p0[a][lane] = p0[a];
+                        g.e1[a][lane] = e1[a];
+                        g.e2[a][lane] = e2[a];
+                    }
+                }
+            }
+            g
+        })
+        .collect()
+}
+
+/// Per lane: whether it is hit (t strictly inside (0, t_max)), t, b1, b2.
+struct Lanes {
+    hit: BVec4A,
+    t: Vec4,
+    b1: Vec4,
+    b2: Vec4,
+}
+
+impl Tri4 {
+    /// All four lanes of Möller–Trumbore, without back-face culling. Tests are combined as masks
+    /// rather than early exits so the lanes stay in step.
+    #[inline(always)]
+    fn test(&self, o: Vec3, d: Vec3, t_max: f32) -> Lanes {
+        let [px, py, pz] = self.p0;
+        let [e1x, e1y, e1z] = self.e1;
+        let [e2x, e2y, e2z] = self.e2;
+        let (ox, oy, oz) = (Vec4::splat(o.x), Vec4::splat(o.y), Vec4::splat(o.z));
+        let (dx, dy, dz) = (Vec4::splat(d.x), Vec4::splat(d.y), Vec4::splat(d.z));
+        // pv = d × e2
+        let pvx = dy * e2z - e2y * dz;
+        let pvy = dz * e2x - e2z * dx;
+        let pvz = dx * e2y - e2x * dy;
+        let det = (e1x * pvx) + (e1y * pvy) + (e1z * pvz);
+        // The scalar test's `det != 0 && det.is_finite()`. A zero or NaN det makes b1 infinite or
+        // NaN, which fails the b1 test below, so only an infinite det needs its own test.
+        let det_ok = det.abs().cmplt(Vec4::INFINITY);
+        let inv = Vec4::ONE / det;
+        let (tx, ty, tz) = (ox - px, oy - py, oz - pz);
+        let b1 = ((tx * pvx) + (ty * pvy) + (tz * pvz)) * inv;
+        // qv = tv × e1
+        let qvx = ty * e1z - e1y * tz;
+        let qvy = tz * e1x - e1z * tx;
+        let qvz = tx * e1y - e1x * ty;
+        let b2 = ((dx * qvx) + (dy * qvy) + (dz * qvz)) * inv;
+        let t = ((e2x * qvx) + (e2y * qvy) + (e2z * qvz)) * inv;
+        // As the scalar test's rejections: a NaN b1 or t fails, a NaN b2 alone does not.
+        let b1_ok = Vec4::ZERO.cmple(b1) & b1.cmple(Vec4::ONE);
+        let b2_ok = !(b2.cmplt(Vec4::ZERO) | Vec4::ONE.cmplt(b1 + b2));
+        let t_ok = Vec4::ZERO.cmplt(t) & t.cmplt(Vec4::splat(t_max));
+        Lanes { hit: det_ok & b1_ok & b2_ok & t_ok, t, b1, b2 }
+    }
+
+    /// The closest lane hit with t in (0, t_max), and its hit; among equal t the lowest lane, as
+    /// testing the lanes one by one with a shrinking t_max would give.
+    #[inline(always)]
+    pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
+        let l = self.test(o, d, t_max);
+        if !l.hit.any() {
+            return None;
+        }
+        // The least t of the lanes hit (no NaN among them), and the first lane that has it.
+        let t = Vec4::select(l.hit, l.t, Vec4::INFINITY);
+        let least = Vec4::splat(t.min_element());
+        let best = (t.cmpeq(least) & l.hit).bitmask().trailing_zeros() as usize & 3;
+        Some((best as u32, TriangleHit { t: l.t[best], b1: l.b1[best], b2: l.b2[best] }))
+    }
+
+    /// Whether any lane is hit with t in (0, t_max).
+    #[inline(always)]
+    pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        self.test(o, d, t_max).hit.any()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::mesh::intersect_triangle;
+
+    struct Rng(u64);
+    impl Rng {
+        fn f(&mut self) -> f32 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((self.0 >> 40) as u32) as f32 / (1u32 << 24) as f32
+        }
+        fn v(&mut self, s: f32) -> Vec3 {
+            Vec3::new(self.f() * 2.0 - 1.0, self.f() * 2.0 - 1.0, self.f() * 2.0 - 1.0) * s
+        }
+    }
+
+    /// Every lane reports bit for bit what the scalar test reports, for ordinary, degenerate and
+    /// non-finite triangles and rays; the closest lane is the one a scalar loop over the leaf
+    /// with a shrinking t_max picks.
+    #[test]
+    fn lanes_match_the_scalar_test() {
+        let mut rng = Rng(17);
+        let mut hits = 0;
+        let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1e30, -1e30];
+        for k in 0..20000 {
+            let mut tris: Vec<[Vec3; 3]> = (0..1 + k % 4)
+                .map(|_| {
+                    let c = rng.v(2.0);
+                    [c + rng.v(1.0), c + rng.v(1.0), c + rng.v(1.0)]
+                })
+                .collect();
+            match k % 13 {
+                // Degenerate: two equal corners, or all on a line.
+                0 => tris[0][1] = tris[0][0],
+                1 => tris[0][2] = tris[0][0] * 2.0 - tris[0][1],
+                // Non-finite corners.
+                2 => tris[0][1].y = specials[(k / 13) % specials.len()],
+                // Duplicates: equal t in two lanes.
+                3 => tris.push(tris[0]),
+                _ => {}
+            }
+            tris.truncate(4);
+            let mut o = rng.v(4.0);
+            // Aim at a triangle's interior, edges or corners, or anywhere.
+            let target = match k % 5 {
+                0 => tris[0][0],
+                1 => (tris[0][0] + tris[0][1]) * 0.5,
+                2 => (tris[0][0] + tris[0][1] + tris[0][2]) / 3.0,
+                _ => rng.v(3.0),
+            };
+            let mut d = target - o;
+            match k % 17 {
+                0 => d = Vec3::ZERO,
+                1 => d.x = specials[(k / 17) % specials.len()],
+                2 => o.z = specials[(k / 17) % specials.len()],
+                3 => d = (tris[0][1] - tris[0][0]) * 0.5, // in the triangle's plane, from inside it
+                _ => {}
+            }
+            if k % 17 == 3 {
+                o = tris[0][0];
+            }
+            let t_max = match k % 7 {
+                0 => f32::INFINITY,
+                1 => f32::NAN,
+                2 => 0.0,
+                _ => rng.f() * 2.0,
+            };
+            let order: Vec<u32> = (0..4).map(|i| if i < tris.len() { i as u32 } else { EMPTY_SLOT }).collect();
+            let pack = pack_leaves(&order, |p| tris[p as usize])[0];
+
+            let mut want = None;
+            let mut t = t_max;
+            for (i, tri) in tris.iter().enumerate() {
+                if let Some(h) = intersect_triangle(*tri, o, d, t) {
+                    want = Some((i as u32, h.t.to_bits(), h.b1.to_bits(), h.b2.to_bits()));
+                    t = h.t;
+                }
+            }
+            let got = pack.intersect(o, d, t_max).map(|(i, h)| (i, h.t.to_bits(), h.b1.to_bits(), h.b2.to_bits()));
+            assert_eq!(got, want, "case {k}: {tris:?} o {o:?} d {d:?} t_max {t_max}");
+            hits += want.is_some() as usize;
+            let any = tris.iter().any(|tri| intersect_triangle(*tri, o, d, t_max).is_some());
+            assert_eq!(pack.occluded(o, d, t_max), any, "case {k}");
+        }
+        assert!(hits > 2000, "only {hits} hits: the cases test little");
+    }
+}
