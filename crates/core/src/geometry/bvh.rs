@@ -30,6 +30,11 @@ pub const LEAF_SLOTS: usize = 4;
 pub const EMPTY_SLOT: u32 = u32::MAX;
 const TRAVERSAL_COST: f32 = 1.0;
 const INTERSECT_COST: f32 = 1.0;
+/// Cost of each primitive in a leaf after the first, relative to `INTERSECT_COST`: owners test a
+/// leaf's slots together (as `tri4` does), so fuller leaves cost little more. Measured on the
+/// bench meshes and the Cornell box: 0.3 groups the box's walls with small triangles, 0.7 leaves
+/// leaves half empty (twice the leaf groups on the terrain), both slower than 0.5.
+const LEAF_EXTRA_COST: f32 = 0.5;
 /// Size classes for the large-versus-small split: class c holds boxes whose area is in
 /// [2^-(c+1), 2^-c) of the node's (the last class holds everything smaller).
 const SIZE_CLASSES: usize = 10;
@@ -490,7 +495,7 @@ impl Builder<'_> {
             let best =
                 if n <= SWEEP { sweep_sah(items, &ext, bounds.area()) } else { binned_sah(items, &cb, &ext, bounds.area()) };
             let split_cost = TRAVERSAL_COST + INTERSECT_COST * best.cost / bounds.area().max(1e-30);
-            let leaf_cost = INTERSECT_COST * n as f32;
+            let leaf_cost = INTERSECT_COST * (1.0 + LEAF_EXTRA_COST * (n as f32 - 1.0));
             if n <= LEAF_SLOTS && leaf_cost <= split_cost {
                 return self.leaf(node, items);
             }
