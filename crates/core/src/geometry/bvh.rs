@@ -195,13 +195,16 @@ impl Bvh {
             return t_max;
         }
         let ray = PreRay::new(o, d);
+        // The box tests' bound and the reach of waiting children, updated when t_max changes.
+        let mut t_box = clean(t_max);
+        let mut reach = t_box * FAR_SCALE;
         let mut stack = [const { MaybeUninit::<Entry>::uninit() }; STACK];
         let mut sp = 0usize;
         let mut cur = Entry { child: 0, count: 0, tn: 0.0 };
         'visit: loop {
             if cur.count == 0 {
                 let node = &self.nodes[cur.child as usize];
-                let (mask, tn) = ray.hit4(node, clean(t_max));
+                let (mask, tn) = ray.hit4(node, t_box);
                 let mut mask = mask & node.valid as u32;
                 if mask != 0 {
                     let entry = |lane: u32| {
@@ -262,6 +265,8 @@ impl Bvh {
                 if t_max < 0.0 {
                     return t_max;
                 }
+                t_box = clean(t_max);
+                reach = t_box * FAR_SCALE;
             }
             // Pop the nearest waiting child whose entry is still within reach.
             loop {
@@ -273,7 +278,7 @@ impl Bvh {
                 let e = unsafe { stack[sp].assume_init() };
                 // The box passed `tn <= min(far, t_max_then) * FAR_SCALE` when pushed; with the
                 // current t_max that test is exactly this one.
-                if e.tn <= clean(t_max) * FAR_SCALE {
+                if e.tn <= reach {
                     cur = e;
                     continue 'visit;
                 }
