@@ -129,7 +129,7 @@ impl Accel {
                 b
             })
             .collect();
-        let flat = Bvh::build(&flat_boxes);
+        let flat = Bvh::build_grouped(&flat_boxes);
         let flat_packs = pack_leaves(&flat.order, |i| flat_triangles[i as usize]);
         let id = NEXT_ACCEL_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Accel {

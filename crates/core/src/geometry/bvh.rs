@@ -30,11 +30,11 @@ pub const LEAF_SLOTS: usize = 4;
 pub const EMPTY_SLOT: u32 = u32::MAX;
 const TRAVERSAL_COST: f32 = 1.0;
 const INTERSECT_COST: f32 = 1.0;
-/// Cost of each primitive in a leaf after the first, relative to `INTERSECT_COST`: owners test a
-/// leaf's slots together (as `tri4` does), so fuller leaves cost little more. Measured on the
-/// bench meshes and the Cornell box: 0.3 groups the box's walls with small triangles, 0.7 leaves
-/// leaves half empty (twice the leaf groups on the terrain), both slower than 0.5.
-const LEAF_EXTRA_COST: f32 = 0.5;
+/// For leaves tested as a group (`Bvh::build_grouped`, as `tri4` does): the cost of each
+/// primitive after the first, relative to `INTERSECT_COST`, since the lanes run together.
+/// Measured on the bench meshes and the Cornell box: 0.3 groups the box's walls with small
+/// triangles, 0.7 leaves leaves half empty (twice the groups on the terrain), both slower than 0.5.
+const GROUPED_EXTRA_COST: f32 = 0.5;
 /// Size classes for the large-versus-small split: class c holds boxes whose area is in
 /// [2^-(c+1), 2^-c) of the node's (the last class holds everything smaller).
 const SIZE_CLASSES: usize = 10;
@@ -91,7 +91,19 @@ struct Entry {
 }
 
 impl Bvh {
+    /// A BVH whose leaves' primitives are tested one at a time (`traverse`).
     pub fn build(boxes: &[Aabb]) -> Bvh {
+        Bvh::build_with(boxes, INTERSECT_COST)
+    }
+
+    /// A BVH whose leaves are tested as a whole (`traverse_leaves`, as `tri4` does), which
+    /// makes fuller leaves pay.
+    pub fn build_grouped(boxes: &[Aabb]) -> Bvh {
+        Bvh::build_with(boxes, INTERSECT_COST * GROUPED_EXTRA_COST)
+    }
+
+    /// `extra_cost`: the SAH cost of each primitive in a leaf after the first.
+    fn build_with(boxes: &[Aabb], extra_cost: f32) -> Bvh {
         let mut bvh = Bvh { nodes: Vec::new(), order: Vec::with_capacity(boxes.len()), root_bounds: Aabb::EMPTY };
         if boxes.is_empty() {
             return bvh;
@@ -116,7 +128,7 @@ impl Bvh {
         let (bounds, cb) = bounds_of(&items);
         bvh.root_bounds = bounds.aabb();
         let mut bin = Vec::with_capacity(2 * boxes.len());
-        Builder { nodes: &mut bin, order: &mut bvh.order }.build(&mut items, bounds, cb, 0);
+        Builder { nodes: &mut bin, order: &mut bvh.order, extra_cost }.build(&mut items, bounds, cb, 0);
         bvh.nodes.reserve(bin.len() / 3 + 1);
         let root = &bin[0];
         if root.leaf {
@@ -459,6 +471,7 @@ impl Item {
 struct Builder<'a> {
     nodes: &'a mut Vec<BinNode>,
     order: &'a mut Vec<u32>,
+    extra_cost: f32,
 }
 
 impl Builder<'_> {
@@ -500,7 +513,7 @@ impl Builder<'_> {
             let best =
                 if n <= SWEEP { sweep_sah(items, &ext, bounds.area()) } else { binned_sah(items, &cb, &ext, bounds.area()) };
             let split_cost = TRAVERSAL_COST + INTERSECT_COST * best.cost / bounds.area().max(1e-30);
-            let leaf_cost = INTERSECT_COST * (1.0 + LEAF_EXTRA_COST * (n as f32 - 1.0));
+            let leaf_cost = INTERSECT_COST + self.extra_cost * (n as f32 - 1.0);
             if n <= LEAF_SLOTS && leaf_cost <= split_cost {
                 return self.leaf(node, items);
             }

@@ -36,7 +36,7 @@ impl TriangleMesh {
 
     pub fn build_bvh(&mut self) {
         let boxes: Vec<Aabb> = (0..self.indices.len()).map(|i| self.triangle_bounds(i)).collect();
-        self.bvh = Bvh::build(&boxes);
+        self.bvh = Bvh::build_grouped(&boxes);
         self.packs = pack_leaves(&self.bvh.order, |prim| self.vertices(prim as usize));
     }
 
