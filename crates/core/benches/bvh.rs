@@ -823,7 +823,8 @@ fn main() {
     let _ = writeln!(
         md,
         "\nLast column: obvhs CWBVH (`medium_build`) against ours — its throughput over ours, or our build time over its. \
-         Memory: our nodes + index permutation (+ the 4-wide leaf groups for `ours`, inline triangles for `inline verts`); obvhs nodes + index permutation + its re-laid-out `RtTriangle`s \
+         Memory: our nodes + index permutation (+ the 4-wide leaf groups for `ours`, inline triangles for \
+         `inline verts`); obvhs nodes + index permutation + its re-laid-out `RtTriangle`s \
          (64 B each); neither counts the indexed mesh itself.\n"
     );
     let _ = writeln!(md, "### Agreement with our closest hits\n");

@@ -71,12 +71,14 @@ impl TriangleMesh {
     /// Closest hit with t in (0, t_max). Both faces are hit; sidedness is the material's business.
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
         let mut best: Option<(u32, TriangleHit)> = None;
-        self.bvh.traverse_leaves(o, d, t_max, |first, _, tmax| match self.packs[first as usize / LEAF_SLOTS].intersect(o, d, tmax) {
-            Some((lane, h)) => {
-                best = Some((first + lane, h));
-                h.t
+        self.bvh.traverse_leaves(o, d, t_max, |first, _, tmax| {
+            match self.packs[first as usize / LEAF_SLOTS].intersect(o, d, tmax) {
+                Some((lane, h)) => {
+                    best = Some((first + lane, h));
+                    h.t
+                }
+                None => tmax,
             }
-            None => tmax,
         });
         best.map(|(slot, h)| (self.bvh.order[slot as usize], h))
     }
