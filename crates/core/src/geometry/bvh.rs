@@ -2,6 +2,8 @@
 //!
 //! The same structure serves the per-mesh bottom level (triangles in object space) and the
 //! top level (instances' swept bounds); leaves call back into the owner to test primitives.
+//! Every leaf owns `LEAF_SLOTS` consecutive slots of the primitive order, so an owner can keep
+//! its primitives in leaf order, in fixed-size groups that it tests a whole leaf at a time.
 //!
 //! Build: a binary tree by SAH (binned over all three centroid axes, 32 bins for large nodes and
 //! 16 below; an exact sweep for nodes of at most 16 primitives; plus a split of the largest boxes
@@ -22,9 +24,17 @@ const BINS_SMALL: usize = 16;
 const LARGE_NODE: usize = 1024;
 /// Nodes with at most this many primitives get an exact SAH sweep instead of bins.
 const SWEEP: usize = 16;
-const MAX_LEAF: usize = 4;
+/// Primitives per leaf at most, and the slots in `Bvh::order` each leaf owns.
+pub const LEAF_SLOTS: usize = 4;
+/// An unused slot in `Bvh::order`.
+pub const EMPTY_SLOT: u32 = u32::MAX;
 const TRAVERSAL_COST: f32 = 1.0;
 const INTERSECT_COST: f32 = 1.0;
+/// For leaves tested as a group (`Bvh::build_grouped`, as `tri4` does): the cost of each
+/// primitive after the first, relative to `INTERSECT_COST`, since the lanes run together.
+/// Measured on the bench meshes and the Cornell box: 0.3 groups the box's walls with small
+/// triangles, 0.7 leaves leaves half empty (twice the groups on the terrain), both slower than 0.5.
+const GROUPED_EXTRA_COST: f32 = 0.5;
 /// Size classes for the large-versus-small split: class c holds boxes whose area is in
 /// [2^-(c+1), 2^-c) of the node's (the last class holds everything smaller).
 const SIZE_CLASSES: usize = 10;
@@ -44,7 +54,8 @@ pub struct BvhNode {
     /// Child boxes, structure of arrays: rows min x, max x, min y, max y, min z, max z; one lane
     /// per child. Unused lanes hold an empty box.
     pub bounds: [[f32; 4]; 6],
-    /// Interior child: index of its node. Leaf child: index of its first primitive in `order`.
+    /// Interior child: index of its node. Leaf child: index of its first slot in `order` (a
+    /// multiple of `LEAF_SLOTS`).
     pub child: [u32; 4],
     /// 0 for an interior child, else the number of primitives in the leaf.
     pub count: [u8; 4],
@@ -56,7 +67,8 @@ pub struct BvhNode {
 pub struct Bvh {
     /// 4-wide nodes; node 0 is the root (it may hold a single leaf).
     pub nodes: Vec<BvhNode>,
-    /// Primitive indices in leaf order.
+    /// Primitive indices in leaf order, `LEAF_SLOTS` slots per leaf; the slots after a leaf's
+    /// primitives hold `EMPTY_SLOT`.
     pub order: Vec<u32>,
     /// Union of all primitive boxes.
     root_bounds: Aabb,
@@ -79,7 +91,19 @@ struct Entry {
 }
 
 impl Bvh {
+    /// A BVH whose leaves' primitives are tested one at a time (`traverse`).
     pub fn build(boxes: &[Aabb]) -> Bvh {
+        Bvh::build_with(boxes, INTERSECT_COST)
+    }
+
+    /// A BVH whose leaves are tested as a whole (`traverse_leaves`, as `tri4` does), which
+    /// makes fuller leaves pay.
+    pub fn build_grouped(boxes: &[Aabb]) -> Bvh {
+        Bvh::build_with(boxes, INTERSECT_COST * GROUPED_EXTRA_COST)
+    }
+
+    /// `extra_cost`: the SAH cost of each primitive in a leaf after the first.
+    fn build_with(boxes: &[Aabb], extra_cost: f32) -> Bvh {
         let mut bvh = Bvh { nodes: Vec::new(), order: Vec::with_capacity(boxes.len()), root_bounds: Aabb::EMPTY };
         if boxes.is_empty() {
             return bvh;
@@ -104,7 +128,7 @@ impl Bvh {
         let (bounds, cb) = bounds_of(&items);
         bvh.root_bounds = bounds.aabb();
         let mut bin = Vec::with_capacity(2 * boxes.len());
-        Builder { nodes: &mut bin, order: &mut bvh.order }.build(&mut items, bounds, cb, 0);
+        Builder { nodes: &mut bin, order: &mut bvh.order, extra_cost }.build(&mut items, bounds, cb, 0);
         bvh.nodes.reserve(bin.len() / 3 + 1);
         let root = &bin[0];
         if root.leaf {
@@ -155,25 +179,44 @@ impl Bvh {
         self.root_bounds
     }
 
-    /// Visits leaves front to back along the ray. `leaf(prim, t_max) -> new t_max` may shorten the
-    /// ray; returning a negative value stops traversal at once (for occlusion queries).
+    /// Visits the primitives of the leaves front to back along the ray (see `traverse_leaves`);
+    /// `leaf(prim, t_max) -> new t_max`.
+    #[inline]
+    pub fn traverse(&self, o: Vec3, d: Vec3, t_max: f32, mut leaf: impl FnMut(u32, f32) -> f32) -> f32 {
+        self.traverse_leaves(o, d, t_max, |first, count, mut t_max| {
+            for &prim in &self.order[first as usize..(first + count) as usize] {
+                t_max = leaf(prim, t_max);
+                if t_max < 0.0 {
+                    break;
+                }
+            }
+            t_max
+        })
+    }
+
+    /// Visits leaves front to back along the ray. `leaf(first, count, t_max) -> new t_max` gets
+    /// the leaf's first slot in `order` and its number of primitives; it may shorten the ray, and
+    /// returning a negative value stops traversal at once (for occlusion queries).
     ///
     /// A leaf is visited when its box, and every box above it, passes the slab test against the
     /// current `[0, t_max]` with the far bound scaled by 1 + 2γ3; a ray lying in a box's face
     /// plane (0 · ∞ in the slab test) counts as inside that slab.
     #[inline]
-    pub fn traverse(&self, o: Vec3, d: Vec3, mut t_max: f32, mut leaf: impl FnMut(u32, f32) -> f32) -> f32 {
+    pub fn traverse_leaves(&self, o: Vec3, d: Vec3, mut t_max: f32, mut leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
         if self.nodes.is_empty() {
             return t_max;
         }
         let ray = PreRay::new(o, d);
+        // The box tests' bound and the reach of waiting children, updated when t_max changes.
+        let mut t_box = clean(t_max);
+        let mut reach = t_box * FAR_SCALE;
         let mut stack = [const { MaybeUninit::<Entry>::uninit() }; STACK];
         let mut sp = 0usize;
         let mut cur = Entry { child: 0, count: 0, tn: 0.0 };
         'visit: loop {
             if cur.count == 0 {
                 let node = &self.nodes[cur.child as usize];
-                let (mask, tn) = ray.hit4(node, clean(t_max));
+                let (mask, tn) = ray.hit4(node, t_box);
                 let mut mask = mask & node.valid as u32;
                 if mask != 0 {
                     let entry = |lane: u32| {
@@ -230,13 +273,12 @@ impl Bvh {
                     continue 'visit;
                 }
             } else {
-                let first = cur.child as usize;
-                for &prim in &self.order[first..first + cur.count as usize] {
-                    t_max = leaf(prim, t_max);
-                    if t_max < 0.0 {
-                        return t_max;
-                    }
+                t_max = leaf(cur.child, cur.count, t_max);
+                if t_max < 0.0 {
+                    return t_max;
                 }
+                t_box = clean(t_max);
+                reach = t_box * FAR_SCALE;
             }
             // Pop the nearest waiting child whose entry is still within reach.
             loop {
@@ -248,7 +290,7 @@ impl Bvh {
                 let e = unsafe { stack[sp].assume_init() };
                 // The box passed `tn <= min(far, t_max_then) * FAR_SCALE` when pushed; with the
                 // current t_max that test is exactly this one.
-                if e.tn <= clean(t_max) * FAR_SCALE {
+                if e.tn <= reach {
                     cur = e;
                     continue 'visit;
                 }
@@ -429,12 +471,14 @@ impl Item {
 struct Builder<'a> {
     nodes: &'a mut Vec<BinNode>,
     order: &'a mut Vec<u32>,
+    extra_cost: f32,
 }
 
 impl Builder<'_> {
     fn leaf(&mut self, node: usize, items: &[Item]) -> u32 {
         let first = self.order.len() as u32;
         self.order.extend(items.iter().map(Item::index));
+        self.order.resize(first as usize + LEAF_SLOTS, EMPTY_SLOT);
         let nd = &mut self.nodes[node];
         nd.a = first;
         nd.b = items.len() as u32;
@@ -459,7 +503,7 @@ impl Builder<'_> {
             2
         };
         let (mid, lb, rb) = if ext[widest] <= 0.0 {
-            if n <= MAX_LEAF {
+            if n <= LEAF_SLOTS {
                 return self.leaf(node, items);
             }
             mid_split(items, widest)
@@ -469,8 +513,8 @@ impl Builder<'_> {
             let best =
                 if n <= SWEEP { sweep_sah(items, &ext, bounds.area()) } else { binned_sah(items, &cb, &ext, bounds.area()) };
             let split_cost = TRAVERSAL_COST + INTERSECT_COST * best.cost / bounds.area().max(1e-30);
-            let leaf_cost = INTERSECT_COST * n as f32;
-            if n <= MAX_LEAF && leaf_cost <= split_cost {
+            let leaf_cost = INTERSECT_COST + self.extra_cost * (n as f32 - 1.0);
+            if n <= LEAF_SLOTS && leaf_cost <= split_cost {
                 return self.leaf(node, items);
             }
             match best.apply(items, &cb) {
@@ -717,6 +761,13 @@ mod tests {
         }
     }
 
+    /// The primitives in `order`, sorted.
+    fn prims(bvh: &Bvh) -> Vec<u32> {
+        let mut p: Vec<u32> = bvh.order.iter().copied().filter(|&p| p != EMPTY_SLOT).collect();
+        p.sort();
+        p
+    }
+
     fn random_boxes(n: usize, rng: &mut Rng) -> Vec<Aabb> {
         (0..n)
             .map(|i| {
@@ -738,9 +789,7 @@ mod tests {
         for &n in &[0usize, 1, 2, 3, 4, 5, 17, 100, 3000] {
             let boxes = random_boxes(n, &mut rng);
             let bvh = Bvh::build(&boxes);
-            let mut seen = bvh.order.clone();
-            seen.sort();
-            assert_eq!(seen, (0..n as u32).collect::<Vec<_>>());
+            assert_eq!(prims(&bvh), (0..n as u32).collect::<Vec<_>>());
             if n == 0 {
                 assert!(bvh.nodes.is_empty());
                 assert!(bvh.bounds().is_empty());
@@ -767,11 +816,13 @@ mod tests {
                     assert!(cb.min.cmpge(lane_box.min).all() && cb.max.cmple(lane_box.max).all());
                     if nd.count[lane] > 0 {
                         *leaves += nd.count[lane] as usize;
-                        let f = nd.child[lane] as usize;
-                        for &p in &bvh.order[f..f + nd.count[lane] as usize] {
+                        let (f, c) = (nd.child[lane] as usize, nd.count[lane] as usize);
+                        assert_eq!(f % LEAF_SLOTS, 0);
+                        for &p in &bvh.order[f..f + c] {
                             let pb = boxes[p as usize];
                             assert!(pb.min.cmpge(cb.min).all() && pb.max.cmple(cb.max).all());
                         }
+                        assert!(bvh.order[f + c..f + LEAF_SLOTS].iter().all(|&p| p == EMPTY_SLOT));
                     } else {
                         check(bvh, boxes, nd.child[lane] as usize, cb, leaves);
                     }
@@ -916,9 +967,7 @@ mod tests {
         }
         boxes.extend(std::iter::repeat_n(Aabb { min: Vec3::ONE, max: Vec3::ONE }, 300)); // one point, many times
         let bvh = Bvh::build(&boxes);
-        let mut seen = bvh.order.clone();
-        seen.sort();
-        assert_eq!(seen, (0..boxes.len() as u32).collect::<Vec<_>>());
+        assert_eq!(prims(&bvh), (0..boxes.len() as u32).collect::<Vec<_>>());
         let mut want = Aabb::EMPTY;
         for b in &boxes {
             want = want.union(b);

@@ -6,6 +6,7 @@ pub mod mesh;
 pub mod placement;
 pub mod ray;
 pub mod surface;
+pub mod tri4;
 
 pub use accel::{Accel, Hit};
 pub use mesh::TriangleMesh;
