@@ -13,7 +13,8 @@ use super::placement::{self, Placement};
 use super::tri4::{pack_leaves, Tri4};
 use super::ray::Ray;
 use crate::animation::Motion;
-use crate::math::{Aabb, Affine3A};
+use super::surface::world_face;
+use crate::math::{Aabb, Affine3A, Vec3A, Vec4};
 
 /// Static instances of meshes used more than once are copied into the flat world-space BVH only
 /// while the copies stay under this many triangles; beyond that they are instanced.
@@ -54,6 +55,10 @@ pub struct Accel {
     bounds: Aabb,
     /// Placements of the instances that do not move.
     fixed: Vec<Option<Placement>>,
+    /// For flattened instances, each triangle's world front-face normal and doubled area
+    /// (`surface::world_face`), which posing would otherwise recompute at every hit; empty for
+    /// the others.
+    faces: Vec<Vec<Vec4>>,
     /// Identifies this structure in the per-thread placement cache.
     id: u64,
 }
@@ -72,6 +77,7 @@ impl Accel {
         }
         let mut shared_budget = FLATTEN_SHARED_BUDGET;
         let (mut flat_triangles, mut flat_address, mut top_instances) = (Vec::new(), Vec::new(), Vec::new());
+        let mut faces = vec![Vec::new(); instances.len()];
         let mut bounds = Aabb::EMPTY;
         for (i, inst) in instances.iter().enumerate() {
             let mesh = &meshes[inst.mesh];
@@ -91,6 +97,7 @@ impl Accel {
                     flat_triangles.push(tri);
                     flat_address.push((i as u32, prim as u32));
                 }
+                faces[i] = (0..mesh.triangle_count()).map(|prim| world_face(&o2w, mesh.vertices(prim).map(Vec3A::from))).collect();
             } else {
                 top_instances.push(i as u32);
             }
@@ -125,8 +132,15 @@ impl Accel {
             meshes,
             instances,
             fixed,
+            faces,
             id,
         }
+    }
+
+    /// Precomputed world faces of a flattened instance's triangles (empty for other instances).
+    #[inline]
+    pub(crate) fn static_faces(&self, instance: usize) -> &[Vec4] {
+        &self.faces[instance]
     }
 
     /// Runs `f` on the placement of an instance at time t (no copy for static instances).

@@ -7,7 +7,7 @@ use super::accel::{Accel, Hit};
 use super::mesh::TriangleMesh;
 use super::placement::Placement;
 use super::ray::Ray;
-use crate::math::{gamma, Frame, Vec2, Vec3, Vec3A};
+use crate::math::{gamma, Affine3A, Frame, Vec2, Vec3, Vec3A, Vec4};
 
 #[derive(Clone, Copy, Debug)]
 pub struct SurfacePoint {
@@ -35,8 +35,9 @@ impl Accel {
     pub fn pose(&self, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> SurfacePoint {
         let inst = &self.instances[instance as usize];
         let material = inst.material as u32;
+        let face = self.static_faces(instance as usize).get(prim as usize).copied();
         self.with_placement(instance as usize, time, |pl| {
-            pose_on_mesh(&self.meshes[inst.mesh], pl, prim, b1, b2, time, instance, material)
+            pose_on_mesh(&self.meshes[inst.mesh], pl, face, prim, b1, b2, time, instance, material)
         })
     }
 
@@ -45,10 +46,20 @@ impl Accel {
     }
 }
 
+/// A triangle's world front-face normal (xyz) and doubled area (w) under `o2w`.
+#[inline]
+pub(crate) fn world_face(o2w: &Affine3A, [p0, p1, p2]: [Vec3A; 3]) -> Vec4 {
+    // Transformed edges already carry any mirroring, so the cross product is the world front face.
+    let c = o2w.transform_vector3a(p1 - p0).cross(o2w.transform_vector3a(p2 - p0));
+    let area2 = c.length();
+    let ng = if area2 > 0.0 { c / area2 } else { Vec3A::Z };
+    ng.extend(area2)
+}
+
 /// Posing proper, in SIMD lanes (`Vec3A`): this runs at every hit and every light sample.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn pose_on_mesh(mesh: &TriangleMesh, pl: &Placement, prim: u32, b1: f32, b2: f32, time: f64, instance: u32, material: u32) -> SurfacePoint {
+fn pose_on_mesh(mesh: &TriangleMesh, pl: &Placement, face: Option<Vec4>, prim: u32, b1: f32, b2: f32, time: f64, instance: u32, material: u32) -> SurfacePoint {
     let o2w = &pl.object_to_world;
     let [i0, i1, i2] = mesh.indices[prim as usize];
     let [p0, p1, p2] = mesh.vertices(prim as usize).map(Vec3A::from);
@@ -60,10 +71,8 @@ fn pose_on_mesh(mesh: &TriangleMesh, pl: &Placement, prim: u32, b1: f32, b2: f32
     // |M|·e + (|M|·|p| + |t|)·γ3, with the two products folded into one.
     let p_error = pl.abs_linear * (err_obj + p_obj.abs() * gamma(3)) + pl.abs_translation * gamma(3);
 
-    // Transformed edges already carry any mirroring, so the cross product is the world front face.
-    let c = o2w.transform_vector3a(p1 - p0).cross(o2w.transform_vector3a(p2 - p0));
-    let area2 = c.length();
-    let ng = if area2 > 0.0 { c / area2 } else { Vec3A::Z };
+    let face = face.unwrap_or_else(|| world_face(o2w, [p0, p1, p2]));
+    let (ng, area2) = (Vec3A::from_vec4(face), face.w);
     let ns = match &mesh.normals {
         Some(n) => {
             let v = Vec3A::from(n[i0 as usize]) * b0 + Vec3A::from(n[i1 as usize]) * b1 + Vec3A::from(n[i2 as usize]) * b2;
@@ -137,6 +146,7 @@ fn step_towards(x: f32, dir: f32) -> f32 {
 impl SurfacePoint {
     /// Ray origin pushed off the surface along the geometric normal by the error bound, to the
     /// side `w` leaves from (pbrt-v4's scheme). Symmetric: the same rule is used at both ends.
+    #[inline]
     pub fn offset_origin(&self, w: Vec3) -> Vec3 {
         let n = self.ng;
         let d = n.abs().dot(self.p_error);
@@ -145,17 +155,20 @@ impl SurfacePoint {
         Vec3::new(step_towards(po.x, offset.x), step_towards(po.y, offset.y), step_towards(po.z, offset.z))
     }
 
+    #[inline]
     pub fn spawn_ray(&self, w: Vec3) -> Ray {
         Ray::new(self.offset_origin(w), w, self.time)
     }
 
     /// A shadow ray segment from this point to `target` (itself offset if it is a surface).
+    #[inline]
     pub fn spawn_ray_to(&self, target: Vec3) -> Ray {
         let o = self.offset_origin(target - self.p);
         // Stop just short of the far end so the target surface itself is not counted as a blocker.
         Ray::segment(o, target - o, 1.0 - 1e-4, self.time)
     }
 
+    #[inline]
     pub fn spawn_ray_to_surface(&self, other: &SurfacePoint) -> Ray {
         let o = self.offset_origin(other.p - self.p);
         let t = other.offset_origin(o - other.p);
