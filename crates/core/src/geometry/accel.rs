@@ -5,7 +5,8 @@
 //! Instances that never move are also flattened into one world-space BVH (when that does not
 //! copy too much geometry): rays then skip the per-instance transforms and the overlapping
 //! instance boxes. Hits still report (instance, primitive, barycentrics), and posing always goes
-//! through the object-space mesh and the instance transform, so the address stays the truth.
+//! through the object-space mesh and the instance transform, so the address stays the truth
+//! (flattened instances keep each triangle's world face, computed once by the same function).
 
 use super::bvh::{Bvh, LEAF_SLOTS};
 use super::mesh::TriangleMesh;
