@@ -36,6 +36,7 @@ pub struct PathVertex {
     pub surface: Option<SurfaceAddress>,
     pub p: Vec3,
     pub ng: Vec3,
+    /// The shading normal; `ng` on light vertices (emission is defined by the geometric normal).
     pub ns: Vec3,
     pub material: u32,
     /// The BSDF component sampled to leave this vertex (for S vertices, the delta component id).

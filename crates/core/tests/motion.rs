@@ -118,6 +118,32 @@ fn offsets_on_moving_instances_never_self_intersect() {
     assert!(through > 10_000);
 }
 
+/// The light-sampling pose (no shading normal) places the point exactly where the full pose
+/// does, with the same error bound, face and area; only its frame is built on ng.
+#[test]
+fn geometric_pose_matches_the_full_pose() {
+    let mut accel = moving_sphere_accel();
+    let smooth: Vec<Vec3> = accel.meshes[0].positions.iter().map(|p| p.normalize()).collect();
+    accel.meshes[0].normals = Some(smooth);
+    let tri = accel.meshes[0].triangle_count() as u32;
+    let mut rng = SequentialRng::new(4);
+    let mut shading_differs = 0;
+    for _ in 0..2_000 {
+        let time = rng.next_f64();
+        let prim = (rng.next_u64() % tri as u64) as u32;
+        let (b1, b2) = (rng.next_f32() * 0.5, rng.next_f32() * 0.5);
+        let full = accel.pose(0, prim, b1, b2, time);
+        let geo = accel.pose_geometric(0, prim, b1, b2, time);
+        assert_eq!((full.p, full.p_error, full.ng, full.uv), (geo.p, geo.p_error, geo.ng, geo.uv));
+        assert_eq!(full.triangle_area.to_bits(), geo.triangle_area.to_bits());
+        assert_eq!(geo.frame.n, geo.ng);
+        assert!(full.frame.n.dot(full.ng) > 0.0);
+        shading_differs += (full.frame.n.dot(full.ng) < 0.9999) as u32;
+    }
+    // The smooth normals really differ from the faces, so the full pose did interpolate them.
+    assert!(shading_differs > 1_000, "{shading_differs}");
+}
+
 #[test]
 fn swept_bounds_cover_every_pose() {
     let accel = moving_sphere_accel();

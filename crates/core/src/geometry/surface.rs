@@ -33,11 +33,23 @@ pub struct SurfacePoint {
 impl Accel {
     /// World-space geometry of a surface address at time t.
     pub fn pose(&self, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> SurfacePoint {
+        self.pose_with::<true>(instance, prim, b1, b2, time)
+    }
+
+    /// `pose` without the shading normal: the frame is built on the geometric normal. For points
+    /// whose shading normal nothing reads (points sampled on emitters, whose emission and
+    /// densities are defined by `ng`); it saves the normal interpolation at every light sample.
+    pub fn pose_geometric(&self, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> SurfacePoint {
+        self.pose_with::<false>(instance, prim, b1, b2, time)
+    }
+
+    #[inline]
+    fn pose_with<const SHADING: bool>(&self, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> SurfacePoint {
         let inst = &self.instances[instance as usize];
         let material = inst.material as u32;
         let face = self.static_faces(instance as usize).get(prim as usize).copied();
         self.with_placement(instance as usize, time, |pl| {
-            pose_on_mesh(&self.meshes[inst.mesh], pl, face, prim, b1, b2, time, instance, material)
+            pose_on_mesh::<SHADING>(&self.meshes[inst.mesh], pl, face, prim, b1, b2, time, instance, material)
         })
     }
 
@@ -59,7 +71,7 @@ pub(crate) fn world_face(o2w: &Affine3A, [p0, p1, p2]: [Vec3A; 3]) -> Vec4 {
 /// Posing proper, in SIMD lanes (`Vec3A`): this runs at every hit and every light sample.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn pose_on_mesh(mesh: &TriangleMesh, pl: &Placement, face: Option<Vec4>, prim: u32, b1: f32, b2: f32, time: f64, instance: u32, material: u32) -> SurfacePoint {
+fn pose_on_mesh<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, face: Option<Vec4>, prim: u32, b1: f32, b2: f32, time: f64, instance: u32, material: u32) -> SurfacePoint {
     let o2w = &pl.object_to_world;
     let [i0, i1, i2] = mesh.indices[prim as usize];
     let [p0, p1, p2] = mesh.vertices(prim as usize).map(Vec3A::from);
@@ -74,7 +86,7 @@ fn pose_on_mesh(mesh: &TriangleMesh, pl: &Placement, face: Option<Vec4>, prim: u
     let face = face.unwrap_or_else(|| world_face(o2w, [p0, p1, p2]));
     let (ng, area2) = (Vec3A::from_vec4(face), face.w);
     let ns = match &mesh.normals {
-        Some(n) => {
+        Some(n) if SHADING => {
             let v = Vec3A::from(n[i0 as usize]) * b0 + Vec3A::from(n[i1 as usize]) * b1 + Vec3A::from(n[i2 as usize]) * b2;
             let w = pl.normal_matrix * v;
             let l = w.length();
@@ -89,7 +101,7 @@ fn pose_on_mesh(mesh: &TriangleMesh, pl: &Placement, face: Option<Vec4>, prim: u
                 ng
             }
         }
-        None => ng,
+        _ => ng,
     };
     let uv = match &mesh.uvs {
         Some(t) => t[i0 as usize] * b0 + t[i1 as usize] * b1 + t[i2 as usize] * b2,
@@ -97,11 +109,11 @@ fn pose_on_mesh(mesh: &TriangleMesh, pl: &Placement, face: Option<Vec4>, prim: u
     };
     let ns = Vec3::from(ns);
     let frame = match &mesh.tangents {
-        Some(t) => {
+        Some(t) if SHADING => {
             let tv = t[i0 as usize] * b0 + t[i1 as usize] * b1 + t[i2 as usize] * b2;
             Frame::from_normal_tangent(ns, o2w.transform_vector3(tv.truncate()))
         }
-        None => Frame::from_normal(ns),
+        _ => Frame::from_normal(ns),
     };
     SurfacePoint {
         p: p.into(),

@@ -70,7 +70,9 @@ fn surface_vertex(sp: &SurfacePoint, kind: VertexKind) -> PathVertex {
         surface: Some(SurfaceAddress { instance: sp.instance, prim: sp.prim, b1: sp.b1, b2: sp.b2 }),
         p: sp.p,
         ng: sp.ng,
-        ns: sp.frame.n,
+        // Emission is defined by the geometric normal; a light point sampled for NEE is posed
+        // without a shading normal, so light vertices carry ng either way.
+        ns: if kind == VertexKind::Light { sp.ng } else { sp.frame.n },
         material: sp.material,
         component: None,
         lobe_probability: 1.0,

@@ -58,7 +58,7 @@ impl AreaLight {
         }
         let (tri, pmf, ux) = self.triangles.sample(u.x);
         let (b1, b2) = uniform_triangle(Vec2::new(ux, u.y));
-        let sp = accel.pose(self.instance, tri as u32, b1, b2, time);
+        let sp = accel.pose_geometric(self.instance, tri as u32, b1, b2, time);
         let d = sp.p - p;
         let dist2 = d.length_squared();
         if dist2 <= 0.0 || sp.triangle_area <= 0.0 {
