@@ -12,7 +12,8 @@ use crate::math::{gamma, Affine3A, Frame, Vec2, Vec3, Vec3A, Vec4};
 #[derive(Clone, Copy, Debug)]
 pub struct SurfacePoint {
     pub p: Vec3,
-    /// Absolute error bound on each coordinate of `p`.
+    /// Absolute error bound on each coordinate of `p`, widened by the ray-triangle test's own
+    /// uncertainty near the surface: what a ray leaving `p` must clear.
     pub p_error: Vec3,
     /// Geometric normal of the front face (counter-clockwise winding seen from the front, in
     /// world space; a mirroring transform flips it).
@@ -78,7 +79,10 @@ fn pose_on_mesh<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, face: 
     let b0 = 1.0 - b1 - b2;
     let (w0, w1, w2) = (p0 * b0, p1 * b1, p2 * b2);
     let p_obj = w0 + w1 + w2;
-    let err_obj = (w0.abs() + w1.abs() + w2.abs()) * gamma(7);
+    // Interpolation error, plus what the ray-triangle test itself cannot resolve: it decides the
+    // side of the plane only to within its rounding, which grows with |o − p0| and so with the
+    // triangle's edges (pbrt rejects such hits inside its test; here the offset clears them).
+    let err_obj = (w0.abs() + w1.abs() + w2.abs()) * gamma(7) + ((p1 - p0).abs() + (p2 - p0).abs()) * gamma(8);
     let p = o2w.transform_point3a(p_obj);
     // |M|·e + (|M|·|p| + |t|)·γ3, with the two products folded into one.
     let p_error = pl.abs_linear * (err_obj + p_obj.abs() * gamma(3)) + pl.abs_translation * gamma(3);
@@ -131,40 +135,25 @@ fn pose_on_mesh<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, face: 
     }
 }
 
-/// The float next to finite `x` on the side of `dir`'s sign (x itself when dir is 0), as integer
-/// selects: the offsets' signs are random, so branches on them would mispredict.
-#[inline]
-fn step_towards(x: f32, dir: f32) -> f32 {
-    let bits = x.to_bits();
-    let grows = (bits >> 31 == 0) == (dir > 0.0);
-    let stepped = if x == 0.0 {
-        if dir > 0.0 {
-            1
-        } else {
-            0x8000_0001
-        }
-    } else if grows {
-        bits + 1
-    } else {
-        bits - 1
-    };
-    if dir == 0.0 || !x.is_finite() {
-        x
-    } else {
-        f32::from_bits(stepped)
-    }
-}
-
 impl SurfacePoint {
-    /// Ray origin pushed off the surface along the geometric normal by the error bound, to the
-    /// side `w` leaves from (pbrt-v4's scheme). Symmetric: the same rule is used at both ends.
+    /// Ray origin pushed off the surface along the geometric normal, to the side `w` leaves
+    /// from, by the error box's extent along the normal (pbrt-v4's offset). Symmetric: the same
+    /// rule is used at both ends of a segment.
+    ///
+    /// pbrt then steps each coordinate one float further out, because rounding p + offset may
+    /// fall short; instead the distance is enlarged by what that rounding can lose along the
+    /// unit normal, at most (ε/2)·(|n|·|p|) plus ε of the distance itself (γ's cover it with
+    /// room for the rounding of the bound), which costs a few multiplies instead of bit steps.
     #[inline]
     pub fn offset_origin(&self, w: Vec3) -> Vec3 {
         let n = self.ng;
-        let d = n.abs().dot(self.p_error);
-        let offset = if w.dot(n) < 0.0 { n * -d } else { n * d };
-        let po = self.p + offset;
-        Vec3::new(step_towards(po.x, offset.x), step_towards(po.y, offset.y), step_towards(po.z, offset.z))
+        let abs_n = n.abs();
+        let d = abs_n.dot(self.p_error) * (1.0 + gamma(4)) + abs_n.dot(self.p.abs()) * gamma(2);
+        if w.dot(n) < 0.0 {
+            self.p - n * d
+        } else {
+            self.p + n * d
+        }
     }
 
     #[inline]
