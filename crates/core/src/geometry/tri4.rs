@@ -118,16 +118,11 @@ impl Tri4 {
 mod tests {
     use super::*;
     use crate::geometry::mesh::intersect_triangle;
+    use crate::rng::SequentialRng;
 
-    struct Rng(u64);
-    impl Rng {
-        fn f(&mut self) -> f32 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((self.0 >> 40) as u32) as f32 / (1u32 << 24) as f32
-        }
-        fn v(&mut self, s: f32) -> Vec3 {
-            Vec3::new(self.f() * 2.0 - 1.0, self.f() * 2.0 - 1.0, self.f() * 2.0 - 1.0) * s
-        }
+    /// A random vector in the cube [−s, s]³.
+    fn v(rng: &mut SequentialRng, s: f32) -> Vec3 {
+        Vec3::new(rng.next_f32() * 2.0 - 1.0, rng.next_f32() * 2.0 - 1.0, rng.next_f32() * 2.0 - 1.0) * s
     }
 
     /// Every lane reports bit for bit what the scalar test reports, for ordinary, degenerate and
@@ -135,14 +130,14 @@ mod tests {
     /// with a shrinking t_max picks.
     #[test]
     fn lanes_match_the_scalar_test() {
-        let mut rng = Rng(17);
+        let mut rng = SequentialRng::new(17);
         let mut hits = 0;
         let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1e30, -1e30];
         for k in 0..20000 {
             let mut tris: Vec<[Vec3; 3]> = (0..1 + k % 4)
                 .map(|_| {
-                    let c = rng.v(2.0);
-                    [c + rng.v(1.0), c + rng.v(1.0), c + rng.v(1.0)]
+                    let c = v(&mut rng, 2.0);
+                    [c + v(&mut rng, 1.0), c + v(&mut rng, 1.0), c + v(&mut rng, 1.0)]
                 })
                 .collect();
             match k % 13 {
@@ -156,13 +151,13 @@ mod tests {
                 _ => {}
             }
             tris.truncate(4);
-            let mut o = rng.v(4.0);
+            let mut o = v(&mut rng, 4.0);
             // Aim at a triangle's interior, edges or corners, or anywhere.
             let target = match k % 5 {
                 0 => tris[0][0],
                 1 => (tris[0][0] + tris[0][1]) * 0.5,
                 2 => (tris[0][0] + tris[0][1] + tris[0][2]) / 3.0,
-                _ => rng.v(3.0),
+                _ => v(&mut rng, 3.0),
             };
             let mut d = target - o;
             match k % 17 {
@@ -179,7 +174,7 @@ mod tests {
                 0 => f32::INFINITY,
                 1 => f32::NAN,
                 2 => 0.0,
-                _ => rng.f() * 2.0,
+                _ => rng.next_f32() * 2.0,
             };
             let order: Vec<u32> = (0..4).map(|i| if i < tris.len() { i as u32 } else { EMPTY_SLOT }).collect();
             let pack = pack_leaves(&order, |p| tris[p as usize])[0];
