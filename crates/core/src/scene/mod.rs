@@ -81,6 +81,7 @@ pub struct SceneDesc {
 pub struct Scene {
     pub source: String,
     pub accel: Accel,
+    /// As built: `bsdf_at` serves untextured materials from BSDFs computed at build time.
     pub materials: Vec<MaterialDesc>,
     pub textures: Vec<Texture>,
     pub camera: Camera,
