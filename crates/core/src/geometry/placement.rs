@@ -29,10 +29,16 @@ impl Placement {
     }
 }
 
+/// One thread's placements of animated instances, valid for one (structure, time).
+struct Cache {
+    owner: u64,
+    time_bits: u64,
+    entries: Vec<(usize, Placement)>,
+}
+
 thread_local! {
-    /// Placements of animated instances at the last (structure, time) queried on this thread.
-    static CACHE: std::cell::RefCell<(u64, u64, Vec<(usize, Placement)>)> =
-        const { std::cell::RefCell::new((u64::MAX, 0, Vec::new())) };
+    static CACHE: std::cell::RefCell<Cache> =
+        const { std::cell::RefCell::new(Cache { owner: u64::MAX, time_bits: 0, entries: Vec::new() }) };
 }
 
 /// Runs `f` on the placement of animated `instance` of structure `owner` at `time`, computing
@@ -41,19 +47,19 @@ thread_local! {
 pub fn with_cached<R>(owner: u64, instance: usize, time: f64, evaluate: impl FnOnce() -> Affine3A, f: impl FnOnce(&Placement) -> R) -> R {
     CACHE.with(|c| {
         let mut c = c.borrow_mut();
-        if c.0 != owner || c.1 != time.to_bits() {
-            c.0 = owner;
-            c.1 = time.to_bits();
-            c.2.clear();
+        if c.owner != owner || c.time_bits != time.to_bits() {
+            c.owner = owner;
+            c.time_bits = time.to_bits();
+            c.entries.clear();
         }
         // Only the animated instances this path has met: a short list.
-        let slot = match c.2.iter().position(|(i, _)| *i == instance) {
+        let slot = match c.entries.iter().position(|(i, _)| *i == instance) {
             Some(k) => k,
             None => {
-                c.2.push((instance, Placement::new(evaluate())));
-                c.2.len() - 1
+                c.entries.push((instance, Placement::new(evaluate())));
+                c.entries.len() - 1
             }
         };
-        f(&c.2[slot].1)
+        f(&c.entries[slot].1)
     })
 }
