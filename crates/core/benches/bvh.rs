@@ -353,15 +353,7 @@ fn build(kind: Kind, m: &MeshData) -> Structure {
                 .iter()
                 .map(|&[a, b, c]| [m.positions[a as usize], m.positions[b as usize], m.positions[c as usize]])
                 .collect();
-            let boxes: Vec<Aabb> = tris
-                .iter()
-                .map(|t| {
-                    let mut bb = Aabb::from_point(t[0]);
-                    bb.grow(t[1]);
-                    bb.grow(t[2]);
-                    bb
-                })
-                .collect();
+            let boxes: Vec<Aabb> = tris.iter().map(|&t| Aabb::from_triangle(t)).collect();
             Structure::OursInline { bvh: Bvh::build(&boxes), tris }
         }
         Kind::CwMedium | Kind::CwFast => {
@@ -463,9 +455,9 @@ impl Structure {
     fn accel_bytes(&self) -> usize {
         match self {
             Structure::Ours(m) => {
-                m.bvh.nodes.len() * std::mem::size_of_val(&m.bvh.nodes[0])
-                    + m.bvh.order.len() * 4
-                    + m.packs.len() * std::mem::size_of_val(&m.packs[0])
+                m.bvh.tree.nodes.len() * std::mem::size_of_val(&m.bvh.tree.nodes[0])
+                    + m.bvh.tree.order.len() * 4
+                    + m.bvh.packs.len() * std::mem::size_of_val(&m.bvh.packs[0])
             }
             Structure::OursInline { bvh, tris } => {
                 bvh.nodes.len() * std::mem::size_of_val(&bvh.nodes[0]) + bvh.order.len() * 4 + tris.len() * 36

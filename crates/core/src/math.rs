@@ -92,6 +92,12 @@ impl Aabb {
     pub fn from_point(p: Vec3) -> Self {
         Aabb { min: p, max: p }
     }
+    pub fn from_triangle([a, b, c]: [Vec3; 3]) -> Self {
+        let mut bb = Aabb::from_point(a);
+        bb.grow(b);
+        bb.grow(c);
+        bb
+    }
     pub fn grow(&mut self, p: Vec3) {
         self.min = self.min.min(p);
         self.max = self.max.max(p);

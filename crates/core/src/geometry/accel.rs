@@ -8,10 +8,10 @@
 //! through the object-space mesh and the instance transform, so the address stays the truth
 //! (flattened instances keep each triangle's world face, computed once by the same function).
 
-use super::bvh::{Bvh, LEAF_SLOTS};
+use super::bvh::Bvh;
 use super::mesh::TriangleMesh;
 use super::placement::{self, Placement};
-use super::tri4::{pack_leaves, Tri4};
+use super::tri4::PackedBvh;
 use super::ray::Ray;
 use crate::animation::Motion;
 use super::surface::world_face;
@@ -48,10 +48,9 @@ pub struct Accel {
     /// Top level over the instances not flattened (`top_instances[i]` for leaf i).
     top: Bvh,
     top_instances: Vec<u32>,
-    /// World-space triangles of flattened static instances: their BVH, its leaves' triangles
-    /// (see `tri4`), and each triangle's (instance, primitive) address.
-    flat: Bvh,
-    flat_packs: Vec<Tri4>,
+    /// World-space triangles of flattened static instances, and each one's (instance, primitive)
+    /// address.
+    flat: PackedBvh,
     flat_address: Vec<(u32, u32)>,
     bounds: Aabb,
     /// Placements of the instances that do not move.
@@ -111,23 +110,12 @@ impl Accel {
             })
             .collect();
         boxes.iter().for_each(|b| bounds = bounds.union(b));
-        let flat_boxes: Vec<Aabb> = flat_triangles
-            .iter()
-            .map(|t| {
-                let mut b = Aabb::from_point(t[0]);
-                b.grow(t[1]);
-                b.grow(t[2]);
-                b
-            })
-            .collect();
-        let flat = Bvh::build_grouped(&flat_boxes);
-        let flat_packs = pack_leaves(&flat.order, |i| flat_triangles[i as usize]);
+        let flat = PackedBvh::build(flat_triangles.len(), |i| flat_triangles[i as usize]);
         let id = NEXT_ACCEL_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Accel {
             top: Bvh::build(&boxes),
             top_instances,
             flat,
-            flat_packs,
             flat_address,
             bounds,
             meshes,
@@ -153,12 +141,6 @@ impl Accel {
         }
     }
 
-    /// Object→world and world→object transforms of an instance at time t.
-    #[inline]
-    pub fn transforms(&self, instance: usize, time: f64) -> (Affine3A, Affine3A) {
-        self.with_placement(instance, time, |p| (p.object_to_world, p.world_to_object))
-    }
-
     /// Bounds of everything over the whole animation.
     pub fn world_bounds(&self) -> Aabb {
         self.bounds
@@ -166,25 +148,15 @@ impl Accel {
 
     /// Closest hit along the ray at the ray's time.
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        let mut flat_best = None;
-        let t_max = self.flat.traverse_leaves(ray.o, ray.d, ray.t_max, |first, _, t_max| {
-            match self.flat_packs[first as usize / LEAF_SLOTS].intersect(ray.o, ray.d, t_max) {
-                Some((lane, h)) => {
-                    flat_best = Some((first + lane, h));
-                    h.t
-                }
-                None => t_max,
-            }
-        });
-        // The address is looked up once, for the closest hit only.
-        let mut best = flat_best.map(|(slot, h)| {
-            let (instance, prim) = self.flat_address[self.flat.order[slot as usize] as usize];
+        let flat_best = self.flat.intersect(ray.o, ray.d, ray.t_max);
+        let t_max = flat_best.map_or(ray.t_max, |(_, h)| h.t);
+        let mut best = flat_best.map(|(flat, h)| {
+            let (instance, prim) = self.flat_address[flat as usize];
             Hit { instance, prim, b1: h.b1, b2: h.b2, t: h.t }
         });
         self.top.traverse(ray.o, ray.d, t_max, |leaf, t_max| {
             let inst = self.top_instances[leaf as usize];
-            let (_, w2o) = self.transforms(inst as usize, ray.time);
-            let (o, d, dt) = to_object_space(&w2o, ray);
+            let (o, d, dt) = self.with_placement(inst as usize, ray.time, |p| to_object_space(&p.world_to_object, ray));
             let mesh = &self.meshes[self.instances[inst as usize].mesh];
             match mesh.intersect(o, d, t_max - dt) {
                 Some((prim, h)) => {
@@ -200,18 +172,11 @@ impl Accel {
 
     /// Whether anything blocks the open segment (0, t_max) of the ray.
     pub fn occluded(&self, ray: &Ray) -> bool {
-        let blocked = self.flat.traverse_leaves(ray.o, ray.d, ray.t_max, |first, _, t_max| {
-            if self.flat_packs[first as usize / LEAF_SLOTS].occluded(ray.o, ray.d, t_max) {
-                -1.0
-            } else {
-                t_max
-            }
-        }) < 0.0;
+        let blocked = self.flat.occluded(ray.o, ray.d, ray.t_max);
         blocked
             || self.top.traverse(ray.o, ray.d, ray.t_max, |leaf, t_max| {
                 let inst = self.top_instances[leaf as usize] as usize;
-                let (_, w2o) = self.transforms(inst, ray.time);
-                let (o, d, dt) = to_object_space(&w2o, ray);
+                let (o, d, dt) = self.with_placement(inst, ray.time, |p| to_object_space(&p.world_to_object, ray));
                 let mesh = &self.meshes[self.instances[inst].mesh];
                 if mesh.occluded(o, d, t_max - dt) {
                     -1.0

@@ -1,7 +1,6 @@
 //! Triangle meshes in object space with their own BVH.
 
-use super::bvh::{Bvh, LEAF_SLOTS};
-use super::tri4::{pack_leaves, Tri4};
+use super::tri4::PackedBvh;
 use crate::math::{Aabb, Vec2, Vec3};
 
 #[derive(Clone, Debug, Default)]
@@ -14,9 +13,7 @@ pub struct TriangleMesh {
     /// Per-vertex tangents (xyz) with handedness (w), for normal maps.
     pub tangents: Option<Vec<glam::Vec4>>,
     pub indices: Vec<[u32; 3]>,
-    pub bvh: Bvh,
-    /// The triangles of each BVH leaf (see `tri4`), for ray queries.
-    pub packs: Vec<Tri4>,
+    pub bvh: PackedBvh,
 }
 
 /// A ray-triangle hit in the mesh's own space.
@@ -35,9 +32,7 @@ impl TriangleMesh {
     }
 
     pub fn build_bvh(&mut self) {
-        let boxes: Vec<Aabb> = (0..self.indices.len()).map(|i| self.triangle_bounds(i)).collect();
-        self.bvh = Bvh::build_grouped(&boxes);
-        self.packs = pack_leaves(&self.bvh.order, |prim| self.vertices(prim as usize));
+        self.bvh = PackedBvh::build(self.indices.len(), |i| self.vertices(i as usize));
     }
 
     pub fn triangle_count(&self) -> usize {
@@ -51,15 +46,11 @@ impl TriangleMesh {
     }
 
     pub fn triangle_bounds(&self, prim: usize) -> Aabb {
-        let [a, b, c] = self.vertices(prim);
-        let mut bb = Aabb::from_point(a);
-        bb.grow(b);
-        bb.grow(c);
-        bb
+        Aabb::from_triangle(self.vertices(prim))
     }
 
     pub fn bounds(&self) -> Aabb {
-        self.bvh.bounds()
+        self.bvh.tree.bounds()
     }
 
     /// Object-space area of one triangle.
@@ -70,27 +61,11 @@ impl TriangleMesh {
 
     /// Closest hit with t in (0, t_max). Both faces are hit; sidedness is the material's business.
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
-        let mut best: Option<(u32, TriangleHit)> = None;
-        self.bvh.traverse_leaves(o, d, t_max, |first, _, tmax| {
-            match self.packs[first as usize / LEAF_SLOTS].intersect(o, d, tmax) {
-                Some((lane, h)) => {
-                    best = Some((first + lane, h));
-                    h.t
-                }
-                None => tmax,
-            }
-        });
-        best.map(|(slot, h)| (self.bvh.order[slot as usize], h))
+        self.bvh.intersect(o, d, t_max)
     }
 
     pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
-        self.bvh.traverse_leaves(o, d, t_max, |first, _, tmax| {
-            if self.packs[first as usize / LEAF_SLOTS].occluded(o, d, tmax) {
-                -1.0
-            } else {
-                tmax
-            }
-        }) < 0.0
+        self.bvh.occluded(o, d, t_max)
     }
 }
 

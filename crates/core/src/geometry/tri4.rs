@@ -10,9 +10,9 @@
 //! The arithmetic is that of `mesh::intersect_triangle`, operation for operation, so a lane
 //! reports bit for bit what the scalar test reports for its triangle.
 
-use super::bvh::{EMPTY_SLOT, LEAF_SLOTS};
+use super::bvh::{Bvh, EMPTY_SLOT, LEAF_SLOTS};
 use super::mesh::TriangleHit;
-use crate::math::{Vec3, Vec4};
+use crate::math::{Aabb, Vec3, Vec4};
 use glam::BVec4A;
 
 // One lane of a `Vec4` per leaf slot.
@@ -24,6 +24,48 @@ pub struct Tri4 {
     p0: [Vec4; 3],
     e1: [Vec4; 3],
     e2: [Vec4; 3],
+}
+
+/// A BVH over triangles whose leaves' triangles are packed as groups: the ray queries of a mesh
+/// in object space and of the flattened static scene in world space.
+#[derive(Clone, Debug, Default)]
+pub struct PackedBvh {
+    pub tree: Bvh,
+    /// The triangles of leaf k (slots 4k .. 4k + 4 of `tree.order`).
+    pub packs: Vec<Tri4>,
+}
+
+impl PackedBvh {
+    /// Over triangles 0..count, whose corners `vertices(i)` gives.
+    pub fn build(count: usize, vertices: impl Fn(u32) -> [Vec3; 3]) -> PackedBvh {
+        let boxes: Vec<Aabb> = (0..count as u32).map(|i| Aabb::from_triangle(vertices(i))).collect();
+        let tree = Bvh::build_grouped(&boxes);
+        let packs = pack_leaves(&tree.order, vertices);
+        PackedBvh { tree, packs }
+    }
+
+    /// Closest hit with t in (0, t_max): the triangle and the hit. Both faces are hit.
+    /// Both queries are forced inline into their callers: as calls they cost 4% of a render.
+    #[inline(always)]
+    pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
+        let mut best = None;
+        self.tree.traverse_leaves(o, d, t_max, |first, _, t_max| match self.packs[first as usize / LEAF_SLOTS].intersect(o, d, t_max) {
+            Some((lane, h)) => {
+                best = Some((first + lane, h));
+                h.t
+            }
+            None => t_max,
+        });
+        // The triangle is looked up once, for the closest hit only.
+        best.map(|(slot, h)| (self.tree.order[slot as usize], h))
+    }
+
+    /// Whether any triangle is hit with t in (0, t_max).
+    #[inline(always)]
+    pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        self.tree.traverse_leaves(o, d, t_max, |first, _, t_max| if self.packs[first as usize / LEAF_SLOTS].occluded(o, d, t_max) { -1.0 } else { t_max })
+            < 0.0
+    }
 }
 
 /// The groups for the leaves of a BVH with primitive order `order` (`Bvh::order`): group k holds

@@ -226,7 +226,7 @@ fn area_light_estimates_solid_angles_exactly() {
     let mut expected = [0.0f64; 2];
     for (i, e) in expected.iter_mut().enumerate() {
         let mesh = &accel.meshes[accel.instances[i].mesh];
-        let (o2w, _) = accel.transforms(i, 0.0);
+        let o2w = accel.with_placement(i, 0.0, |p| p.object_to_world);
         for t in 0..mesh.triangle_count() {
             let [a, b, c] = mesh.vertices(t).map(|v| o2w.transform_point3(v) - p);
             *e += triangle_solid_angle(a, b, c);
