@@ -261,14 +261,15 @@ impl Motion {
     /// Object-to-world transform at time t (seconds on the animation clock).
     pub fn at(&self, t: f64) -> Affine3A {
         let t = t as f32;
-        let mut m = Affine3A::IDENTITY;
-        for s in &self.segments {
-            m = m * match s {
-                MotionSegment::Fixed(f) => *f,
-                MotionSegment::Animated(n) => n.local(t),
-            };
-        }
-        m
+        let local = |s: &MotionSegment| match s {
+            MotionSegment::Fixed(f) => *f,
+            MotionSegment::Animated(n) => n.local(t),
+        };
+        // Starting from the root segment rather than the identity saves a product per call
+        // (the camera evaluates its motion for every primary ray); the result is the same.
+        let mut segments = self.segments.iter();
+        let root = segments.next().map_or(Affine3A::IDENTITY, local);
+        segments.fold(root, |m, s| m * local(s))
     }
 
     /// Conservative world bounds of an object-space box over the whole animation.
