@@ -4,9 +4,9 @@
 //!
 //! Instances that never move are also flattened into one world-space BVH (when that does not
 //! copy too much geometry): rays then skip the per-instance transforms and the overlapping
-//! instance boxes. Hits still report (instance, primitive, barycentrics), and posing always goes
-//! through the object-space mesh and the instance transform, so the address stays the truth
-//! (flattened instances keep each triangle's world face, computed once by the same function).
+//! instance boxes. Hits still report (instance, primitive, barycentrics), so the address stays
+//! the truth: flattened instances pose on the same world triangles (`WorldTriangle`), the others
+//! through the object-space mesh and the instance transform at the address's time.
 
 use super::bvh::Bvh;
 use super::mesh::TriangleMesh;
@@ -14,8 +14,8 @@ use super::placement::{self, Placement};
 use super::tri4::PackedBvh;
 use super::ray::Ray;
 use crate::animation::Motion;
-use super::surface::world_face;
-use crate::math::{Aabb, Affine3A, Vec3A, Vec4};
+use super::world_triangle::WorldTriangle;
+use crate::math::{Aabb, Affine3A};
 
 /// Static instances of meshes used more than once are copied into the flat world-space BVH only
 /// while the copies stay under this many triangles; beyond that they are instanced.
@@ -55,10 +55,8 @@ pub struct Accel {
     bounds: Aabb,
     /// Placements of the instances that do not move.
     fixed: Vec<Option<Placement>>,
-    /// For flattened instances, each triangle's world front-face normal and doubled area
-    /// (`surface::world_face`), which posing would otherwise recompute at every hit; empty for
-    /// the others.
-    faces: Vec<Vec<Vec4>>,
+    /// For flattened instances, each triangle's posing data in world space; empty for the others.
+    world_triangles: Vec<Vec<WorldTriangle>>,
     /// Identifies this structure in the per-thread placement cache.
     id: u64,
 }
@@ -77,7 +75,7 @@ impl Accel {
         }
         let mut shared_budget = FLATTEN_SHARED_BUDGET;
         let (mut flat_triangles, mut flat_address, mut top_instances) = (Vec::new(), Vec::new(), Vec::new());
-        let mut faces = vec![Vec::new(); instances.len()];
+        let mut world_triangles = vec![Vec::new(); instances.len()];
         let mut bounds = Aabb::EMPTY;
         for (i, inst) in instances.iter().enumerate() {
             let mesh = &meshes[inst.mesh];
@@ -90,14 +88,15 @@ impl Accel {
                 _ => false,
             };
             if flatten {
-                let o2w = fixed[i].as_ref().unwrap().object_to_world;
+                let pl = fixed[i].as_ref().unwrap();
+                let o2w = pl.object_to_world;
                 for prim in 0..mesh.triangle_count() {
                     let tri = mesh.vertices(prim).map(|v| o2w.transform_point3(v));
                     tri.iter().for_each(|v| bounds.grow(*v));
                     flat_triangles.push(tri);
                     flat_address.push((i as u32, prim as u32));
                 }
-                faces[i] = (0..mesh.triangle_count()).map(|prim| world_face(&o2w, mesh.vertices(prim).map(Vec3A::from))).collect();
+                world_triangles[i] = (0..mesh.triangle_count()).map(|prim| WorldTriangle::new(pl, mesh.vertices(prim))).collect();
             } else {
                 top_instances.push(i as u32);
             }
@@ -121,15 +120,27 @@ impl Accel {
             meshes,
             instances,
             fixed,
-            faces,
+            world_triangles,
             id,
         }
     }
 
-    /// Precomputed world faces of a flattened instance's triangles (empty for other instances).
+    /// World posing data of a flattened instance's triangles (empty for other instances).
     #[inline]
-    pub(crate) fn static_faces(&self, instance: usize) -> &[Vec4] {
-        &self.faces[instance]
+    pub(super) fn world_triangles(&self, instance: usize) -> &[WorldTriangle] {
+        &self.world_triangles[instance]
+    }
+
+    /// The placement of an instance that never moves.
+    #[inline]
+    pub(super) fn fixed(&self, instance: usize) -> Option<&Placement> {
+        self.fixed[instance].as_ref()
+    }
+
+    /// This structure's key in the per-thread placement cache.
+    #[inline]
+    pub(super) fn id(&self) -> u64 {
+        self.id
     }
 
     /// Runs `f` on the placement of an instance at time t (no copy for static instances).

@@ -1,11 +1,12 @@
 //! Posing a surface address (instance, primitive, barycentrics) at a time.
 //!
 //! World positions are always derived here, never stored as the truth: the time perturbation
-//! re-poses the same address at another moment.
+//! re-poses the same address at another moment. Only triangles that never move keep world-space
+//! copies to pose on (`world_triangle`).
 
 use super::accel::{Accel, Hit};
 use super::mesh::TriangleMesh;
-use super::placement::Placement;
+use super::placement::{self, Placement};
 use super::ray::Ray;
 use crate::math::{gamma, Affine3A, Frame, Vec2, Vec3, Vec3A, Vec4};
 
@@ -44,14 +45,22 @@ impl Accel {
         self.pose_with::<false>(instance, prim, b1, b2, time)
     }
 
-    #[inline]
+    #[inline(always)]
     fn pose_with<const SHADING: bool>(&self, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> SurfacePoint {
-        let inst = &self.instances[instance as usize];
-        let material = inst.material as u32;
-        let face = self.static_faces(instance as usize).get(prim as usize).copied();
-        self.with_placement(instance as usize, time, |pl| {
-            pose_on_mesh::<SHADING>(&self.meshes[inst.mesh], pl, face, prim, b1, b2, time, instance, material)
-        })
+        let i = instance as usize;
+        let inst = &self.instances[i];
+        let mesh = &self.meshes[inst.mesh];
+        let at = Address { instance, prim, b1, b2, time, material: inst.material as u32 };
+        // Flattened instances never move and are hit on their world triangles, so they are posed
+        // on those; instanced ones go through their mesh, at the address's time if they move.
+        match (self.fixed(i), self.world_triangles(i).get(prim as usize)) {
+            (Some(pl), Some(tri)) => {
+                let (p, p_error) = tri.point(b1, b2);
+                shade::<SHADING>(mesh, pl, p, p_error, tri.face, at)
+            }
+            (Some(pl), None) => pose_on_mesh::<SHADING>(mesh, pl, at),
+            (None, _) => placement::with_cached(self.id(), i, time, || inst.motion.at(time), |pl| pose_on_mesh::<SHADING>(mesh, pl, at)),
+        }
     }
 
     pub fn pose_hit(&self, hit: &Hit, time: f64) -> SurfacePoint {
@@ -69,15 +78,25 @@ pub(crate) fn world_face(o2w: &Affine3A, [p0, p1, p2]: [Vec3A; 3]) -> Vec4 {
     ng.extend(area2)
 }
 
-/// Posing proper, in SIMD lanes (`Vec3A`): this runs at every hit and every light sample.
-#[allow(clippy::too_many_arguments)]
+/// The address being posed, with the instance's material.
+#[derive(Clone, Copy)]
+struct Address {
+    instance: u32,
+    prim: u32,
+    b1: f32,
+    b2: f32,
+    time: f64,
+    material: u32,
+}
+
+/// Posing through the object-space mesh and the placement at the address's time: the route of
+/// instances that move (or are instanced rather than flattened). In SIMD lanes (`Vec3A`).
 #[inline]
-fn pose_on_mesh<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, face: Option<Vec4>, prim: u32, b1: f32, b2: f32, time: f64, instance: u32, material: u32) -> SurfacePoint {
+fn pose_on_mesh<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, at: Address) -> SurfacePoint {
     let o2w = &pl.object_to_world;
-    let [i0, i1, i2] = mesh.indices[prim as usize];
-    let [p0, p1, p2] = mesh.vertices(prim as usize).map(Vec3A::from);
-    let b0 = 1.0 - b1 - b2;
-    let (w0, w1, w2) = (p0 * b0, p1 * b1, p2 * b2);
+    let [p0, p1, p2] = mesh.vertices(at.prim as usize).map(Vec3A::from);
+    let b0 = 1.0 - at.b1 - at.b2;
+    let (w0, w1, w2) = (p0 * b0, p1 * at.b1, p2 * at.b2);
     let p_obj = w0 + w1 + w2;
     // Interpolation error, plus what the ray-triangle test itself cannot resolve: it decides the
     // side of the plane only to within its rounding, which grows with |o − p0| and so with the
@@ -86,8 +105,15 @@ fn pose_on_mesh<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, face: 
     let p = o2w.transform_point3a(p_obj);
     // |M|·e + (|M|·|p| + |t|)·γ3, with the two products folded into one.
     let p_error = pl.abs_linear * (err_obj + p_obj.abs() * gamma(3)) + pl.abs_translation * gamma(3);
+    shade::<SHADING>(mesh, pl, p, p_error, world_face(o2w, [p0, p1, p2]), at)
+}
 
-    let face = face.unwrap_or_else(|| world_face(o2w, [p0, p1, p2]));
+/// The rest of posing, whichever route placed the point: shading normal, uv and frame.
+#[inline(always)]
+fn shade<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_error: Vec3A, face: Vec4, at: Address) -> SurfacePoint {
+    let Address { instance, prim, b1, b2, time, material } = at;
+    let [i0, i1, i2] = mesh.indices[prim as usize];
+    let b0 = 1.0 - b1 - b2;
     let (ng, area2) = (Vec3A::from_vec4(face), face.w);
     let ns = match &mesh.normals {
         Some(n) if SHADING => {
@@ -115,7 +141,7 @@ fn pose_on_mesh<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, face: 
     let frame = match &mesh.tangents {
         Some(t) if SHADING => {
             let tv = t[i0 as usize] * b0 + t[i1 as usize] * b1 + t[i2 as usize] * b2;
-            Frame::from_normal_tangent(ns, o2w.transform_vector3(tv.truncate()))
+            Frame::from_normal_tangent(ns, pl.object_to_world.transform_vector3(tv.truncate()))
         }
         _ => Frame::from_normal(ns),
     };
@@ -174,5 +200,90 @@ impl SurfacePoint {
         let o = self.offset_origin(other.p - self.p);
         let t = other.offset_origin(o - other.p);
         Ray::segment(o, t - o, 1.0 - 1e-4, self.time)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::animation::Motion;
+    use crate::geometry::accel::Instance;
+    use crate::math::Quat;
+    use glam::DVec3;
+    use crate::rng::SequentialRng;
+
+    fn v(rng: &mut SequentialRng) -> Vec3 {
+        Vec3::new(rng.next_f32() - 0.5, rng.next_f32() - 0.5, rng.next_f32() - 0.5)
+    }
+
+    /// A static instance of random small triangles with vertex normals, rotated, scaled
+    /// unevenly and moved `far` from the origin, so it is flattened and posed on world triangles.
+    fn placed_soup(far: f32, rng: &mut SequentialRng) -> Accel {
+        let mut positions = Vec::new();
+        for _ in 0..200 {
+            let c = v(rng) * 4.0;
+            positions.extend([c + v(rng) * 0.2, c + v(rng) * 0.2, c + v(rng) * 0.2]);
+        }
+        let indices = (0..200).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
+        let mut mesh = TriangleMesh::new("soup", positions, indices);
+        mesh.normals = Some((0..600).map(|_| v(rng).normalize()).collect());
+        let place = Affine3A::from_scale_rotation_translation(
+            Vec3::new(3.0, 0.7, 1.3),
+            Quat::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 0.7),
+            Vec3::new(far, -0.37 * far, 0.61 * far),
+        );
+        let instance = Instance { name: "soup".into(), mesh: 0, material: 0, motion: Motion::fixed(place) };
+        Accel::new(vec![mesh], vec![instance])
+    }
+
+    /// The exact transform of the address's object-space point, in f64 (exact barycentric b0).
+    fn exact_point(accel: &Accel, prim: u32, b1: f32, b2: f32) -> DVec3 {
+        let o2w = accel.fixed(0).unwrap().object_to_world;
+        let m = glam::DMat3::from_cols(o2w.matrix3.x_axis.as_dvec3(), o2w.matrix3.y_axis.as_dvec3(), o2w.matrix3.z_axis.as_dvec3());
+        let [p0, p1, p2] = accel.meshes[0].vertices(prim as usize).map(|p| p.as_dvec3());
+        let (b1, b2) = (b1 as f64, b2 as f64);
+        m * (p0 + (p1 - p0) * b1 + (p2 - p0) * b2) + o2w.translation.as_dvec3()
+    }
+
+    fn within(p: Vec3, centre: DVec3, box_: Vec3) -> bool {
+        (p.as_dvec3() - centre).abs().cmple(box_.as_dvec3()).all()
+    }
+
+    /// Flattened static instances pose on precomputed world triangles; instances that move pose
+    /// through the object-space mesh. For the same address both routes give the same face, uv
+    /// and shading normal (to rounding), and points that differ only by rounding: each route's
+    /// error box holds the exact point and the other route's point.
+    #[test]
+    fn world_triangles_pose_as_the_object_space_route() {
+        let mut rng = SequentialRng::new(5);
+        for far in [0.0f32, 1e3, 3e4] {
+            let accel = placed_soup(far, &mut rng);
+            assert_eq!(accel.world_triangles(0).len(), 200, "the instance is not flattened");
+            let (mut differ, mut widest) = (0, 0.0f32);
+            for _ in 0..20_000 {
+                let prim = (rng.next_u64() % 200) as u32;
+                let (mut b1, mut b2) = (rng.next_f32(), rng.next_f32());
+                if b1 + b2 > 1.0 {
+                    (b1, b2) = (1.0 - b1, 1.0 - b2);
+                }
+                let at = Address { instance: 0, prim, b1, b2, time: 0.0, material: 0 };
+                let fast = accel.pose(0, prim, b1, b2, 0.0);
+                let object = pose_on_mesh::<true>(&accel.meshes[0], accel.fixed(0).unwrap(), at);
+                let exact = exact_point(&accel, prim, b1, b2);
+                for (name, a, b) in [("world", &fast, &object), ("object", &object, &fast)] {
+                    assert!(within(a.p, exact, a.p_error), "far {far}: {name} box {:?} around {:?} misses the exact {exact:?}", a.p_error, a.p);
+                    assert!(within(b.p, a.p.as_dvec3(), a.p_error), "far {far}: {name} box {:?} around {:?} misses {:?}", a.p_error, a.p, b.p);
+                }
+                assert_eq!((fast.ng, fast.triangle_area, fast.uv), (object.ng, object.triangle_area, object.uv));
+                assert!((fast.frame.n - object.frame.n).abs().max_element() < 1e-5, "{:?} {:?}", fast.frame.n, object.frame.n);
+                differ += (fast.p != object.p) as u32;
+                widest = widest.max((fast.p_error / object.p_error).max_element());
+            }
+            // Rounding does differ between the routes, and the world route's box stays of the
+            // object route's size (up to 1.67× far from the origin, where the corners' rounding
+            // dominates).
+            assert!(differ > 100, "far {far}: only {differ} points differ");
+            assert!(widest < 2.0, "far {far}: world box up to {widest}× the object box");
+        }
     }
 }

@@ -1,0 +1,68 @@
+//! What posing needs of a triangle that never moves, kept in world space: the flattened BVH
+//! tests rays against these very corners, so a point posed on them is an interpolation, with no
+//! object-to-world products at each hit or light sample.
+
+use super::placement::Placement;
+use super::surface::world_face;
+use crate::math::{gamma, Vec3, Vec3A, Vec4};
+
+/// One cache line per triangle. The spare fourth lanes of the corner and edges hold the constant
+/// part of the error bound (`point`), so a light sample reads nothing else.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub(crate) struct WorldTriangle {
+    /// xyz: world corner p0, as the flattened BVH computes it; w: error constant x.
+    p0: Vec4,
+    /// xyz: world edge p1 − p0, rounded as the flattened BVH rounds it; w: error constant y.
+    e1: Vec4,
+    /// xyz: world edge p2 − p0; w: error constant z.
+    e2: Vec4,
+    /// Front-face normal and doubled area (`world_face`, as the object-space route gets them).
+    pub face: Vec4,
+}
+
+impl WorldTriangle {
+    /// The triangle with object-space corners `corners` placed by `pl`.
+    pub fn new(pl: &Placement, corners: [Vec3; 3]) -> WorldTriangle {
+        let o2w = &pl.object_to_world;
+        let [q0, q1, q2] = corners.map(|v| Vec3A::from(o2w.transform_point3(v)));
+        let (e1, e2) = (q1 - q0, q2 - q0);
+        // How far the rounded world corners can lie from the exact image of the object-space
+        // corners: glam sums x·m0 + y·m1 + z·m2 + t left to right, so the first products go through
+        // four roundings and t through one. Barycentrics of a point add up to at most 1 + 2ε, so
+        // one more γ each bounds the interpolated displacement.
+        let displacement = corners
+            .map(|v| pl.abs_linear * Vec3A::from(v).abs() * gamma(5))
+            .into_iter()
+            .fold(Vec3A::ZERO, Vec3A::max)
+            + pl.abs_translation * gamma(2);
+        // The ray-triangle test's own uncertainty, γ8 of the edges as on the object-space route but
+        // in world space where these triangles are tested, plus γ1 for the rounding of the edges,
+        // which moves p1 and p2 off the exactly transformed corners.
+        let c = displacement + (e1.abs() + e2.abs()) * gamma(9);
+        WorldTriangle {
+            p0: q0.extend(c.x),
+            e1: e1.extend(c.y),
+            e2: e2.extend(c.z),
+            face: world_face(o2w, corners.map(Vec3A::from)),
+        }
+    }
+
+    /// The point at barycentrics (b1, b2) and its error bound.
+    ///
+    /// The bound is conservative with respect to both surfaces that matter: the triangle the rays
+    /// are tested against (p0 + b1·e1 + b2·e2 with these rounded values) and the exact transform
+    /// of the object-space point, which is the address's truth and what the object-space route
+    /// approximates. Against the first, p = p0 + (b1·e1 + b2·e2) rounds each edge term three
+    /// times and p0 once, within γ3·(|p0| + |b1·e1| + |b2·e2|). The second is at most the
+    /// corner displacement plus the edges' rounding away from the first, in the constant term,
+    /// which also holds the ray test's uncertainty that every offset must clear.
+    #[inline(always)]
+    pub fn point(&self, b1: f32, b2: f32) -> (Vec3A, Vec3A) {
+        let (p0, e1, e2) = (Vec3A::from_vec4(self.p0), Vec3A::from_vec4(self.e1), Vec3A::from_vec4(self.e2));
+        let (w1, w2) = (e1 * b1, e2 * b2);
+        let p = p0 + (w1 + w2);
+        let constant = Vec3A::new(self.p0.w, self.e1.w, self.e2.w);
+        (p, (p0.abs() + w1.abs() + w2.abs()) * gamma(3) + constant)
+    }
+}
