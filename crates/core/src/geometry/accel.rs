@@ -5,7 +5,7 @@
 //! Instances that never move are also flattened into one world-space BVH (when that does not
 //! copy too much geometry): rays then skip the per-instance transforms and the overlapping
 //! instance boxes. Hits still report (instance, primitive, barycentrics), so the address stays
-//! the truth: flattened instances pose on the same world triangles (`WorldTriangle`), the others
+//! the truth: flattened instances pose on the same world triangles (`WorldMesh`), the others
 //! through the object-space mesh and the instance transform at the address's time.
 
 use super::bvh::Bvh;
@@ -14,7 +14,7 @@ use super::placement::{self, Placement};
 use super::tri4::PackedBvh;
 use super::ray::Ray;
 use crate::animation::Motion;
-use super::world_triangle::WorldTriangle;
+use super::world_mesh::WorldMesh;
 use crate::math::{Aabb, Affine3A};
 
 /// Static instances of meshes used more than once are copied into the flat world-space BVH only
@@ -55,8 +55,8 @@ pub struct Accel {
     bounds: Aabb,
     /// Placements of the instances that do not move.
     fixed: Vec<Option<Placement>>,
-    /// For flattened instances, each triangle's posing data in world space; empty for the others.
-    world_triangles: Vec<Vec<WorldTriangle>>,
+    /// For flattened instances, their posing data in world space; empty for the others.
+    world: Vec<WorldMesh>,
     /// Identifies this structure in the per-thread placement cache.
     id: u64,
 }
@@ -75,7 +75,7 @@ impl Accel {
         }
         let mut shared_budget = FLATTEN_SHARED_BUDGET;
         let (mut flat_triangles, mut flat_address, mut top_instances) = (Vec::new(), Vec::new(), Vec::new());
-        let mut world_triangles = vec![Vec::new(); instances.len()];
+        let mut world = vec![WorldMesh::default(); instances.len()];
         let mut bounds = Aabb::EMPTY;
         for (i, inst) in instances.iter().enumerate() {
             let mesh = &meshes[inst.mesh];
@@ -96,7 +96,7 @@ impl Accel {
                     flat_triangles.push(tri);
                     flat_address.push((i as u32, prim as u32));
                 }
-                world_triangles[i] = (0..mesh.triangle_count()).map(|prim| WorldTriangle::new(pl, mesh.vertices(prim))).collect();
+                world[i] = WorldMesh::new(mesh, pl);
             } else {
                 top_instances.push(i as u32);
             }
@@ -120,15 +120,15 @@ impl Accel {
             meshes,
             instances,
             fixed,
-            world_triangles,
+            world,
             id,
         }
     }
 
-    /// World posing data of a flattened instance's triangles (empty for other instances).
+    /// World posing data of a flattened instance (without triangles for other instances).
     #[inline]
-    pub(super) fn world_triangles(&self, instance: usize) -> &[WorldTriangle] {
-        &self.world_triangles[instance]
+    pub(super) fn world_mesh(&self, instance: usize) -> &WorldMesh {
+        &self.world[instance]
     }
 
     /// The placement of an instance that never moves.

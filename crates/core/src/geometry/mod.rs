@@ -7,7 +7,7 @@ pub mod placement;
 pub mod ray;
 pub mod surface;
 pub mod tri4;
-mod world_triangle;
+mod world_mesh;
 
 pub use accel::{Accel, Hit};
 pub use mesh::TriangleMesh;

@@ -53,14 +53,25 @@ impl Accel {
         let at = Address { instance, prim, b1, b2, time, material: inst.material as u32 };
         // Flattened instances never move and are hit on their world triangles, so they are posed
         // on those; instanced ones go through their mesh, at the address's time if they move.
-        match (self.fixed(i), self.world_triangles(i).get(prim as usize)) {
+        let world = self.world_mesh(i);
+        match (self.fixed(i), world.triangles.get(prim as usize)) {
             (Some(pl), Some(tri)) => {
                 let (p, p_error) = tri.point(b1, b2);
-                shade::<SHADING>(mesh, pl, p, p_error, tri.face, at)
+                let idx = mesh.indices[prim as usize];
+                let ns = world.normals.as_deref().filter(|_| SHADING).map(|n| interpolate(n, idx, b1, b2));
+                shade::<SHADING>(mesh, pl, p, p_error, tri.face, idx, ns, at)
             }
             (Some(pl), None) => pose_on_mesh::<SHADING>(mesh, pl, at),
-            (None, _) => placement::with_cached(self.id(), i, time, || inst.motion.at(time), |pl| pose_on_mesh::<SHADING>(mesh, pl, at)),
+            (None, _) => self.pose_moving::<SHADING>(mesh, at),
         }
+    }
+
+    /// Out of line: inlined, the placement cache's code made every pose save and restore
+    /// registers that only this route needs.
+    #[inline(never)]
+    fn pose_moving<const SHADING: bool>(&self, mesh: &TriangleMesh, at: Address) -> SurfacePoint {
+        let i = at.instance as usize;
+        placement::with_cached(self.id(), i, at.time, || self.instances[i].motion.at(at.time), |pl| pose_on_mesh::<SHADING>(mesh, pl, at))
     }
 
     pub fn pose_hit(&self, hit: &Hit, time: f64) -> SurfacePoint {
@@ -105,20 +116,27 @@ fn pose_on_mesh<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, at: Ad
     let p = o2w.transform_point3a(p_obj);
     // |M|·e + (|M|·|p| + |t|)·γ3, with the two products folded into one.
     let p_error = pl.abs_linear * (err_obj + p_obj.abs() * gamma(3)) + pl.abs_translation * gamma(3);
-    shade::<SHADING>(mesh, pl, p, p_error, world_face(o2w, [p0, p1, p2]), at)
+    let idx = mesh.indices[at.prim as usize];
+    let ns = mesh.normals.as_deref().filter(|_| SHADING).map(|n| pl.normal_matrix * interpolate(n, idx, at.b1, at.b2));
+    shade::<SHADING>(mesh, pl, p, p_error, world_face(o2w, [p0, p1, p2]), idx, ns, at)
 }
 
-/// The rest of posing, whichever route placed the point: shading normal, uv and frame.
+/// The vertex values `v` at barycentrics (b1, b2) of the triangle with vertices `idx`.
 #[inline(always)]
-fn shade<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_error: Vec3A, face: Vec4, at: Address) -> SurfacePoint {
+fn interpolate<T: Copy + Into<Vec3A>>(v: &[T], [i0, i1, i2]: [u32; 3], b1: f32, b2: f32) -> Vec3A {
+    v[i0 as usize].into() * (1.0 - b1 - b2) + v[i1 as usize].into() * b1 + v[i2 as usize].into() * b2
+}
+
+/// The rest of posing, whichever route placed the point and interpolated the world shading
+/// normal `ns` (unnormalised; `None` without one): frame and uv.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn shade<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_error: Vec3A, face: Vec4, [i0, i1, i2]: [u32; 3], ns: Option<Vec3A>, at: Address) -> SurfacePoint {
     let Address { instance, prim, b1, b2, time, material } = at;
-    let [i0, i1, i2] = mesh.indices[prim as usize];
     let b0 = 1.0 - b1 - b2;
     let (ng, area2) = (Vec3A::from_vec4(face), face.w);
-    let ns = match &mesh.normals {
-        Some(n) if SHADING => {
-            let v = Vec3A::from(n[i0 as usize]) * b0 + Vec3A::from(n[i1 as usize]) * b1 + Vec3A::from(n[i2 as usize]) * b2;
-            let w = pl.normal_matrix * v;
+    let ns = match ns {
+        Some(w) => {
             let l = w.length();
             if l > 0.0 && l.is_finite() {
                 let w = w / l;
@@ -131,7 +149,7 @@ fn shade<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_e
                 ng
             }
         }
-        _ => ng,
+        None => ng,
     };
     let uv = match &mesh.uvs {
         Some(t) => t[i0 as usize] * b0 + t[i1 as usize] * b1 + t[i2 as usize] * b2,
@@ -258,7 +276,7 @@ mod tests {
         let mut rng = SequentialRng::new(5);
         for far in [0.0f32, 1e3, 3e4] {
             let accel = placed_soup(far, &mut rng);
-            assert_eq!(accel.world_triangles(0).len(), 200, "the instance is not flattened");
+            assert_eq!(accel.world_mesh(0).triangles.len(), 200, "the instance is not flattened");
             let (mut differ, mut widest) = (0, 0.0f32);
             for _ in 0..20_000 {
                 let prim = (rng.next_u64() % 200) as u32;

@@ -1,10 +1,29 @@
-//! What posing needs of a triangle that never moves, kept in world space: the flattened BVH
+//! What posing needs of an instance that never moves, kept in world space: the flattened BVH
 //! tests rays against these very corners, so a point posed on them is an interpolation, with no
 //! object-to-world products at each hit or light sample.
 
+use super::mesh::TriangleMesh;
 use super::placement::Placement;
 use super::surface::world_face;
 use crate::math::{gamma, Vec3, Vec3A, Vec4};
+
+/// A flattened instance's mesh in world space, as far as posing reads it.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct WorldMesh {
+    pub triangles: Vec<WorldTriangle>,
+    /// Vertex normals through the normal matrix, not renormalised: interpolating them gives the
+    /// direction that interpolating in object space and then transforming gives.
+    pub normals: Option<Vec<Vec3A>>,
+}
+
+impl WorldMesh {
+    pub fn new(mesh: &TriangleMesh, pl: &Placement) -> WorldMesh {
+        WorldMesh {
+            triangles: (0..mesh.triangle_count()).map(|prim| WorldTriangle::new(pl, mesh.vertices(prim))).collect(),
+            normals: mesh.normals.as_ref().map(|n| n.iter().map(|&v| pl.normal_matrix * Vec3A::from(v)).collect()),
+        }
+    }
+}
 
 /// One cache line per triangle. The spare fourth lanes of the corner and edges hold the constant
 /// part of the error bound (`point`), so a light sample reads nothing else.
