@@ -89,14 +89,14 @@ impl Accel {
             };
             if flatten {
                 let pl = fixed[i].as_ref().unwrap();
-                let o2w = pl.object_to_world;
+                let first = flat_triangles.len();
                 for prim in 0..mesh.triangle_count() {
-                    let tri = mesh.vertices(prim).map(|v| o2w.transform_point3(v));
+                    let tri = mesh.vertices(prim).map(|v| pl.object_to_world.transform_point3(v));
                     tri.iter().for_each(|v| bounds.grow(*v));
                     flat_triangles.push(tri);
                     flat_address.push((i as u32, prim as u32));
                 }
-                world[i] = WorldMesh::new(mesh, pl);
+                world[i] = WorldMesh::new(mesh, pl, &flat_triangles[first..]);
             } else {
                 top_instances.push(i as u32);
             }

@@ -17,9 +17,10 @@ pub(crate) struct WorldMesh {
 }
 
 impl WorldMesh {
-    pub fn new(mesh: &TriangleMesh, pl: &Placement) -> WorldMesh {
+    /// `mesh` placed by `pl`, whose triangles' world corners the flattened BVH holds as `corners`.
+    pub fn new(mesh: &TriangleMesh, pl: &Placement, corners: &[[Vec3; 3]]) -> WorldMesh {
         WorldMesh {
-            triangles: (0..mesh.triangle_count()).map(|prim| WorldTriangle::new(pl, mesh.vertices(prim))).collect(),
+            triangles: corners.iter().enumerate().map(|(prim, &world)| WorldTriangle::new(pl, mesh.vertices(prim), world)).collect(),
             normals: mesh.normals.as_ref().map(|n| n.iter().map(|&v| pl.normal_matrix * Vec3A::from(v)).collect()),
         }
     }
@@ -30,7 +31,7 @@ impl WorldMesh {
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub(crate) struct WorldTriangle {
-    /// xyz: world corner p0, as the flattened BVH computes it; w: error constant x.
+    /// xyz: world corner p0 of the flattened BVH's triangle; w: error constant x.
     p0: Vec4,
     /// xyz: world edge p1 − p0, rounded as the flattened BVH rounds it; w: error constant y.
     e1: Vec4,
@@ -41,10 +42,10 @@ pub(crate) struct WorldTriangle {
 }
 
 impl WorldTriangle {
-    /// The triangle with object-space corners `corners` placed by `pl`.
-    pub fn new(pl: &Placement, corners: [Vec3; 3]) -> WorldTriangle {
-        let o2w = &pl.object_to_world;
-        let [q0, q1, q2] = corners.map(|v| Vec3A::from(o2w.transform_point3(v)));
+    /// The triangle with object-space corners `corners` placed by `pl` at world corners `world`
+    /// (`pl.object_to_world.transform_point3` of them).
+    pub fn new(pl: &Placement, corners: [Vec3; 3], world: [Vec3; 3]) -> WorldTriangle {
+        let [q0, q1, q2] = world.map(Vec3A::from);
         let (e1, e2) = (q1 - q0, q2 - q0);
         // How far the rounded world corners can lie from the exact image of the object-space
         // corners: glam sums x·m0 + y·m1 + z·m2 + t left to right, so the first products go through
@@ -63,7 +64,7 @@ impl WorldTriangle {
             p0: q0.extend(c.x),
             e1: e1.extend(c.y),
             e2: e2.extend(c.z),
-            face: world_face(o2w, corners.map(Vec3A::from)),
+            face: world_face(&pl.object_to_world, corners.map(Vec3A::from)),
         }
     }
 
