@@ -201,7 +201,10 @@ impl Bvh {
     /// A leaf is visited when its box, and every box above it, passes the slab test against the
     /// current `[0, t_max]` with the far bound scaled by 1 + 2γ3; a ray lying in a box's face
     /// plane (0 · ∞ in the slab test) counts as inside that slab.
-    #[inline]
+    ///
+    /// Always inlined, so that it is compiled for the instruction set of its caller
+    /// (`tri4::PackedBvh`'s queries).
+    #[inline(always)]
     pub fn traverse_leaves(&self, o: Vec3, d: Vec3, mut t_max: f32, mut leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
         if self.nodes.is_empty() {
             return t_max;

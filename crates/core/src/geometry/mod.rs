@@ -2,6 +2,7 @@
 
 pub mod accel;
 pub mod bvh;
+pub mod isa;
 pub mod mesh;
 pub mod placement;
 pub mod ray;

@@ -11,6 +11,7 @@
 //! reports bit for bit what the scalar test reports for its triangle.
 
 use super::bvh::{Bvh, EMPTY_SLOT, LEAF_SLOTS};
+use super::isa::Isa;
 use super::mesh::TriangleHit;
 use crate::math::{Aabb, Vec3, Vec4};
 use glam::BVec4A;
@@ -33,6 +34,8 @@ pub struct PackedBvh {
     pub tree: Bvh,
     /// The triangles of leaf k (slots 4k .. 4k + 4 of `tree.order`).
     pub packs: Vec<Tri4>,
+    /// What the queries run on (`Isa::detect` when built).
+    isa: Isa,
 }
 
 impl PackedBvh {
@@ -41,13 +44,53 @@ impl PackedBvh {
         let boxes: Vec<Aabb> = (0..count as u32).map(|i| Aabb::from_triangle(vertices(i))).collect();
         let tree = Bvh::build_grouped(&boxes);
         let packs = pack_leaves(&tree.order, vertices);
-        PackedBvh { tree, packs }
+        PackedBvh { tree, packs, isa: Isa::detect() }
+    }
+
+    /// The same structure with its queries run on `isa` (which the machine must support).
+    pub fn with_isa(mut self, isa: Isa) -> PackedBvh {
+        self.isa = isa;
+        self
     }
 
     /// Closest hit with t in (0, t_max): the triangle and the hit. Both faces are hit.
-    /// Both queries are forced inline into their callers: as calls they cost 4% of a render.
-    #[inline(always)]
+    #[inline]
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
+        #[cfg(target_arch = "x86_64")]
+        if self.isa == Isa::Avx2 {
+            // SAFETY: `isa` is Avx2 only where the machine has it.
+            return unsafe { self.intersect_avx2(o, d, t_max) };
+        }
+        self.intersect_with(o, d, t_max)
+    }
+
+    /// Whether any triangle is hit with t in (0, t_max).
+    #[inline]
+    pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.isa == Isa::Avx2 {
+            // SAFETY: as in `intersect`.
+            return unsafe { self.occluded_avx2(o, d, t_max) };
+        }
+        self.occluded_with(o, d, t_max)
+    }
+
+    // The queries compiled once more for AVX2: everything they call is inlined into them, so it
+    // is all encoded for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn intersect_avx2(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
+        self.intersect_with(o, d, t_max)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn occluded_avx2(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        self.occluded_with(o, d, t_max)
+    }
+
+    #[inline(always)]
+    fn intersect_with(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
         let mut best = None;
         self.tree.traverse_leaves(o, d, t_max, |first, _, t_max| match self.packs[first as usize / LEAF_SLOTS].intersect(o, d, t_max) {
             Some((lane, h)) => {
@@ -60,9 +103,8 @@ impl PackedBvh {
         best.map(|(slot, h)| (self.tree.order[slot as usize], h))
     }
 
-    /// Whether any triangle is hit with t in (0, t_max).
     #[inline(always)]
-    pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+    fn occluded_with(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
         self.tree.traverse_leaves(o, d, t_max, |first, _, t_max| if self.packs[first as usize / LEAF_SLOTS].occluded(o, d, t_max) { -1.0 } else { t_max })
             < 0.0
     }
