@@ -279,4 +279,47 @@ mod tests {
         }
         assert!(hits > 2000, "only {hits} hits: the cases test little");
     }
+
+    /// The structure's queries give bit for bit the same answers on every instruction set, and
+    /// the closest distance a brute-force loop over the triangles finds.
+    #[test]
+    fn every_isa_answers_alike() {
+        let mut rng = SequentialRng::new(23);
+        let mut tris: Vec<[Vec3; 3]> = (0..3000)
+            .map(|_| {
+                let c = v(&mut rng, 10.0);
+                [c + v(&mut rng, 0.7), c + v(&mut rng, 0.7), c + v(&mut rng, 0.7)]
+            })
+            .collect();
+        // Large ones, degenerate ones and exact duplicates (equal t in different leaves).
+        for i in (0..tris.len()).step_by(97) {
+            tris[i] = [v(&mut rng, 10.0), v(&mut rng, 10.0), v(&mut rng, 10.0)];
+        }
+        for i in (5..tris.len()).step_by(89) {
+            tris[i][2] = tris[i][1];
+        }
+        for i in (7..tris.len()).step_by(61) {
+            tris[i] = tris[i - 1];
+        }
+        let detected = PackedBvh::build(tris.len(), |i| tris[i as usize]);
+        let baseline = detected.clone().with_isa(Isa::Baseline);
+        let mut hits = 0;
+        for k in 0..4000 {
+            let o = v(&mut rng, 14.0);
+            let mut d = v(&mut rng, 1.0);
+            if k % 9 == 0 {
+                d[k % 3] = 0.0;
+            }
+            let t_max = if k % 4 == 0 { f32::INFINITY } else { rng.next_f32() * 30.0 };
+            let bits = |r: Option<(u32, TriangleHit)>| r.map(|(p, h)| (p, h.t.to_bits(), h.b1.to_bits(), h.b2.to_bits()));
+            let got = bits(detected.intersect(o, d, t_max));
+            assert_eq!(got, bits(baseline.intersect(o, d, t_max)), "ray {k}");
+            let brute = tris.iter().filter_map(|&tri| intersect_triangle(tri, o, d, t_max)).map(|h| h.t).reduce(f32::min);
+            assert_eq!(got.map(|g| f32::from_bits(g.1)), brute, "ray {k}");
+            assert_eq!(detected.occluded(o, d, t_max), brute.is_some(), "ray {k}");
+            assert_eq!(baseline.occluded(o, d, t_max), brute.is_some(), "ray {k}");
+            hits += brute.is_some() as usize;
+        }
+        assert!(hits > 500, "only {hits} hits");
+    }
 }
