@@ -148,12 +148,22 @@ impl Accel {
 
     /// Closest hit along the ray at the ray's time.
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        let flat_best = self.flat.intersect(ray.o, ray.d, ray.t_max);
-        let t_max = flat_best.map_or(ray.t_max, |(_, h)| h.t);
-        let mut best = flat_best.map(|(flat, h)| {
+        let best = self.flat.intersect(ray.o, ray.d, ray.t_max).map(|(flat, h)| {
             let (instance, prim) = self.flat_address[flat as usize];
             Hit { instance, prim, b1: h.b1, b2: h.b2, t: h.t }
         });
+        // Scenes that are all flattened (the common static case) skip the top level's setup.
+        if self.top.is_empty() {
+            best
+        } else {
+            self.intersect_instances(ray, best)
+        }
+    }
+
+    /// The closest hit among the instances not flattened, if closer than `best`.
+    #[inline(never)]
+    fn intersect_instances(&self, ray: &Ray, mut best: Option<Hit>) -> Option<Hit> {
+        let t_max = best.map_or(ray.t_max, |h| h.t);
         self.top.traverse(ray.o, ray.d, t_max, |leaf, t_max| {
             let inst = self.top_instances[leaf as usize];
             let (o, d, dt) = self.with_placement(inst as usize, ray.time, |p| to_object_space(&p.world_to_object, ray));
@@ -172,18 +182,22 @@ impl Accel {
 
     /// Whether anything blocks the open segment (0, t_max) of the ray.
     pub fn occluded(&self, ray: &Ray) -> bool {
-        let blocked = self.flat.occluded(ray.o, ray.d, ray.t_max);
-        blocked
-            || self.top.traverse(ray.o, ray.d, ray.t_max, |leaf, t_max| {
-                let inst = self.top_instances[leaf as usize] as usize;
-                let (o, d, dt) = self.with_placement(inst, ray.time, |p| to_object_space(&p.world_to_object, ray));
-                let mesh = &self.meshes[self.instances[inst].mesh];
-                if mesh.occluded(o, d, t_max - dt) {
-                    -1.0
-                } else {
-                    t_max
-                }
-            }) < 0.0
+        self.flat.occluded(ray.o, ray.d, ray.t_max) || (!self.top.is_empty() && self.occluded_instances(ray))
+    }
+
+    /// Whether an instance not flattened blocks the segment.
+    #[inline(never)]
+    fn occluded_instances(&self, ray: &Ray) -> bool {
+        self.top.traverse(ray.o, ray.d, ray.t_max, |leaf, t_max| {
+            let inst = self.top_instances[leaf as usize] as usize;
+            let (o, d, dt) = self.with_placement(inst, ray.time, |p| to_object_space(&p.world_to_object, ray));
+            let mesh = &self.meshes[self.instances[inst].mesh];
+            if mesh.occluded(o, d, t_max - dt) {
+                -1.0
+            } else {
+                t_max
+            }
+        }) < 0.0
     }
 }
 

@@ -183,6 +183,11 @@ impl Bvh {
         self.root_bounds
     }
 
+    /// Whether it holds no primitives.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
     /// Visits the primitives of the leaves front to back along the ray (see `traverse_leaves`);
     /// `leaf(prim, t_max) -> new t_max`.
     #[inline]

@@ -54,29 +54,40 @@ impl PackedBvh {
     }
 
     /// Closest hit with t in (0, t_max): the triangle and the hit. Both faces are hit.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
         #[cfg(target_arch = "x86_64")]
         if self.isa == Isa::Avx2 {
             // SAFETY: `isa` is Avx2 only where the machine has it.
             return unsafe { self.intersect_avx2(o, d, t_max) };
         }
-        self.intersect_with(o, d, t_max)
+        self.intersect_baseline(o, d, t_max)
     }
 
     /// Whether any triangle is hit with t in (0, t_max).
-    #[inline]
+    #[inline(always)]
     pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
         #[cfg(target_arch = "x86_64")]
         if self.isa == Isa::Avx2 {
             // SAFETY: as in `intersect`.
             return unsafe { self.occluded_avx2(o, d, t_max) };
         }
+        self.occluded_baseline(o, d, t_max)
+    }
+
+    // Each query compiled once per instruction set: everything they call is inlined into them, so
+    // it is all encoded for that set. Not inlined into the caller, whose frame then stays small
+    // (the traversal stack is 7 KiB).
+    #[inline(never)]
+    fn intersect_baseline(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
+        self.intersect_with(o, d, t_max)
+    }
+
+    #[inline(never)]
+    fn occluded_baseline(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
         self.occluded_with(o, d, t_max)
     }
 
-    // The queries compiled once more for AVX2: everything they call is inlined into them, so it
-    // is all encoded for AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn intersect_avx2(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
