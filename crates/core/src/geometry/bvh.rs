@@ -214,7 +214,21 @@ impl Bvh {
     /// Always inlined, so that it is compiled for the instruction set of its caller
     /// (`tri4::PackedBvh`'s queries).
     #[inline(always)]
-    pub fn traverse_leaves(&self, o: Vec3, d: Vec3, mut t_max: f32, mut leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
+    pub fn traverse_leaves(&self, o: Vec3, d: Vec3, t_max: f32, leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
+        self.walk::<true>(o, d, t_max, leaf)
+    }
+
+    /// As `traverse_leaves`, but children are visited in lane order rather than nearest first:
+    /// for occlusion queries, whose answer does not depend on the order, sorting costs more than
+    /// it saves (5% of the occlusion instructions in the Cornell box).
+    #[inline(always)]
+    pub fn traverse_leaves_any(&self, o: Vec3, d: Vec3, t_max: f32, leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
+        self.walk::<false>(o, d, t_max, leaf)
+    }
+
+    /// The traversal, with children in nearest-first order or in lane order.
+    #[inline(always)]
+    fn walk<const ORDERED: bool>(&self, o: Vec3, d: Vec3, mut t_max: f32, mut leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
         if self.nodes.is_empty() {
             return t_max;
         }
@@ -238,6 +252,15 @@ impl Bvh {
                     let first = entry(mask.trailing_zeros());
                     mask &= mask - 1;
                     if mask == 0 {
+                        cur = first;
+                        continue 'visit;
+                    }
+                    if !ORDERED {
+                        while mask != 0 {
+                            stack[sp].write(entry(mask.trailing_zeros()));
+                            sp += 1;
+                            mask &= mask - 1;
+                        }
                         cur = first;
                         continue 'visit;
                     }

@@ -116,7 +116,7 @@ impl PackedBvh {
 
     #[inline(always)]
     fn occluded_with(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
-        self.tree.traverse_leaves(o, d, t_max, |first, _, t_max| if self.packs[first as usize / LEAF_SLOTS].occluded(o, d, t_max) { -1.0 } else { t_max })
+        self.tree.traverse_leaves_any(o, d, t_max, |first, _, t_max| if self.packs[first as usize / LEAF_SLOTS].occluded(o, d, t_max) { -1.0 } else { t_max })
             < 0.0
     }
 }
