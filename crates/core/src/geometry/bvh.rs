@@ -403,8 +403,12 @@ impl PreRay {
             tn[i] = n;
             hit[i] = n <= f * FAR_SCALE;
         }
-        let mask = hit.iter().enumerate().fold(0, |m, (i, &h)| m | (h as u32) << i);
-        (mask, tn)
+        // The eight flags as bytes of one word, gathered into its top byte by one multiply (lane i
+        // lands on bit 56 + i; no two partial products meet there). Shifting and or-ing them
+        // compiles to a dozen instructions instead.
+        const _: () = assert!(WIDTH == 8);
+        let flags = u64::from_le_bytes(hit.map(u8::from));
+        ((flags.wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32, tn)
     }
 }
 
