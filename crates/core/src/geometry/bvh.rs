@@ -18,6 +18,7 @@
 
 use std::mem::MaybeUninit;
 
+use super::isa::Isa;
 use crate::math::{Aabb, Vec3};
 
 /// SAH bins per axis: more for large nodes, where a split decides most.
@@ -192,7 +193,7 @@ impl Bvh {
     /// `leaf(prim, t_max) -> new t_max`.
     #[inline]
     pub fn traverse(&self, o: Vec3, d: Vec3, t_max: f32, mut leaf: impl FnMut(u32, f32) -> f32) -> f32 {
-        self.traverse_leaves(o, d, t_max, |first, count, mut t_max| {
+        self.traverse_leaves(Isa::BASELINE, o, d, t_max, |first, count, mut t_max| {
             for &prim in &self.order[first as usize..(first + count) as usize] {
                 t_max = leaf(prim, t_max);
                 if t_max < 0.0 {
@@ -211,24 +212,24 @@ impl Bvh {
     /// current `[0, t_max]` with the far bound scaled by 1 + 2γ3; a ray lying in a box's face
     /// plane (0 · ∞ in the slab test) counts as inside that slab.
     ///
-    /// Always inlined, so that it is compiled for the instruction set of its caller
-    /// (`tri4::PackedBvh`'s queries).
+    /// Node tests run on `isa`. Always inlined, so that the rest is compiled for the
+    /// instruction set of its caller (`tri4::PackedBvh`'s queries).
     #[inline(always)]
-    pub fn traverse_leaves(&self, o: Vec3, d: Vec3, t_max: f32, leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
-        self.walk::<true>(o, d, t_max, leaf)
+    pub fn traverse_leaves(&self, isa: Isa, o: Vec3, d: Vec3, t_max: f32, leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
+        self.walk::<true>(isa, o, d, t_max, leaf)
     }
 
     /// As `traverse_leaves`, but children are visited in lane order rather than nearest first:
     /// for occlusion queries, whose answer does not depend on the order, sorting costs more than
     /// it saves (5% of the occlusion instructions in the Cornell box).
     #[inline(always)]
-    pub fn traverse_leaves_any(&self, o: Vec3, d: Vec3, t_max: f32, leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
-        self.walk::<false>(o, d, t_max, leaf)
+    pub fn traverse_leaves_any(&self, isa: Isa, o: Vec3, d: Vec3, t_max: f32, leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
+        self.walk::<false>(isa, o, d, t_max, leaf)
     }
 
     /// The traversal, with children in nearest-first order or in lane order.
     #[inline(always)]
-    fn walk<const ORDERED: bool>(&self, o: Vec3, d: Vec3, mut t_max: f32, mut leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
+    fn walk<const ORDERED: bool>(&self, isa: Isa, o: Vec3, d: Vec3, mut t_max: f32, mut leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
         if self.nodes.is_empty() {
             return t_max;
         }
@@ -242,7 +243,7 @@ impl Bvh {
         'visit: loop {
             if cur.count == 0 {
                 let node = &self.nodes[cur.child as usize];
-                let (mask, tn) = ray.hit(node, t_box);
+                let (mask, tn) = ray.hit(isa, node, t_box);
                 let mut mask = mask & node.valid as u32;
                 if mask != 0 {
                     let entry = |lane: u32| {
@@ -377,7 +378,18 @@ impl PreRay {
     /// entry, as `t0.min(t1)` would. A NaN (a ray in a face plane, 0 · ∞) drops out of the
     /// max/min chains: `if x > acc { x } else { acc }` keeps `acc` when `x` is NaN.
     #[inline(always)]
-    fn hit(&self, node: &BvhNode, t_max: f32) -> (u32, [f32; WIDTH]) {
+    fn hit(&self, isa: Isa, node: &BvhNode, t_max: f32) -> (u32, [f32; WIDTH]) {
+        #[cfg(target_arch = "x86_64")]
+        if isa.avx2() {
+            // SAFETY: the machine has AVX2.
+            return unsafe { self.hit_avx2(node, t_max) };
+        }
+        let _ = isa;
+        self.hit_portable(node, t_max)
+    }
+
+    #[inline(always)]
+    fn hit_portable(&self, node: &BvhNode, t_max: f32) -> (u32, [f32; WIDTH]) {
         let b = &node.bounds;
         let [nx, ny, nz] = self.neg;
         let (near_x, far_x) = (&b[nx as usize], &b[1 - nx as usize]);
@@ -409,6 +421,33 @@ impl PreRay {
         const _: () = assert!(WIDTH == 8);
         let flags = u64::from_le_bytes(hit.map(u8::from));
         ((flags.wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32, tn)
+    }
+
+    /// `hit_portable` in AVX intrinsics, for its mask in one instruction: the same operations
+    /// lane for lane (`maxps(a, b)` is `if a > b { a } else { b }`, `minps` likewise, and the
+    /// ordered `<=` is false on NaN as Rust's is), so bit for bit the same answer.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn hit_avx2(&self, node: &BvhNode, t_max: f32) -> (u32, [f32; WIDTH]) {
+        use std::arch::x86_64::*;
+        let b = &node.bounds;
+        let [nx, ny, nz] = self.neg.map(usize::from);
+        let row = |r: usize| unsafe { _mm256_loadu_ps(b[r].as_ptr()) };
+        let [ox, oy, oz] = self.o.map(|v| unsafe { _mm256_set1_ps(v) });
+        let [ix, iy, iz] = self.inv.map(|v| unsafe { _mm256_set1_ps(v) });
+        let slab = |r: usize, o: __m256, inv: __m256| unsafe { _mm256_mul_ps(_mm256_sub_ps(row(r), o), inv) };
+        let (n_x, n_y, n_z) = (slab(nx, ox, ix), slab(2 + ny, oy, iy), slab(4 + nz, oz, iz));
+        let (f_x, f_y, f_z) = (slab(1 - nx, ox, ix), slab(3 - ny, oy, iy), slab(5 - nz, oz, iz));
+        let n = _mm256_max_ps(n_z, _mm256_setzero_ps());
+        let n = _mm256_max_ps(n_y, n);
+        let n = _mm256_max_ps(n_x, n);
+        let f = _mm256_min_ps(f_z, _mm256_set1_ps(t_max));
+        let f = _mm256_min_ps(f_y, f);
+        let f = _mm256_min_ps(f_x, f);
+        let hit = _mm256_cmp_ps::<_CMP_LE_OQ>(n, _mm256_mul_ps(f, _mm256_set1_ps(FAR_SCALE)));
+        let mut tn = [0.0f32; WIDTH];
+        _mm256_storeu_ps(tn.as_mut_ptr(), n);
+        (_mm256_movemask_ps(hit) as u32, tn)
     }
 }
 
@@ -809,6 +848,51 @@ mod tests {
                 Aabb { min: c - e, max: c + e }
             })
             .collect()
+    }
+
+    /// The AVX2 node test answers bit for bit as the portable one, for ordinary and non-finite
+    /// boxes, rays and t_max.
+    #[test]
+    fn node_tests_agree_on_every_isa() {
+        let isa = Isa::detect();
+        if !isa.avx2() {
+            return;
+        }
+        let mut rng = Rng(19);
+        fn special(rng: &mut Rng, x: f32) -> f32 {
+            let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1e-30, 1e30];
+            if rng.f() < 0.05 {
+                specials[(rng.f() * 7.0) as usize % 7]
+            } else {
+                x
+            }
+        }
+        let vec = |rng: &mut Rng, v: Vec3| Vec3::new(special(rng, v.x), special(rng, v.y), special(rng, v.z));
+        let mut hits = 0;
+        for _ in 0..20000 {
+            let mut node = empty_node();
+            for lane in 0..WIDTH {
+                if rng.f() < 0.9 {
+                    let (c, e) = (rng.v(2.0), rng.v(1.0).abs());
+                    set_lane(&mut node, lane, &Aabb { min: c - e, max: c + e }, 0, 1);
+                }
+                for row in node.bounds.iter_mut() {
+                    row[lane] = special(&mut rng, row[lane]);
+                }
+            }
+            // From outside, towards the boxes.
+            let (o, target) = (rng.v(6.0), rng.v(2.0));
+            let (o, d) = (vec(&mut rng, o), vec(&mut rng, target - o));
+            let t = rng.f() * 20.0;
+            let t_max = clean(special(&mut rng, t));
+            let ray = PreRay::new(o, d);
+            let (pm, pt) = ray.hit_portable(&node, t_max);
+            // SAFETY: the machine has AVX2.
+            let (am, at) = unsafe { ray.hit_avx2(&node, t_max) };
+            assert_eq!((pm, pt.map(f32::to_bits)), (am, at.map(f32::to_bits)), "{node:?} {o:?} {d:?} {t_max}");
+            hits += pm.count_ones();
+        }
+        assert!(hits > 5000, "only {hits} boxes hit");
     }
 
     #[test]

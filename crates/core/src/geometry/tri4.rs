@@ -47,7 +47,7 @@ impl PackedBvh {
         PackedBvh { tree, packs, isa: Isa::detect() }
     }
 
-    /// The same structure with its queries run on `isa` (which the machine must support).
+    /// The same structure with its queries run on `isa`.
     pub fn with_isa(mut self, isa: Isa) -> PackedBvh {
         self.isa = isa;
         self
@@ -57,8 +57,8 @@ impl PackedBvh {
     #[inline(always)]
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
         #[cfg(target_arch = "x86_64")]
-        if self.isa == Isa::Avx2 {
-            // SAFETY: `isa` is Avx2 only where the machine has it.
+        if self.isa.avx2() {
+            // SAFETY: the machine has AVX2.
             return unsafe { self.intersect_avx2(o, d, t_max) };
         }
         self.intersect_baseline(o, d, t_max)
@@ -68,7 +68,7 @@ impl PackedBvh {
     #[inline(always)]
     pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
         #[cfg(target_arch = "x86_64")]
-        if self.isa == Isa::Avx2 {
+        if self.isa.avx2() {
             // SAFETY: as in `intersect`.
             return unsafe { self.occluded_avx2(o, d, t_max) };
         }
@@ -80,30 +80,34 @@ impl PackedBvh {
     // (the traversal stack is 7 KiB).
     #[inline(never)]
     fn intersect_baseline(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
-        self.intersect_with(o, d, t_max)
+        self.intersect_with(Isa::BASELINE, o, d, t_max)
     }
 
     #[inline(never)]
     fn occluded_baseline(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
-        self.occluded_with(o, d, t_max)
+        self.occluded_with(Isa::BASELINE, o, d, t_max)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn intersect_avx2(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
-        self.intersect_with(o, d, t_max)
+        // SAFETY: only called when it holds; it lets the node tests' choice be made here, once.
+        unsafe { std::hint::assert_unchecked(self.isa.avx2()) };
+        self.intersect_with(self.isa, o, d, t_max)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn occluded_avx2(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
-        self.occluded_with(o, d, t_max)
+        // SAFETY: as in `intersect_avx2`.
+        unsafe { std::hint::assert_unchecked(self.isa.avx2()) };
+        self.occluded_with(self.isa, o, d, t_max)
     }
 
     #[inline(always)]
-    fn intersect_with(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
+    fn intersect_with(&self, isa: Isa, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
         let mut best = None;
-        self.tree.traverse_leaves(o, d, t_max, |first, _, t_max| match self.packs[first as usize / LEAF_SLOTS].intersect(o, d, t_max) {
+        self.tree.traverse_leaves(isa, o, d, t_max, |first, _, t_max| match self.packs[first as usize / LEAF_SLOTS].intersect(o, d, t_max) {
             Some((lane, h)) => {
                 best = Some((first + lane, h));
                 h.t
@@ -115,8 +119,8 @@ impl PackedBvh {
     }
 
     #[inline(always)]
-    fn occluded_with(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
-        self.tree.traverse_leaves_any(o, d, t_max, |first, _, t_max| if self.packs[first as usize / LEAF_SLOTS].occluded(o, d, t_max) { -1.0 } else { t_max })
+    fn occluded_with(&self, isa: Isa, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        self.tree.traverse_leaves_any(isa, o, d, t_max, |first, _, t_max| if self.packs[first as usize / LEAF_SLOTS].occluded(o, d, t_max) { -1.0 } else { t_max })
             < 0.0
     }
 }
@@ -313,7 +317,7 @@ mod tests {
             tris[i] = tris[i - 1];
         }
         let detected = PackedBvh::build(tris.len(), |i| tris[i as usize]);
-        let baseline = detected.clone().with_isa(Isa::Baseline);
+        let baseline = detected.clone().with_isa(Isa::BASELINE);
         let mut hits = 0;
         for k in 0..4000 {
             let o = v(&mut rng, 14.0);
