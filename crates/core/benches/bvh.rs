@@ -13,9 +13,10 @@
 //! machine the latter is the one to compare, and the report gives the wall/CPU ratio.
 //!
 //! Variants:
-//! - `ours`: `TriangleMesh::new` (binned SAH on three axes, ≤4 triangles per leaf, collapsed into a
-//!   4-wide tree with ordered traversal; each leaf's triangles stored as one structure-of-arrays
-//!   group and tested 4-wide, `geometry::tri4`), `intersect`/`occluded`.
+//! - `ours`: `TriangleMesh::new` (binned SAH on three axes, ≤4 triangles per leaf, collapsed into an
+//!   8-wide tree with ordered traversal, AVX2 node test where the machine has it; each leaf's
+//!   triangles stored as one structure-of-arrays group and tested 4-wide, `geometry::tri4`),
+//!   `intersect`/`occluded`.
 //! - `obvhs CWBVH`: `build_cwbvh_from_tris` with the `medium_build` preset (PLOC + reinsertion,
 //!   collapsed to a compressed 8-wide BVH, ≤3 prims per leaf, SSE node test), triangles re-laid
 //!   out as `RtTriangle` in BVH order (the crate's CPU fast path, as in its examples).
@@ -335,7 +336,7 @@ const KINDS: [Kind; 5] = [Kind::Ours, Kind::CwMedium, Kind::CwFast, Kind::Bvh2Me
 impl Kind {
     fn label(self) -> &'static str {
         match self {
-            Kind::Ours => "ours (SAH, 4-wide)",
+            Kind::Ours => "ours (SAH, 8-wide)",
             Kind::OursInline => "ours, inline verts",
             Kind::CwMedium => "obvhs CWBVH",
             Kind::CwFast => "obvhs CWBVH fast",

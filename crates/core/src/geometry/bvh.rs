@@ -10,9 +10,10 @@
 //! from the rest, which keeps big triangles such as walls near the root), then collapsed greedily
 //! (largest surface area first) into nodes of up to `WIDTH` children. Each node stores its
 //! children's boxes as a structure of arrays, so one visit tests all of them with the same
-//! arithmetic lane by lane (it compiles to one 8-wide AVX test, or two 4-wide SSE halves). Eight
-//! children rather than four halve the node visits per ray in the Cornell box (3.6 to 1.9), for
-//! about the same instructions per visit with AVX2. The children hit are visited nearest entry
+//! arithmetic lane by lane: one 8-wide AVX test on machines with AVX2 (`Isa`), two 4-wide SSE
+//! halves elsewhere, bit for bit alike. Eight children rather than four halve the node visits per
+//! ray in the Cornell box (3.6 to 1.9), for fewer instructions per visit with AVX2 (40, against 45
+//! for four children in SSE). The children hit are visited nearest entry
 //! first; the others wait on a stack with their entry distance and are skipped once a closer hit
 //! is known. The build is deterministic (ties are broken by primitive index).
 

@@ -9,6 +9,11 @@
 //!
 //! The arithmetic is that of `mesh::intersect_triangle`, operation for operation, so a lane
 //! reports bit for bit what the scalar test reports for its triangle.
+//!
+//! Wider leaves (eight triangles, tested in one AVX pass) were tried with the 8-wide tree: the
+//! SAH then made leaves whose boxes more rays enter (1.7 leaf tests per closest-hit ray instead
+//! of 1.4 in the Cornell box), and a closest hit cost 10 to 20% more instructions whatever the
+//! leaf cost given to the SAH.
 
 use super::bvh::{Bvh, EMPTY_SLOT, LEAF_SLOTS};
 use super::isa::Isa;
