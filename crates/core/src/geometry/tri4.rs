@@ -9,8 +9,14 @@
 //!
 //! The arithmetic is that of `mesh::intersect_triangle`, operation for operation, so a lane
 //! reports bit for bit what the scalar test reports for its triangle.
+//!
+//! Wider leaves (eight triangles, tested in one AVX pass) were tried with the 8-wide tree: the
+//! SAH then made leaves whose boxes more rays enter (1.7 leaf tests per closest-hit ray instead
+//! of 1.4 in the Cornell box), and a closest hit cost 10 to 20% more instructions whatever the
+//! leaf cost given to the SAH.
 
 use super::bvh::{Bvh, EMPTY_SLOT, LEAF_SLOTS};
+use super::isa::Isa;
 use super::mesh::TriangleHit;
 use crate::math::{Aabb, Vec3, Vec4};
 use glam::BVec4A;
@@ -33,6 +39,8 @@ pub struct PackedBvh {
     pub tree: Bvh,
     /// The triangles of leaf k (slots 4k .. 4k + 4 of `tree.order`).
     pub packs: Vec<Tri4>,
+    /// What the queries run on (`Isa::detect` when built).
+    isa: Isa,
 }
 
 impl PackedBvh {
@@ -41,15 +49,70 @@ impl PackedBvh {
         let boxes: Vec<Aabb> = (0..count as u32).map(|i| Aabb::from_triangle(vertices(i))).collect();
         let tree = Bvh::build_grouped(&boxes);
         let packs = pack_leaves(&tree.order, vertices);
-        PackedBvh { tree, packs }
+        PackedBvh { tree, packs, isa: Isa::detect() }
+    }
+
+    /// The same structure with its queries run on `isa`.
+    pub fn with_isa(mut self, isa: Isa) -> PackedBvh {
+        self.isa = isa;
+        self
     }
 
     /// Closest hit with t in (0, t_max): the triangle and the hit. Both faces are hit.
-    /// Both queries are forced inline into their callers: as calls they cost 4% of a render.
     #[inline(always)]
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
+        #[cfg(target_arch = "x86_64")]
+        if self.isa.avx2() {
+            // SAFETY: the machine has AVX2.
+            return unsafe { self.intersect_avx2(o, d, t_max) };
+        }
+        self.intersect_baseline(o, d, t_max)
+    }
+
+    /// Whether any triangle is hit with t in (0, t_max).
+    #[inline(always)]
+    pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.isa.avx2() {
+            // SAFETY: as in `intersect`.
+            return unsafe { self.occluded_avx2(o, d, t_max) };
+        }
+        self.occluded_baseline(o, d, t_max)
+    }
+
+    // Each query compiled once per instruction set: everything they call is inlined into them, so
+    // it is all encoded for that set. Not inlined into the caller, whose frame then stays small
+    // (the traversal stack is 7 KiB).
+    #[inline(never)]
+    fn intersect_baseline(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
+        self.intersect_with(Isa::BASELINE, o, d, t_max)
+    }
+
+    #[inline(never)]
+    fn occluded_baseline(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        self.occluded_with(Isa::BASELINE, o, d, t_max)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn intersect_avx2(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
+        // SAFETY: only called when it holds; it lets the node tests' choice be made here, once.
+        unsafe { std::hint::assert_unchecked(self.isa.avx2()) };
+        self.intersect_with(self.isa, o, d, t_max)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn occluded_avx2(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        // SAFETY: as in `intersect_avx2`.
+        unsafe { std::hint::assert_unchecked(self.isa.avx2()) };
+        self.occluded_with(self.isa, o, d, t_max)
+    }
+
+    #[inline(always)]
+    fn intersect_with(&self, isa: Isa, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
         let mut best = None;
-        self.tree.traverse_leaves(o, d, t_max, |first, _, t_max| match self.packs[first as usize / LEAF_SLOTS].intersect(o, d, t_max) {
+        self.tree.traverse_leaves(isa, o, d, t_max, |first, _, t_max| match self.packs[first as usize / LEAF_SLOTS].intersect(o, d, t_max) {
             Some((lane, h)) => {
                 best = Some((first + lane, h));
                 h.t
@@ -60,10 +123,9 @@ impl PackedBvh {
         best.map(|(slot, h)| (self.tree.order[slot as usize], h))
     }
 
-    /// Whether any triangle is hit with t in (0, t_max).
     #[inline(always)]
-    pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
-        self.tree.traverse_leaves(o, d, t_max, |first, _, t_max| if self.packs[first as usize / LEAF_SLOTS].occluded(o, d, t_max) { -1.0 } else { t_max })
+    fn occluded_with(&self, isa: Isa, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        self.tree.traverse_leaves_any(isa, o, d, t_max, |first, _, t_max| if self.packs[first as usize / LEAF_SLOTS].occluded(o, d, t_max) { -1.0 } else { t_max })
             < 0.0
     }
 }
@@ -236,5 +298,48 @@ mod tests {
             assert_eq!(pack.occluded(o, d, t_max), any, "case {k}");
         }
         assert!(hits > 2000, "only {hits} hits: the cases test little");
+    }
+
+    /// The structure's queries give bit for bit the same answers on every instruction set, and
+    /// the closest distance a brute-force loop over the triangles finds.
+    #[test]
+    fn every_isa_answers_alike() {
+        let mut rng = SequentialRng::new(23);
+        let mut tris: Vec<[Vec3; 3]> = (0..3000)
+            .map(|_| {
+                let c = v(&mut rng, 10.0);
+                [c + v(&mut rng, 0.7), c + v(&mut rng, 0.7), c + v(&mut rng, 0.7)]
+            })
+            .collect();
+        // Large ones, degenerate ones and exact duplicates (equal t in different leaves).
+        for i in (0..tris.len()).step_by(97) {
+            tris[i] = [v(&mut rng, 10.0), v(&mut rng, 10.0), v(&mut rng, 10.0)];
+        }
+        for i in (5..tris.len()).step_by(89) {
+            tris[i][2] = tris[i][1];
+        }
+        for i in (7..tris.len()).step_by(61) {
+            tris[i] = tris[i - 1];
+        }
+        let detected = PackedBvh::build(tris.len(), |i| tris[i as usize]);
+        let baseline = detected.clone().with_isa(Isa::BASELINE);
+        let mut hits = 0;
+        for k in 0..4000 {
+            let o = v(&mut rng, 14.0);
+            let mut d = v(&mut rng, 1.0);
+            if k % 9 == 0 {
+                d[k % 3] = 0.0;
+            }
+            let t_max = if k % 4 == 0 { f32::INFINITY } else { rng.next_f32() * 30.0 };
+            let bits = |r: Option<(u32, TriangleHit)>| r.map(|(p, h)| (p, h.t.to_bits(), h.b1.to_bits(), h.b2.to_bits()));
+            let got = bits(detected.intersect(o, d, t_max));
+            assert_eq!(got, bits(baseline.intersect(o, d, t_max)), "ray {k}");
+            let brute = tris.iter().filter_map(|&tri| intersect_triangle(tri, o, d, t_max)).map(|h| h.t).reduce(f32::min);
+            assert_eq!(got.map(|g| f32::from_bits(g.1)), brute, "ray {k}");
+            assert_eq!(detected.occluded(o, d, t_max), brute.is_some(), "ray {k}");
+            assert_eq!(baseline.occluded(o, d, t_max), brute.is_some(), "ray {k}");
+            hits += brute.is_some() as usize;
+        }
+        assert!(hits > 500, "only {hits} hits");
     }
 }
