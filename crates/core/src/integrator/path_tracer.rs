@@ -8,7 +8,7 @@
 use crate::geometry::{Ray, SurfacePoint};
 use crate::light::Light;
 use crate::material::{Bsdf, TransportMode};
-use crate::math::{is_black, max_component, Frame, Rgb, Vec2, Vec3};
+use crate::math::{is_black, max_component, Rgb, Vec2, Vec3};
 use crate::path::{PathRecord, PathVertex, SurfaceAddress, VertexKind};
 use crate::rng::{dims, Sampler};
 use crate::sampling::power_heuristic;
@@ -35,26 +35,24 @@ pub struct SampleStats {
     pub invalid: u64,
 }
 
-/// The shading situation at a surface hit, after sidedness has been resolved.
-struct Shading {
-    frame: Frame,
-    /// Geometric normal turned to the side of the shading normal.
-    ng: Vec3,
-}
-
-/// Resolves which side of the surface the path is on. `None` means the ray hit the black back
-/// face of a one-sided opaque material: it blocks the path and contributes nothing.
-fn resolve_sides(sp: &SurfacePoint, wo: Vec3, two_sided: bool, transmissive: bool) -> Option<Shading> {
+/// Turns `sp` to the side of the surface the path is on (frame and ng flipped together, so
+/// BSDFs see `wo.z > 0`). Flipping in place instead of copying the frame saves a copy at every
+/// hit; only one-sided opaque back faces flip, so the outward `ng` that transmissive BSDFs and
+/// the medium test need is kept. `false` means the ray hit the black back face of a one-sided
+/// opaque material: it blocks the path and contributes nothing.
+fn face_path_side(sp: &mut SurfacePoint, wo: Vec3, two_sided: bool, transmissive: bool) -> bool {
     let front = wo.dot(sp.ng) > 0.0;
     if front || transmissive {
         // Transmissive BSDFs see the inside as wo.z < 0 in the outward frame.
-        return Some(Shading { frame: sp.frame, ng: sp.ng });
+        return true;
     }
     if !two_sided {
-        return None;
+        return false;
     }
-    let f = sp.frame;
-    Some(Shading { frame: Frame { s: f.s, t: -f.t, n: -f.n }, ng: -sp.ng })
+    sp.frame.t = -sp.frame.t;
+    sp.frame.n = -sp.frame.n;
+    sp.ng = -sp.ng;
+    true
 }
 
 /// The leak guard used wherever a direction leaves a surface: the side of the geometric surface
@@ -154,7 +152,7 @@ impl PathTracer {
                 }
                 break;
             };
-            let sp = accel.pose_hit(&hit, time);
+            let mut sp = accel.pose_hit(&hit, time);
             if let Some(sigma) = medium {
                 let d = hit.t * ray.d.length();
                 beta *= Rgb::new((-sigma.x * d).exp(), (-sigma.y * d).exp(), (-sigma.z * d).exp());
@@ -181,22 +179,25 @@ impl PathTracer {
             if depth + 1 >= self.max_depth {
                 break;
             }
-            let transmissive = mat.transmission > 0.0;
-            let Some(sh) = resolve_sides(&sp, wo, mat.is_two_sided(), transmissive) else { break };
+            // Recorded as posed, before the frame is turned to the path's side.
+            let mut here = if recording { Some(surface_vertex(&sp, VertexKind::Diffuse)) } else { None };
+            if !face_path_side(&mut sp, wo, mat.is_two_sided(), mat.transmission > 0.0) {
+                break;
+            }
             let bsdf = scene.bsdf_at(sp.material, sp.uv);
-            let wo_l = sh.frame.to_local(wo);
+            let bsdf = &*bsdf;
+            let wo_l = sp.frame.to_local(wo);
             if wo_l.z == 0.0 {
                 break;
             }
-            let mut here = if recording { Some(surface_vertex(&sp, VertexKind::Diffuse)) } else { None };
 
             // Next-event estimation: one light point, MIS-weighted against BSDF sampling.
             if self.nee && bsdf.has_smooth() {
                 let u_sel = sampler.get(dims::bounce(depth, dims::LIGHT_SELECT));
                 let (u0, u1) = sampler.get2(dims::bounce(depth, dims::LIGHT_POINT));
                 if let Some(ls) = scene.lights.sample(accel, &scene.textures, scene.environment.as_ref(), sp.p, time, u_sel, Vec2::new(u0, u1)) {
-                    let wi_l = sh.frame.to_local(ls.wi);
-                    if !is_black(ls.radiance) && ls.pdf > 0.0 && consistent_side(ls.wi, sh.ng, wi_l.z) {
+                    let wi_l = sp.frame.to_local(ls.wi);
+                    if !is_black(ls.radiance) && ls.pdf > 0.0 && consistent_side(ls.wi, sp.ng, wi_l.z) {
                         let f = bsdf.eval(wo_l, wi_l, TransportMode::Radiance) * wi_l.z.abs();
                         if !is_black(f) {
                             let shadow = match &ls.surface {
@@ -231,8 +232,8 @@ impl PathTracer {
             let u_lobe = sampler.get(dims::bounce(depth, dims::BSDF_LOBE));
             let (u0, u1) = sampler.get2(dims::bounce(depth, dims::BSDF_DIR));
             let Some(bs) = bsdf.sample(wo_l, u_lobe, Vec2::new(u0, u1), TransportMode::Radiance) else { break };
-            let wi = sh.frame.to_world(bs.wi);
-            if !consistent_side(wi, sh.ng, bs.wi.z) || is_black(bs.weight) {
+            let wi = sp.frame.to_world(bs.wi);
+            if !consistent_side(wi, sp.ng, bs.wi.z) || is_black(bs.weight) {
                 break;
             }
             beta *= bs.weight;

@@ -78,8 +78,9 @@ impl Default for MaterialDesc {
 }
 
 impl MaterialDesc {
+    /// Asked at every hit: per-component tests, not `max_element`'s NaN-aware maximum.
     pub fn is_emissive(&self) -> bool {
-        self.emission.max_element() > 0.0
+        self.emission.cmpgt(Rgb::ZERO).any()
     }
     /// Transmissive materials are two-sided by nature; opaque ones only when doubleSided.
     pub fn is_two_sided(&self) -> bool {

@@ -14,6 +14,7 @@ use crate::light::LightSampler;
 use crate::material::{bsdf_at, MaterialDesc, SurfaceBsdf, Texture};
 use crate::camera::Camera;
 use crate::math::{Rgb, Vec2};
+use std::borrow::Cow;
 
 /// A perspective camera as the file describes it.
 #[derive(Clone, Debug)]
@@ -99,10 +100,11 @@ pub struct Scene {
 impl Scene {
     /// The BSDF of `material` at texture coordinate `uv`.
     #[inline]
-    pub fn bsdf_at(&self, material: u32, uv: Vec2) -> SurfaceBsdf {
-        match self.uniform_bsdfs[material as usize] {
-            Some(b) => b,
-            None => bsdf_at(&self.materials[material as usize], &self.textures, uv),
+    /// Borrowed for untextured materials: the 64-byte enum is not copied at every hit.
+    pub fn bsdf_at(&self, material: u32, uv: Vec2) -> Cow<'_, SurfaceBsdf> {
+        match &self.uniform_bsdfs[material as usize] {
+            Some(b) => Cow::Borrowed(b),
+            None => Cow::Owned(bsdf_at(&self.materials[material as usize], &self.textures, uv)),
         }
     }
 }
