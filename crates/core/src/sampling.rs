@@ -63,23 +63,40 @@ pub fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
 #[derive(Clone, Debug, Default)]
 pub struct Distribution1D {
     pub weights: Vec<f32>,
-    cdf: Vec<f64>,
-    /// weight / total, kept because light sampling asks for it at every vertex.
-    pmf: Vec<f32>,
+    /// Everything `sample` reads about a bin in one place: one slice, one bounds check.
+    bins: Vec<Bin>,
     pub total: f64,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct Bin {
+    /// Cumulative weight before the bin, and the bin's own (the difference of the cumulative
+    /// sums, so remapping is exact at bin edges).
+    start: f64,
+    width: f64,
+    /// weight / total, kept because light sampling asks for it at every vertex.
+    pmf: f32,
 }
 
 impl Distribution1D {
     pub fn new(weights: Vec<f32>) -> Self {
-        let mut cdf = Vec::with_capacity(weights.len() + 1);
-        cdf.push(0.0f64);
+        let mut starts = Vec::with_capacity(weights.len() + 1);
         let mut acc = 0.0f64;
         for &w in &weights {
+            starts.push(acc);
             acc += w.max(0.0) as f64;
-            cdf.push(acc);
         }
-        let pmf = weights.iter().map(|&w| if acc > 0.0 { (w.max(0.0) as f64 / acc) as f32 } else { 0.0 }).collect();
-        Distribution1D { weights, cdf, pmf, total: acc }
+        starts.push(acc);
+        let bins = weights
+            .iter()
+            .enumerate()
+            .map(|(i, &w)| Bin {
+                start: starts[i],
+                width: starts[i + 1] - starts[i],
+                pmf: if acc > 0.0 { (w.max(0.0) as f64 / acc) as f32 } else { 0.0 },
+            })
+            .collect();
+        Distribution1D { weights, bins, total: acc }
     }
 
     pub fn len(&self) -> usize {
@@ -91,26 +108,26 @@ impl Distribution1D {
 
     #[inline]
     pub fn pmf(&self, i: usize) -> f32 {
-        self.pmf[i]
+        self.bins[i].pmf
     }
 
     /// Picks an index with probability proportional to its weight; also returns the pmf and the
     /// uniform number remapped to [0, 1) inside the chosen bin (so it can be reused).
+    ///
+    /// The bin is the last one starting at or below u·total. For u in [0, 1) that bin has
+    /// positive width (a zero-width bin shares its start with the next one), so zero-weight
+    /// bins are never chosen; u < 0 (or NaN) is taken as 0, which picks the first positive bin.
     #[inline]
     pub fn sample(&self, u: f32) -> (usize, f32, f32) {
-        if self.weights.len() == 1 {
-            return (0, self.pmf[0], u);
+        let bins = &self.bins[..];
+        if bins.len() == 1 {
+            return (0, bins[0].pmf, u);
         }
-        let target = u as f64 * self.total;
-        let mut i = self.cdf.partition_point(|&c| c <= target).saturating_sub(1);
-        i = i.min(self.weights.len() - 1);
-        // Skip zero-weight bins that rounding may land on.
-        while self.weights[i] <= 0.0 && i + 1 < self.weights.len() {
-            i += 1;
-        }
-        let w = self.cdf[i + 1] - self.cdf[i];
-        let rem = if w > 0.0 { ((target - self.cdf[i]) / w).clamp(0.0, 0.999_999_94) as f32 } else { 0.0 };
-        (i, self.pmf[i], rem)
+        let target = (u as f64 * self.total).max(0.0);
+        let i = bins.partition_point(|b| b.start <= target).saturating_sub(1);
+        let b = bins[i];
+        let rem = if b.width > 0.0 { ((target - b.start) / b.width).clamp(0.0, 0.999_999_94) as f32 } else { 0.0 };
+        (i, b.pmf, rem)
     }
 }
 
@@ -146,5 +163,48 @@ impl Distribution2D {
         let y = ((p.y * self.height as f32) as usize).min(self.height - 1);
         let mean = self.marginal.total / (self.width * self.height) as f64;
         (self.rows[y].weights[x].max(0.0) as f64 / mean) as f32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SequentialRng;
+
+    /// The plain search over cumulative sums (with a skip of zero-weight bins) that `sample`
+    /// must agree with bit for bit.
+    fn reference_sample(weights: &[f32], u: f32) -> (usize, f32) {
+        let mut cdf = vec![0.0f64];
+        for &w in weights {
+            cdf.push(cdf.last().unwrap() + w.max(0.0) as f64);
+        }
+        let target = u as f64 * cdf[weights.len()];
+        let mut i = cdf.partition_point(|&c| c <= target).saturating_sub(1).min(weights.len() - 1);
+        while weights[i] <= 0.0 && i + 1 < weights.len() {
+            i += 1;
+        }
+        let w = cdf[i + 1] - cdf[i];
+        (i, if w > 0.0 { ((target - cdf[i]) / w).clamp(0.0, 0.999_999_94) as f32 } else { 0.0 })
+    }
+
+    #[test]
+    fn sample_agrees_with_the_cumulative_search() {
+        let mut rng = SequentialRng::new(11);
+        for n in [2usize, 3, 5, 8, 9, 40] {
+            for _ in 0..50 {
+                // Zero weights at the ends and inside, and widely spread ones.
+                let weights: Vec<f32> = (0..n).map(|_| if rng.next_f32() < 0.3 { 0.0 } else { rng.next_f32().powi(4) * 10.0 }).collect();
+                let d = Distribution1D::new(weights.clone());
+                if d.is_empty() {
+                    continue;
+                }
+                let edges = (0..n).map(|i| (d.bins[i].start / d.total) as f32).filter(|&u| u < 1.0);
+                for u in (0..200).map(|_| rng.next_f32()).chain(edges).chain([0.0, 1.0 - f32::EPSILON / 2.0]) {
+                    let (i, pmf, rem) = d.sample(u);
+                    assert_eq!((i, rem), reference_sample(&weights, u), "weights {weights:?} u {u}");
+                    assert!(weights[i] > 0.0 && pmf == d.pmf(i));
+                }
+            }
+        }
     }
 }
