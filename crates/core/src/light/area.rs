@@ -28,11 +28,18 @@ impl AreaLight {
 
     /// Emitted radiance leaving the surface towards `w` (unit, world).
     pub fn emitted(&self, sp: &SurfacePoint, w: Vec3, textures: &[Texture]) -> Rgb {
-        if !(self.two_sided || w.dot(sp.ng) > 0.0) {
+        self.emitted_at(sp.uv, w.dot(sp.ng), textures)
+    }
+
+    /// Emitted radiance at texture coordinate `uv` towards a direction at cosine `cos_w` with
+    /// the front normal (light sampling has that cosine already).
+    #[inline]
+    fn emitted_at(&self, uv: Vec2, cos_w: f32, textures: &[Texture]) -> Rgb {
+        if !(self.two_sided || cos_w > 0.0) {
             return Rgb::ZERO;
         }
         match self.texture.and_then(|t| textures.get(t.texture)) {
-            Some(tex) => self.radiance * tex.lookup(sp.uv).truncate(),
+            Some(tex) => self.radiance * tex.lookup(uv).truncate(),
             None => self.radiance,
         }
     }
@@ -66,8 +73,10 @@ impl AreaLight {
         }
         let dist = dist2.sqrt();
         let wi = d / dist;
-        let le = self.emitted(&sp, -wi, textures);
-        let cos_l = wi.dot(sp.ng).abs();
+        let cos = wi.dot(sp.ng);
+        // Towards the reference point, -wi: the cosine's negation, exactly.
+        let le = self.emitted_at(sp.uv, -cos, textures);
+        let cos_l = cos.abs();
         if cos_l <= 0.0 {
             return None;
         }
