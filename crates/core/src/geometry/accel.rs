@@ -21,6 +21,11 @@ use crate::math::{Aabb, Affine3A};
 /// while the copies stay under this many triangles; beyond that they are instanced.
 const FLATTEN_SHARED_BUDGET: usize = 4_000_000;
 
+/// Up to this many instances that are not flattened, rays go straight into each one's mesh BVH
+/// (whose root box bounds it as well as the swept box would) instead of walking the top level:
+/// the walk's set-up costs more than the mesh's own root test, measured on the demo scene.
+const DIRECT_INSTANCES: usize = 2;
+
 /// A placement of a mesh in the world with its own motion and material.
 #[derive(Clone, Debug)]
 pub struct Instance {
@@ -175,7 +180,7 @@ impl Accel {
     #[inline(never)]
     fn intersect_instances(&self, ray: &Ray, mut best: Option<Hit>) -> Option<Hit> {
         let t_max = best.map_or(ray.t_max, |h| h.t);
-        self.top.traverse(ray.o, ray.d, t_max, |leaf, t_max| {
+        let mut visit = |leaf: u32, t_max: f32| {
             let inst = self.top_instances[leaf as usize];
             let (o, d, dt) = self.with_placement(inst as usize, ray.time, |p| to_object_space(&p.world_to_object, ray));
             let mesh = &self.meshes[self.instances[inst as usize].mesh];
@@ -187,7 +192,12 @@ impl Accel {
                 }
                 None => t_max,
             }
-        });
+        };
+        if self.top_instances.len() <= DIRECT_INSTANCES {
+            (0..self.top_instances.len() as u32).fold(t_max, |t_max, leaf| visit(leaf, t_max));
+        } else {
+            self.top.traverse(ray.o, ray.d, t_max, visit);
+        }
         best
     }
 
@@ -199,16 +209,16 @@ impl Accel {
     /// Whether an instance not flattened blocks the segment.
     #[inline(never)]
     fn occluded_instances(&self, ray: &Ray) -> bool {
-        self.top.traverse(ray.o, ray.d, ray.t_max, |leaf, t_max| {
+        let blocks = |leaf: u32| {
             let inst = self.top_instances[leaf as usize] as usize;
             let (o, d, dt) = self.with_placement(inst, ray.time, |p| to_object_space(&p.world_to_object, ray));
-            let mesh = &self.meshes[self.instances[inst].mesh];
-            if mesh.occluded(o, d, t_max - dt) {
-                -1.0
-            } else {
-                t_max
-            }
-        }) < 0.0
+            self.meshes[self.instances[inst].mesh].occluded(o, d, ray.t_max - dt)
+        };
+        if self.top_instances.len() <= DIRECT_INSTANCES {
+            (0..self.top_instances.len() as u32).any(blocks)
+        } else {
+            self.top.traverse(ray.o, ray.d, ray.t_max, |leaf, t_max| if blocks(leaf) { -1.0 } else { t_max }) < 0.0
+        }
     }
 }
 
