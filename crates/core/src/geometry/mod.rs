@@ -4,6 +4,7 @@ pub mod accel;
 pub mod bvh;
 pub mod isa;
 pub mod mesh;
+pub mod offset;
 pub mod placement;
 pub mod ray;
 pub mod surface;
@@ -12,5 +13,6 @@ mod world_mesh;
 
 pub use accel::{Accel, Hit};
 pub use mesh::TriangleMesh;
+pub use offset::Offset;
 pub use ray::Ray;
 pub use surface::SurfacePoint;

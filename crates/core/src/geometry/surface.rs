@@ -7,6 +7,7 @@
 use super::accel::{Accel, Hit};
 use super::mesh::TriangleMesh;
 use super::placement::{self, Placement};
+use super::offset::Offset;
 use super::ray::Ray;
 use crate::math::{gamma, Affine3A, Frame, Vec2, Vec3, Vec3A, Vec4};
 
@@ -180,44 +181,32 @@ fn shade<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_e
 }
 
 impl SurfacePoint {
-    /// Ray origin pushed off the surface along the geometric normal, to the side `w` leaves
-    /// from, by the error box's extent along the normal (pbrt-v4's offset). Symmetric: the same
-    /// rule is used at both ends of a segment.
-    ///
-    /// pbrt then steps each coordinate one float further out, because rounding p + offset may
-    /// fall short; instead the distance is enlarged by what that rounding can lose along the
-    /// unit normal, at most (ε/2)·(|n|·|p|) plus ε of the distance itself (γ's cover it with
-    /// room for the rounding of the bound), which costs a few multiplies instead of bit steps.
+    /// The ray-origin rule at this point (see [`Offset`]); to spawn several rays from one point,
+    /// take it once.
+    #[inline]
+    pub fn offset(&self) -> Offset {
+        Offset::new(self.p, self.p_error, self.ng)
+    }
+
     #[inline]
     pub fn offset_origin(&self, w: Vec3) -> Vec3 {
-        let n = self.ng;
-        let abs_n = n.abs();
-        let d = abs_n.dot(self.p_error) * (1.0 + gamma(4)) + abs_n.dot(self.p.abs()) * gamma(2);
-        if w.dot(n) < 0.0 {
-            self.p - n * d
-        } else {
-            self.p + n * d
-        }
+        self.offset().origin(w)
     }
 
     #[inline]
     pub fn spawn_ray(&self, w: Vec3) -> Ray {
-        Ray::new(self.offset_origin(w), w, self.time)
+        self.offset().ray(w, self.time)
     }
 
-    /// A shadow ray segment from this point to `target` (itself offset if it is a surface).
+    /// A shadow ray segment from this point to `target` (not a surface: not offset).
     #[inline]
     pub fn spawn_ray_to(&self, target: Vec3) -> Ray {
-        let o = self.offset_origin(target - self.p);
-        // Stop just short of the far end so the target surface itself is not counted as a blocker.
-        Ray::segment(o, target - o, 1.0 - 1e-4, self.time)
+        self.offset().segment_to(target, self.time)
     }
 
     #[inline]
     pub fn spawn_ray_to_surface(&self, other: &SurfacePoint) -> Ray {
-        let o = self.offset_origin(other.p - self.p);
-        let t = other.offset_origin(o - other.p);
-        Ray::segment(o, t - o, 1.0 - 1e-4, self.time)
+        self.offset().segment_to_surface(&other.offset(), self.time)
     }
 }
 

@@ -191,6 +191,9 @@ impl PathTracer {
                 break;
             }
 
+            // The shadow ray and the continuation ray leave from here.
+            let offset = sp.offset();
+
             // Next-event estimation: one light point, MIS-weighted against BSDF sampling.
             if self.nee && bsdf.has_smooth() {
                 let u_sel = sampler.get(dims::bounce(depth, dims::LIGHT_SELECT));
@@ -201,10 +204,10 @@ impl PathTracer {
                         let f = bsdf.eval(wo_l, wi_l, TransportMode::Radiance) * wi_l.z.abs();
                         if !is_black(f) {
                             let shadow = match &ls.surface {
-                                Some(lsp) => sp.spawn_ray_to_surface(lsp),
-                                None if ls.delta => sp.spawn_ray_to(ls.p),
+                                Some(lsp) => offset.segment_to_surface(&lsp.offset(), sp.time),
+                                None if ls.delta => offset.segment_to(ls.p, sp.time),
                                 None => {
-                                    let mut r = sp.spawn_ray(ls.wi);
+                                    let mut r = offset.ray(ls.wi, sp.time);
                                     r.t_max = f32::INFINITY;
                                     r
                                 }
@@ -253,7 +256,7 @@ impl PathTracer {
                 v.lobe_probability = if bs.is_delta() { bs.pdf } else { 1.0 };
                 vertices.push(*v);
             }
-            ray = sp.spawn_ray(wi);
+            ray = offset.ray(wi, sp.time);
 
             if depth + 1 >= self.rr_depth {
                 let q = (max_component(beta) * eta_scale).min(0.95);
