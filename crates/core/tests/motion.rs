@@ -136,7 +136,6 @@ fn geometric_pose_matches_the_full_pose() {
         let geo = accel.pose_geometric(0, prim, b1, b2, time);
         assert_eq!((full.p, full.p_error, full.ng, full.uv), (geo.p, geo.p_error, geo.ng, geo.uv));
         assert_eq!(full.triangle_area.to_bits(), geo.triangle_area.to_bits());
-        assert_eq!(geo.frame.n, geo.ng);
         assert!(full.frame.n.dot(full.ng) > 0.0);
         shading_differs += (full.frame.n.dot(full.ng) < 0.9999) as u32;
     }

@@ -15,4 +15,4 @@ pub use accel::{Accel, Hit};
 pub use mesh::TriangleMesh;
 pub use offset::Offset;
 pub use ray::Ray;
-pub use surface::SurfacePoint;
+pub use surface::{GeometricPoint, SurfacePoint};

@@ -33,21 +33,75 @@ pub struct SurfacePoint {
     pub triangle_area: f32,
 }
 
+/// A posed point without its shading frame: what is read of points sampled on emitters, whose
+/// emission and densities are defined by `ng` (the shadow ray needs `p` and its error, records
+/// the address). The fields mean what `SurfacePoint`'s do.
+#[derive(Clone, Copy, Debug)]
+pub struct GeometricPoint {
+    pub p: Vec3,
+    pub p_error: Vec3,
+    pub ng: Vec3,
+    pub uv: Vec2,
+    pub instance: u32,
+    pub prim: u32,
+    pub b1: f32,
+    pub b2: f32,
+    pub material: u32,
+    pub triangle_area: f32,
+}
+
+impl GeometricPoint {
+    #[inline]
+    pub fn offset(&self) -> Offset {
+        Offset::new(self.p, self.p_error, self.ng)
+    }
+}
+
+/// What posing produces: a full surface point, or a geometric one that skips the shading
+/// normal and frame.
+trait Posed {
+    const SHADING: bool;
+    /// `ns` is the unit shading normal, `tangent` the world tangent where the mesh has them
+    /// (neither is computed without `SHADING`).
+    fn assemble(g: GeometricPoint, time: f64, ns: Vec3A, tangent: Option<Vec3>) -> Self;
+}
+
+impl Posed for GeometricPoint {
+    const SHADING: bool = false;
+    #[inline(always)]
+    fn assemble(g: GeometricPoint, _: f64, _: Vec3A, _: Option<Vec3>) -> Self {
+        g
+    }
+}
+
+impl Posed for SurfacePoint {
+    const SHADING: bool = true;
+    #[inline(always)]
+    fn assemble(g: GeometricPoint, time: f64, ns: Vec3A, tangent: Option<Vec3>) -> Self {
+        let GeometricPoint { p, p_error, ng, uv, instance, prim, b1, b2, material, triangle_area } = g;
+        let ns = Vec3::from(ns);
+        let frame = match tangent {
+            Some(t) => Frame::from_normal_tangent(ns, t),
+            None => Frame::from_normal(ns),
+        };
+        SurfacePoint { p, p_error, ng, frame, uv, instance, prim, b1, b2, time, material, triangle_area }
+    }
+}
+
 impl Accel {
     /// World-space geometry of a surface address at time t.
     pub fn pose(&self, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> SurfacePoint {
-        self.pose_with::<true>(instance, prim, b1, b2, time)
+        self.pose_with(instance, prim, b1, b2, time)
     }
 
-    /// `pose` without the shading normal: the frame is built on the geometric normal. For points
-    /// whose shading normal nothing reads (points sampled on emitters, whose emission and
-    /// densities are defined by `ng`); it saves the normal interpolation at every light sample.
-    pub fn pose_geometric(&self, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> SurfacePoint {
-        self.pose_with::<false>(instance, prim, b1, b2, time)
+    /// `pose` without the shading normal and frame, for points sampled on emitters: it saves the
+    /// normal interpolation, the frame and their copies at every light sample.
+    pub fn pose_geometric(&self, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> GeometricPoint {
+        self.pose_with(instance, prim, b1, b2, time)
     }
 
     #[inline(always)]
-    fn pose_with<const SHADING: bool>(&self, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> SurfacePoint {
+    fn pose_with<T: Posed>(&self, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> T {
         let i = instance as usize;
         let inst = &self.instances[i];
         let mesh = &self.meshes[inst.mesh];
@@ -59,20 +113,20 @@ impl Accel {
             (Some(pl), Some(tri)) => {
                 let (p, p_error) = tri.point(b1, b2);
                 let idx = mesh.indices[prim as usize];
-                let ns = world.normals.as_deref().filter(|_| SHADING).map(|n| interpolate(n, idx, b1, b2));
-                shade::<SHADING>(mesh, pl, p, p_error, tri.face, idx, ns, at)
+                let ns = world.normals.as_deref().filter(|_| T::SHADING).map(|n| interpolate(n, idx, b1, b2));
+                shade::<T>(mesh, pl, p, p_error, tri.face, idx, ns, at)
             }
-            (Some(pl), None) => pose_on_mesh::<SHADING>(mesh, pl, at),
-            (None, _) => self.pose_moving::<SHADING>(mesh, at),
+            (Some(pl), None) => pose_on_mesh::<T>(mesh, pl, at),
+            (None, _) => self.pose_moving::<T>(mesh, at),
         }
     }
 
     /// Out of line: inlined, the placement cache's code made every pose save and restore
     /// registers that only this route needs.
     #[inline(never)]
-    fn pose_moving<const SHADING: bool>(&self, mesh: &TriangleMesh, at: Address) -> SurfacePoint {
+    fn pose_moving<T: Posed>(&self, mesh: &TriangleMesh, at: Address) -> T {
         let i = at.instance as usize;
-        placement::with_cached(self.id(), i, at.time, || self.instances[i].motion.at(at.time), |pl| pose_on_mesh::<SHADING>(mesh, pl, at))
+        placement::with_cached(self.id(), i, at.time, || self.instances[i].motion.at(at.time), |pl| pose_on_mesh::<T>(mesh, pl, at))
     }
 
     pub fn pose_hit(&self, hit: &Hit, time: f64) -> SurfacePoint {
@@ -104,7 +158,7 @@ struct Address {
 /// Posing through the object-space mesh and the placement at the address's time: the route of
 /// instances that move (or are instanced rather than flattened). In SIMD lanes (`Vec3A`).
 #[inline]
-fn pose_on_mesh<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, at: Address) -> SurfacePoint {
+fn pose_on_mesh<T: Posed>(mesh: &TriangleMesh, pl: &Placement, at: Address) -> T {
     let o2w = &pl.object_to_world;
     let [p0, p1, p2] = mesh.vertices(at.prim as usize).map(Vec3A::from);
     let b0 = 1.0 - at.b1 - at.b2;
@@ -118,8 +172,8 @@ fn pose_on_mesh<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, at: Ad
     // |M|·e + (|M|·|p| + |t|)·γ3, with the two products folded into one.
     let p_error = pl.abs_linear * (err_obj + p_obj.abs() * gamma(3)) + pl.abs_translation * gamma(3);
     let idx = mesh.indices[at.prim as usize];
-    let ns = mesh.normals.as_deref().filter(|_| SHADING).map(|n| pl.normal_matrix * interpolate(n, idx, at.b1, at.b2));
-    shade::<SHADING>(mesh, pl, p, p_error, world_face(o2w, [p0, p1, p2]), idx, ns, at)
+    let ns = mesh.normals.as_deref().filter(|_| T::SHADING).map(|n| pl.normal_matrix * interpolate(n, idx, at.b1, at.b2));
+    shade::<T>(mesh, pl, p, p_error, world_face(o2w, [p0, p1, p2]), idx, ns, at)
 }
 
 /// The vertex values `v` at barycentrics (b1, b2) of the triangle with vertices `idx`.
@@ -129,10 +183,10 @@ fn interpolate<T: Copy + Into<Vec3A>>(v: &[T], [i0, i1, i2]: [u32; 3], b1: f32, 
 }
 
 /// The rest of posing, whichever route placed the point and interpolated the world shading
-/// normal `ns` (unnormalised; `None` without one): frame and uv.
+/// normal `ns` (unnormalised; `None` without one): its unit normal, the tangent and uv.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn shade<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_error: Vec3A, face: Vec4, [i0, i1, i2]: [u32; 3], ns: Option<Vec3A>, at: Address) -> SurfacePoint {
+fn shade<T: Posed>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_error: Vec3A, face: Vec4, [i0, i1, i2]: [u32; 3], ns: Option<Vec3A>, at: Address) -> T {
     let Address { instance, prim, b1, b2, time, material } = at;
     let b0 = 1.0 - b1 - b2;
     let (ng, area2) = (Vec3A::from_vec4(face), face.w);
@@ -156,31 +210,22 @@ fn shade<const SHADING: bool>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_e
         Some(t) => t[i0 as usize] * b0 + t[i1 as usize] * b1 + t[i2 as usize] * b2,
         None => Vec2::new(b1, b2),
     };
-    let ns = Vec3::from(ns);
-    let frame = match &mesh.tangents {
-        Some(t) if SHADING => {
-            let tv = t[i0 as usize] * b0 + t[i1 as usize] * b1 + t[i2 as usize] * b2;
-            Frame::from_normal_tangent(ns, pl.object_to_world.transform_vector3(tv.truncate()))
-        }
-        _ => Frame::from_normal(ns),
-    };
-    SurfacePoint {
-        p: p.into(),
-        p_error: p_error.into(),
-        ng: ng.into(),
-        frame,
-        uv,
-        instance,
-        prim,
-        b1,
-        b2,
-        time,
-        material,
-        triangle_area: 0.5 * area2,
-    }
+    let tangent = mesh.tangents.as_deref().filter(|_| T::SHADING).map(|t| {
+        let tv = t[i0 as usize] * b0 + t[i1 as usize] * b1 + t[i2 as usize] * b2;
+        pl.object_to_world.transform_vector3(tv.truncate())
+    });
+    let g = GeometricPoint { p: p.into(), p_error: p_error.into(), ng: ng.into(), uv, instance, prim, b1, b2, material, triangle_area: 0.5 * area2 };
+    T::assemble(g, time, ns, tangent)
 }
 
 impl SurfacePoint {
+    /// The point without its shading frame (as an emitter point, for light densities and records).
+    #[inline]
+    pub fn geometric(&self) -> GeometricPoint {
+        let SurfacePoint { p, p_error, ng, uv, instance, prim, b1, b2, material, triangle_area, .. } = *self;
+        GeometricPoint { p, p_error, ng, uv, instance, prim, b1, b2, material, triangle_area }
+    }
+
     /// The ray-origin rule at this point (see [`Offset`]); to spawn several rays from one point,
     /// take it once.
     #[inline]
@@ -275,7 +320,7 @@ mod tests {
                 }
                 let at = Address { instance: 0, prim, b1, b2, time: 0.0, material: 0 };
                 let fast = accel.pose(0, prim, b1, b2, 0.0);
-                let object = pose_on_mesh::<true>(&accel.meshes[0], accel.fixed(0).unwrap(), at);
+                let object = pose_on_mesh::<SurfacePoint>(&accel.meshes[0], accel.fixed(0).unwrap(), at);
                 let exact = exact_point(&accel, prim, b1, b2);
                 for (name, a, b) in [("world", &fast, &object), ("object", &object, &fast)] {
                     assert!(within(a.p, exact, a.p_error), "far {far}: {name} box {:?} around {:?} misses the exact {exact:?}", a.p_error, a.p);

@@ -5,7 +5,7 @@
 //! max_depth 2 adds direct lighting. Russian roulette starts after `rr_depth` interactions with
 //! q = min(max(β)·η², 0.95), as Mitsuba does.
 
-use crate::geometry::{Ray, SurfacePoint};
+use crate::geometry::{GeometricPoint, Ray, SurfacePoint};
 use crate::light::Light;
 use crate::material::{Bsdf, TransportMode};
 use crate::math::{is_black, max_component, Rgb, Vec2, Vec3};
@@ -62,16 +62,31 @@ pub fn consistent_side(w_world: Vec3, ng: Vec3, w_local_z: f32) -> bool {
     w_world.dot(ng) * w_local_z > 0.0
 }
 
-fn surface_vertex(sp: &SurfacePoint, kind: VertexKind) -> PathVertex {
+fn surface_vertex(sp: &SurfacePoint) -> PathVertex {
     PathVertex {
-        kind,
+        kind: VertexKind::Diffuse,
         surface: Some(SurfaceAddress { instance: sp.instance, prim: sp.prim, b1: sp.b1, b2: sp.b2 }),
         p: sp.p,
         ng: sp.ng,
-        // Emission is defined by the geometric normal; a light point sampled for NEE is posed
-        // without a shading normal, so light vertices carry ng either way.
-        ns: if kind == VertexKind::Light { sp.ng } else { sp.frame.n },
+        ns: sp.frame.n,
         material: sp.material,
+        component: None,
+        lobe_probability: 1.0,
+        pdf_fwd: 0.0,
+        pdf_rev: 0.0,
+    }
+}
+
+/// Emission is defined by the geometric normal, and light points sampled for NEE have no
+/// shading normal: light vertices carry ng as their normal, hit or sampled.
+fn light_vertex(lp: &GeometricPoint) -> PathVertex {
+    PathVertex {
+        kind: VertexKind::Light,
+        surface: Some(SurfaceAddress { instance: lp.instance, prim: lp.prim, b1: lp.b1, b2: lp.b2 }),
+        p: lp.p,
+        ng: lp.ng,
+        ns: lp.ng,
+        material: lp.material,
         component: None,
         lobe_probability: 1.0,
         pdf_fwd: 0.0,
@@ -166,11 +181,11 @@ impl PathTracer {
                     if let Light::Area(area) = &scene.lights.lights[li as usize] {
                         let le = area.emitted(&sp, wo, &scene.textures);
                         if !is_black(le) {
-                            let w = if prev_delta || !self.nee { 1.0 } else { power_heuristic(prev_pdf, scene.lights.pdf_area_hit(accel, prev_p, &sp)) };
+                            let w = if prev_delta || !self.nee { 1.0 } else { power_heuristic(prev_pdf, scene.lights.pdf_area_hit(accel, prev_p, &sp.geometric())) };
                             let c = beta * le * w;
                             l += c;
                             if recording {
-                                emit(&vertices, &[surface_vertex(&sp, VertexKind::Light)], c, w, &mut sink);
+                                emit(&vertices, &[light_vertex(&sp.geometric())], c, w, &mut sink);
                             }
                         }
                     }
@@ -180,7 +195,7 @@ impl PathTracer {
                 break;
             }
             // Recorded as posed, before the frame is turned to the path's side.
-            let mut here = if recording { Some(surface_vertex(&sp, VertexKind::Diffuse)) } else { None };
+            let mut here = if recording { Some(surface_vertex(&sp)) } else { None };
             if !face_path_side(&mut sp, wo, mat.is_two_sided(), mat.transmission > 0.0) {
                 break;
             }
@@ -219,7 +234,7 @@ impl PathTracer {
                                 l += c;
                                 if recording {
                                     let lv = match &ls.surface {
-                                        Some(lsp) => surface_vertex(lsp, VertexKind::Light),
+                                        Some(lsp) => light_vertex(lsp),
                                         None => PathVertex { kind: VertexKind::Light, surface: None, p: ls.p, ng: -ls.wi, ns: -ls.wi, material: u32::MAX, component: None, lobe_probability: 1.0, pdf_fwd: ls.pdf, pdf_rev: 0.0 },
                                     };
                                     // `here` is Some whenever recording.

@@ -1,7 +1,7 @@
 //! Emissive triangle meshes: uniform points by area at the query's time.
 
 use super::LightSample;
-use crate::geometry::{Accel, SurfacePoint};
+use crate::geometry::{Accel, GeometricPoint, SurfacePoint};
 use crate::material::{Texture, TextureRef};
 use crate::math::{Rgb, Vec2, Vec3};
 use crate::sampling::{uniform_triangle, Distribution1D};
@@ -51,7 +51,7 @@ impl AreaLight {
     }
 
     /// Area density (without light selection) of the point `sp` on this light.
-    pub fn pdf_area(&self, _accel: &Accel, sp: &SurfacePoint) -> f32 {
+    pub fn pdf_area(&self, _accel: &Accel, sp: &GeometricPoint) -> f32 {
         if sp.triangle_area <= 0.0 {
             return 0.0;
         }

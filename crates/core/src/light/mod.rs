@@ -8,7 +8,7 @@ pub mod area;
 pub mod environment;
 pub mod punctual;
 
-use crate::geometry::{Accel, SurfacePoint};
+use crate::geometry::{Accel, GeometricPoint};
 use crate::math::{luminance, Rgb, Vec2, Vec3};
 use crate::sampling::Distribution1D;
 use area::AreaLight;
@@ -45,7 +45,7 @@ pub struct LightSample {
     pub pdf: f32,
     pub delta: bool,
     /// The light surface point, for the shadow ray's far-end offset.
-    pub surface: Option<SurfacePoint>,
+    pub surface: Option<GeometricPoint>,
     /// The world position for delta lights, far away for the environment.
     pub p: Vec3,
     pub light: u32,
@@ -115,7 +115,7 @@ impl LightSampler {
     }
 
     /// Solid-angle density with which `sample` picks the emitter point `light_point` seen from `p`.
-    pub fn pdf_area_hit(&self, accel: &Accel, p: Vec3, light_point: &SurfacePoint) -> f32 {
+    pub fn pdf_area_hit(&self, accel: &Accel, p: Vec3, light_point: &GeometricPoint) -> f32 {
         let Some(li) = self.area_light_of(light_point.instance) else { return 0.0 };
         let Light::Area(a) = &self.lights[li as usize] else { return 0.0 };
         let pdf_area = self.selection_pmf(li) * a.pdf_area(accel, light_point);
