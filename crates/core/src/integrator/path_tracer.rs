@@ -63,18 +63,7 @@ pub fn consistent_side(w_world: Vec3, ng: Vec3, w_local_z: f32) -> bool {
 }
 
 fn surface_vertex(sp: &SurfacePoint) -> PathVertex {
-    PathVertex {
-        kind: VertexKind::Diffuse,
-        surface: Some(SurfaceAddress { instance: sp.instance, prim: sp.prim, b1: sp.b1, b2: sp.b2 }),
-        p: sp.p,
-        ng: sp.ng,
-        ns: sp.frame.n,
-        material: sp.material,
-        component: None,
-        lobe_probability: 1.0,
-        pdf_fwd: 0.0,
-        pdf_rev: 0.0,
-    }
+    PathVertex { kind: VertexKind::Diffuse, ns: sp.frame.n, ..light_vertex(&sp.geometric()) }
 }
 
 /// Emission is defined by the geometric normal, and light points sampled for NEE have no
