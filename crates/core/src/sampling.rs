@@ -80,22 +80,18 @@ struct Bin {
 
 impl Distribution1D {
     pub fn new(weights: Vec<f32>) -> Self {
-        let mut starts = Vec::with_capacity(weights.len() + 1);
         let mut acc = 0.0f64;
-        for &w in &weights {
-            starts.push(acc);
-            acc += w.max(0.0) as f64;
-        }
-        starts.push(acc);
-        let bins = weights
+        let mut bins: Vec<Bin> = weights
             .iter()
-            .enumerate()
-            .map(|(i, &w)| Bin {
-                start: starts[i],
-                width: starts[i + 1] - starts[i],
-                pmf: if acc > 0.0 { (w.max(0.0) as f64 / acc) as f32 } else { 0.0 },
+            .map(|&w| {
+                let start = acc;
+                acc += w.max(0.0) as f64;
+                Bin { start, width: acc - start, pmf: 0.0 }
             })
             .collect();
+        for (b, &w) in bins.iter_mut().zip(&weights) {
+            b.pmf = if acc > 0.0 { (w.max(0.0) as f64 / acc) as f32 } else { 0.0 };
+        }
         Distribution1D { weights, bins, total: acc }
     }
 

@@ -98,9 +98,9 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// The BSDF of `material` at texture coordinate `uv`.
+    /// The BSDF of `material` at texture coordinate `uv`; borrowed for untextured materials, so
+    /// the 64-byte enum is not copied at every hit.
     #[inline]
-    /// Borrowed for untextured materials: the 64-byte enum is not copied at every hit.
     pub fn bsdf_at(&self, material: u32, uv: Vec2) -> Cow<'_, SurfaceBsdf> {
         match &self.uniform_bsdfs[material as usize] {
             Some(b) => Cow::Borrowed(b),
