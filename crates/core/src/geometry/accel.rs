@@ -69,7 +69,8 @@ pub struct Accel {
 static NEXT_ACCEL_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 impl Accel {
-    pub fn new(meshes: Vec<TriangleMesh>, instances: Vec<Instance>) -> Accel {
+    pub fn new(mut meshes: Vec<TriangleMesh>, instances: Vec<Instance>) -> Accel {
+        meshes.iter_mut().for_each(TriangleMesh::drop_flat_normals);
         let fixed: Vec<Option<Placement>> =
             instances.iter().map(|i| if i.motion.is_animated() { None } else { Some(Placement::new(i.motion.at(0.0))) }).collect();
         let mut static_uses = vec![0usize; meshes.len()];

@@ -3,6 +3,10 @@
 use super::tri4::PackedBvh;
 use crate::math::{Aabb, Vec2, Vec3};
 
+/// The sine of the largest angle between a vertex normal and its face's normal that still counts
+/// as flat: 1e-5 rad, far below what shading can show and above f32 rounding of unit vectors.
+const FLAT_SINE: f32 = 1e-5;
+
 #[derive(Clone, Debug, Default)]
 pub struct TriangleMesh {
     pub name: String,
@@ -53,6 +57,23 @@ impl TriangleMesh {
         self.bvh.tree.bounds()
     }
 
+    /// Forgets vertex normals that only repeat each triangle's face normal (flat-shaded meshes,
+    /// as exporters write them): posing then takes the face normal as the shading normal, which
+    /// is what interpolating them gives (up to rounding), without reading and normalising them
+    /// at every hit.
+    pub fn drop_flat_normals(&mut self) {
+        let Some(normals) = &self.normals else { return };
+        let flat = (0..self.triangle_count()).all(|prim| {
+            let [a, b, c] = self.vertices(prim);
+            let face = (b - a).cross(c - a).normalize_or_zero();
+            // Both orientations: posing turns the shading normal to the face's side anyway.
+            face != Vec3::ZERO && self.indices[prim].iter().all(|&v| normals[v as usize].cross(face).length_squared() <= FLAT_SINE * FLAT_SINE)
+        });
+        if flat {
+            self.normals = None;
+        }
+    }
+
     /// Object-space area of one triangle.
     pub fn triangle_area(&self, prim: usize) -> f32 {
         let [a, b, c] = self.vertices(prim);
@@ -95,5 +116,29 @@ pub fn intersect_triangle([p0, p1, p2]: [Vec3; 3], o: Vec3, d: Vec3, t_max: f32)
         Some(TriangleHit { t, b1, b2 })
     } else {
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quad(normals: [Vec3; 4]) -> TriangleMesh {
+        let positions = vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+        let mut m = TriangleMesh::new("quad", positions, vec![[0, 1, 2], [0, 2, 3]]);
+        m.normals = Some(normals.to_vec());
+        m
+    }
+
+    #[test]
+    fn only_normals_that_repeat_the_face_are_dropped() {
+        let mut flat = quad([Vec3::Z, Vec3::Z, -Vec3::Z, Vec3::Z]);
+        flat.drop_flat_normals();
+        assert!(flat.normals.is_none(), "face normals of either orientation carry nothing");
+        // One vertex normal tilted by 1e-3 rad: smooth shading that must be kept.
+        let tilted = Vec3::new(1e-3, 0.0, 1.0).normalize();
+        let mut smooth = quad([Vec3::Z, Vec3::Z, Vec3::Z, tilted]);
+        smooth.drop_flat_normals();
+        assert!(smooth.normals.is_some());
     }
 }
