@@ -46,6 +46,7 @@ pub struct PackedBvh {
 impl PackedBvh {
     /// Over triangles 0..count, whose corners `vertices(i)` gives.
     pub fn build(count: usize, vertices: impl Fn(u32) -> [Vec3; 3]) -> PackedBvh {
+        assert!(count < RegisterHit::MISS as usize, "{count} primitives: more than a BVH addresses");
         let boxes: Vec<Aabb> = (0..count as u32).map(|i| Aabb::from_triangle(vertices(i))).collect();
         let tree = Bvh::build_grouped(&boxes);
         let packs = pack_leaves(&tree.order, vertices);
@@ -64,9 +65,9 @@ impl PackedBvh {
         #[cfg(target_arch = "x86_64")]
         if self.isa.avx2() {
             // SAFETY: the machine has AVX2.
-            return unsafe { self.intersect_avx2(o, d, t_max) };
+            return unsafe { self.intersect_avx2(o, d, t_max) }.unpack();
         }
-        self.intersect_baseline(o, d, t_max)
+        self.intersect_baseline(o, d, t_max).unpack()
     }
 
     /// Whether any triangle is hit with t in (0, t_max).
@@ -84,8 +85,8 @@ impl PackedBvh {
     // it is all encoded for that set. Not inlined into the caller, whose frame then stays small
     // (the traversal stack is 7 KiB).
     #[inline(never)]
-    fn intersect_baseline(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
-        self.intersect_with(Isa::BASELINE, o, d, t_max)
+    fn intersect_baseline(&self, o: Vec3, d: Vec3, t_max: f32) -> RegisterHit {
+        RegisterHit::pack(self.intersect_with(Isa::BASELINE, o, d, t_max))
     }
 
     #[inline(never)]
@@ -95,10 +96,10 @@ impl PackedBvh {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn intersect_avx2(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, TriangleHit)> {
+    unsafe fn intersect_avx2(&self, o: Vec3, d: Vec3, t_max: f32) -> RegisterHit {
         // SAFETY: only called when it holds; it lets the node tests' choice be made here, once.
         unsafe { std::hint::assert_unchecked(self.isa.avx2()) };
-        self.intersect_with(self.isa, o, d, t_max)
+        RegisterHit::pack(self.intersect_with(self.isa, o, d, t_max))
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -127,6 +128,32 @@ impl PackedBvh {
     fn occluded_with(&self, isa: Isa, o: Vec3, d: Vec3, t_max: f32) -> bool {
         self.tree.traverse_leaves_any(isa, o, d, t_max, |first, _, t_max| if self.packs[first as usize / LEAF_SLOTS].occluded(o, d, t_max) { -1.0 } else { t_max })
             < 0.0
+    }
+}
+
+/// A closest hit in two integer registers, which is how the out-of-line queries return it. As
+/// an `Option<(u32, TriangleHit)>` (20 bytes) it went through memory, stored field by field, and
+/// the caller's 8-byte loads spanning two of those stores could not be forwarded from them: the
+/// render stalled there for ~5 % of its time. A miss is the primitive `u32::MAX`, which no mesh
+/// reaches (`PackedBvh::build` checks).
+#[derive(Clone, Copy)]
+struct RegisterHit(u64, u64);
+
+impl RegisterHit {
+    const MISS: u32 = u32::MAX;
+
+    #[inline(always)]
+    fn pack(hit: Option<(u32, TriangleHit)>) -> RegisterHit {
+        let (prim, h) = hit.unwrap_or((Self::MISS, TriangleHit { t: 0.0, b1: 0.0, b2: 0.0 }));
+        let pair = |a: u32, b: f32| a as u64 | (b.to_bits() as u64) << 32;
+        RegisterHit(pair(prim, h.t), pair(h.b1.to_bits(), h.b2))
+    }
+
+    #[inline(always)]
+    fn unpack(self) -> Option<(u32, TriangleHit)> {
+        let prim = self.0 as u32;
+        let high = |x: u64| f32::from_bits((x >> 32) as u32);
+        (prim != Self::MISS).then(|| (prim, TriangleHit { t: high(self.0), b1: f32::from_bits(self.1 as u32), b2: high(self.1) }))
     }
 }
 
