@@ -143,6 +143,7 @@ impl Bsdf for Dielectric {
         }
     }
 
+    #[inline(always)]
     fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2, mode: TransportMode) -> Option<BsdfSample> {
         if wo.z == 0.0 {
             return None;
@@ -294,6 +295,7 @@ impl Bsdf for ThinDielectric {
         g.reflection_pdf(wo, wr) * if trans { t } else { r }
     }
 
+    #[inline(always)]
     fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2, mode: TransportMode) -> Option<BsdfSample> {
         if wo.z == 0.0 {
             return None;

@@ -23,6 +23,7 @@ impl Bsdf for Lambert {
         }
         cosine_hemisphere_pdf(abs_cos_theta(wi))
     }
+    #[inline(always)]
     fn sample(&self, wo: Vec3, _u_lobe: f32, u: Vec2, _mode: TransportMode) -> Option<BsdfSample> {
         if wo.z <= 0.0 {
             return None;

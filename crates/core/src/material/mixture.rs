@@ -145,6 +145,7 @@ impl Bsdf for Mixture {
         self.pdf_oriented(wo, wi, mode)
     }
 
+    #[inline(always)]
     fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2, mode: TransportMode) -> Option<BsdfSample> {
         let (wo, _, flipped) = self.orient(wo, Vec3::Z);
         let (pa, pb) = self.probs(wo)?;

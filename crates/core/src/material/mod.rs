@@ -143,6 +143,7 @@ impl Bsdf for SurfaceBsdf {
     fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32 {
         dispatch!(self, b => b.pdf(wo, wi, mode))
     }
+    #[inline(always)]
     fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2, mode: TransportMode) -> Option<BsdfSample> {
         dispatch!(self, b => b.sample(wo, u_lobe, u, mode))
     }
