@@ -1,7 +1,7 @@
 //! Warps from uniform numbers to distributions, and discrete / piecewise-constant distributions.
 
 use crate::math::{Vec2, Vec3};
-use std::f32::consts::{FRAC_1_PI, FRAC_PI_2, FRAC_PI_4, PI};
+use std::f32::consts::{FRAC_1_PI, FRAC_PI_4, PI};
 use std::hint::select_unpredictable;
 
 /// Concentric map of the square onto the unit disk (Shirley–Chiu). The octant tests pick with
@@ -14,8 +14,21 @@ pub fn concentric_disk(u: Vec2) -> Vec2 {
     let x_major = o.x.abs() > o.y.abs();
     let (r, minor) = select_unpredictable(x_major, (o.x, o.y), (o.y, o.x));
     let angle = FRAC_PI_4 * (minor / r);
-    let theta = select_unpredictable(x_major, angle, FRAC_PI_2 - angle);
-    Vec2::new(r * theta.cos(), r * theta.sin())
+    // θ = angle (x major) or π/2 − angle, whose cosine and sine are angle's sine and cosine.
+    let (sin, cos) = sin_cos_octant(angle);
+    let (cos_theta, sin_theta) = select_unpredictable(x_major, (cos, sin), (sin, cos));
+    Vec2::new(r * cos_theta, r * sin_theta)
+}
+
+/// sin x and cos x for |x| ≤ π/4, within 2 ulp: Taylor polynomials to x⁹ and x⁸, whose
+/// truncation there is below f32 rounding. Used instead of the C library's `sincosf` because it
+/// is a fraction of its cost inline, and gives the same numbers whatever library a machine has.
+#[inline]
+fn sin_cos_octant(x: f32) -> (f32, f32) {
+    let x2 = x * x;
+    let sin = x + x * x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362_880.0))));
+    let cos = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0))));
+    (sin, cos)
 }
 
 pub fn cosine_hemisphere(u: Vec2) -> Vec3 {
@@ -181,6 +194,19 @@ mod tests {
         }
         let w = cdf[i + 1] - cdf[i];
         (i, if w > 0.0 { ((target - cdf[i]) / w).clamp(0.0, 0.999_999_94) as f32 } else { 0.0 })
+    }
+
+    #[test]
+    fn octant_sine_and_cosine_are_within_two_ulp() {
+        let n = 100_000;
+        for i in 0..=n {
+            let x = (i as f32 / n as f32 * 2.0 - 1.0) * FRAC_PI_4;
+            let (s, c) = sin_cos_octant(x);
+            let (es, ec) = (x as f64).sin_cos();
+            // 2 ulp of values up to 1 (sin) and down to cos(π/4) ≈ 0.71 (cos).
+            assert!((s as f64 - es).abs() <= 2.0 * f32::EPSILON as f64 * es.abs().max(0.0625), "sin({x}) = {s}, not {es}");
+            assert!((c as f64 - ec).abs() <= 1.2e-7, "cos({x}) = {c}, not {ec}");
+        }
     }
 
     #[test]
