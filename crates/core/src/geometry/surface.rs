@@ -112,9 +112,8 @@ impl Accel {
         match (self.fixed(i), world.triangles.get(prim as usize)) {
             (Some(pl), Some(tri)) => {
                 let (p, p_error) = tri.point(b1, b2);
-                let idx = mesh.indices[prim as usize];
-                let ns = world.normals.as_deref().filter(|_| T::SHADING).map(|n| interpolate(n, idx, b1, b2));
-                shade::<T>(mesh, pl, p, p_error, tri.face, idx, ns, at)
+                let ns = world.normals.as_deref().filter(|_| T::SHADING).map(|n| interpolate(n, mesh.indices[prim as usize], b1, b2));
+                shade::<T>(mesh, pl, p, p_error, tri.face, ns, at)
             }
             (Some(pl), None) => pose_on_mesh::<T>(mesh, pl, at),
             (None, _) => self.pose_moving::<T>(mesh, at),
@@ -171,9 +170,8 @@ fn pose_on_mesh<T: Posed>(mesh: &TriangleMesh, pl: &Placement, at: Address) -> T
     let p = o2w.transform_point3a(p_obj);
     // |M|·e + (|M|·|p| + |t|)·γ3, with the two products folded into one.
     let p_error = pl.abs_linear * (err_obj + p_obj.abs() * gamma(3)) + pl.abs_translation * gamma(3);
-    let idx = mesh.indices[at.prim as usize];
-    let ns = mesh.normals.as_deref().filter(|_| T::SHADING).map(|n| pl.normal_matrix * interpolate(n, idx, at.b1, at.b2));
-    shade::<T>(mesh, pl, p, p_error, world_face(o2w, [p0, p1, p2]), idx, ns, at)
+    let ns = mesh.normals.as_deref().filter(|_| T::SHADING).map(|n| pl.normal_matrix * interpolate(n, mesh.indices[at.prim as usize], at.b1, at.b2));
+    shade::<T>(mesh, pl, p, p_error, world_face(o2w, [p0, p1, p2]), ns, at)
 }
 
 /// The vertex values `v` at barycentrics (b1, b2) of the triangle with vertices `idx`.
@@ -186,9 +184,12 @@ fn interpolate<T: Copy + Into<Vec3A>>(v: &[T], [i0, i1, i2]: [u32; 3], b1: f32, 
 /// normal `ns` (unnormalised; `None` without one): its unit normal, the tangent and uv.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn shade<T: Posed>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_error: Vec3A, face: Vec4, [i0, i1, i2]: [u32; 3], ns: Option<Vec3A>, at: Address) -> T {
+fn shade<T: Posed>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_error: Vec3A, face: Vec4, ns: Option<Vec3A>, at: Address) -> T {
     let Address { instance, prim, b1, b2, time, material } = at;
     let b0 = 1.0 - b1 - b2;
+    // The triangle's vertex indices are read only by the attributes that need them: a flat,
+    // untextured mesh (normals dropped, no uv) poses without that dependent load.
+    let corners = || mesh.indices[prim as usize].map(|i| i as usize);
     let (ng, area2) = (Vec3A::from_vec4(face), face.w);
     let ns = match ns {
         Some(w) => {
@@ -207,11 +208,15 @@ fn shade<T: Posed>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_error: Vec3A
         None => ng,
     };
     let uv = match &mesh.uvs {
-        Some(t) => t[i0 as usize] * b0 + t[i1 as usize] * b1 + t[i2 as usize] * b2,
+        Some(t) => {
+            let [i0, i1, i2] = corners();
+            t[i0] * b0 + t[i1] * b1 + t[i2] * b2
+        }
         None => Vec2::new(b1, b2),
     };
     let tangent = mesh.tangents.as_deref().filter(|_| T::SHADING).map(|t| {
-        let tv = t[i0 as usize] * b0 + t[i1 as usize] * b1 + t[i2 as usize] * b2;
+        let [i0, i1, i2] = corners();
+        let tv = t[i0] * b0 + t[i1] * b1 + t[i2] * b2;
         pl.object_to_world.transform_vector3(tv.truncate())
     });
     let g = GeometricPoint { p: p.into(), p_error: p_error.into(), ng: ng.into(), uv, instance, prim, b1, b2, material, triangle_area: 0.5 * area2 };
