@@ -133,9 +133,9 @@ impl PackedBvh {
 
 /// A closest hit in two integer registers, which is how the out-of-line queries return it. As
 /// an `Option<(u32, TriangleHit)>` (20 bytes) it went through memory, stored field by field, and
-/// the caller's 8-byte loads spanning two of those stores could not be forwarded from them: the
-/// render stalled there for ~5 % of its time. A miss is the primitive `u32::MAX`, which no mesh
-/// reaches (`PackedBvh::build` checks).
+/// the caller's 8-byte loads spanning two of those stores could not be forwarded from them (the
+/// path loop's hottest instruction; renders are ~6 % faster without). A miss is the primitive
+/// `u32::MAX`, which no mesh reaches (`PackedBvh::build` checks).
 #[derive(Clone, Copy)]
 struct RegisterHit(u64, u64);
 

@@ -145,7 +145,7 @@ impl Bsdf for SurfaceBsdf {
     }
     // Inlined, with every model's `sample`, into the path loop: a called model returned its
     // Option<BsdfSample> through memory, which the inlined ones then shared, written in 4-byte
-    // stores and read back in 8-byte loads that could not be forwarded (4 % of a render).
+    // stores and read back in 8-byte loads that could not be forwarded (renders ~4 % slower).
     #[inline(always)]
     fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2, mode: TransportMode) -> Option<BsdfSample> {
         dispatch!(self, b => b.sample(wo, u_lobe, u, mode))
