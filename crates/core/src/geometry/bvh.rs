@@ -13,9 +13,9 @@
 //! arithmetic lane by lane: one 8-wide AVX test on machines with AVX2 (`Isa`), two 4-wide SSE
 //! halves elsewhere, bit for bit alike. Eight children rather than four halve the node visits per
 //! ray in the Cornell box (3.6 to 1.9), for fewer instructions per visit with AVX2 (40, against 45
-//! for four children in SSE). The children hit are visited nearest entry
-//! first; the others wait on a stack with their entry distance and are skipped once a closer hit
-//! is known. The build is deterministic (ties are broken by primitive index).
+//! for four children in SSE). The children hit are visited nearest entry first; the others wait
+//! on a stack with their entry distance and are skipped once a closer hit is known. The build is
+//! deterministic (ties are broken by primitive index).
 
 use std::mem::MaybeUninit;
 

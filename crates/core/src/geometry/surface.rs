@@ -1,8 +1,8 @@
 //! Posing a surface address (instance, primitive, barycentrics) at a time.
 //!
 //! World positions are always derived here, never stored as the truth: the time perturbation
-//! re-poses the same address at another moment. Only triangles that never move keep world-space
-//! copies to pose on (`world_triangle`).
+//! re-poses the same address at another moment. Only instances that never move keep world-space
+//! copies of their triangles to pose on (`world_mesh::WorldMesh`).
 
 use super::accel::{Accel, Hit};
 use super::mesh::TriangleMesh;
@@ -239,19 +239,8 @@ impl SurfacePoint {
     }
 
     #[inline]
-    pub fn offset_origin(&self, w: Vec3) -> Vec3 {
-        self.offset().origin(w)
-    }
-
-    #[inline]
     pub fn spawn_ray(&self, w: Vec3) -> Ray {
         self.offset().ray(w, self.time)
-    }
-
-    /// A shadow ray segment from this point to `target` (not a surface: not offset).
-    #[inline]
-    pub fn spawn_ray_to(&self, target: Vec3) -> Ray {
-        self.offset().segment_to(target, self.time)
     }
 
     #[inline]
