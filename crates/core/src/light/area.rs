@@ -47,7 +47,7 @@ impl AreaLight {
     /// World surface area at time t (for selection weights and tests).
     pub fn world_area(&self, accel: &Accel, time: f64) -> f32 {
         let mesh = &accel.meshes[accel.instances[self.instance as usize].mesh];
-        (0..mesh.triangle_count()).map(|i| accel.pose(self.instance, i as u32, 0.3, 0.3, time).triangle_area).sum()
+        (0..mesh.triangle_count()).map(|i| accel.pose_geometric(self.instance, i as u32, 0.3, 0.3, time).triangle_area).sum()
     }
 
     /// Area density (without light selection) of the point `sp` on this light.
