@@ -17,5 +17,7 @@ fn main() {
     let r = with_threads(threads, || render_frame(&scene, 0, &s));
     let dt = t.elapsed().as_secs_f64();
     let mean: f64 = r.film.sums.iter().sum::<f64>() / r.film.sums.len() as f64 / spp as f64;
-    println!("{:.3} s, {:.0} samples/s, {:.0} rays/s, mean {mean:.5}", dt, r.samples as f64 / dt, r.rays as f64 / dt);
+    // FNV-1a over the sums' bits: equal images print equal hashes.
+    let hash = r.film.sums.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, v| (h ^ v.to_bits()).wrapping_mul(0x100_0000_01b3));
+    println!("{:.3} s, {:.0} samples/s, {:.0} rays/s, mean {mean:.5}, film {hash:016x}", dt, r.samples as f64 / dt, r.rays as f64 / dt);
 }

@@ -5,7 +5,7 @@
 //! max_depth 2 adds direct lighting. Russian roulette starts after `rr_depth` interactions with
 //! q = min(max(β)·η², 0.95), as Mitsuba does.
 
-use crate::geometry::{GeometricPoint, Ray, SurfacePoint};
+use crate::geometry::{GeometricPoint, Hit, Ray, SurfacePoint};
 use crate::light::Light;
 use crate::material::{Bsdf, TransportMode};
 use crate::math::{is_black, max_component, Rgb, Vec2, Vec3};
@@ -94,182 +94,266 @@ impl PathSink for Vec<PathRecord> {
     }
 }
 
+/// A path between two vertices: what the next vertex needs to know of the ones before it.
+#[derive(Clone, Copy, Debug)]
+pub struct PathState {
+    /// The ray to the next vertex.
+    pub ray: Ray,
+    /// Radiance gathered so far.
+    pub l: Rgb,
+    beta: Rgb,
+    eta_scale: f32,
+    prev_delta: bool,
+    prev_pdf: f32,
+    prev_p: Vec3,
+    /// Extinction of the solid the ray travels in.
+    medium: Option<Rgb>,
+    /// Vertices so far, the camera's not counted.
+    depth: u32,
+    time: f64,
+}
+
+impl PathState {
+    pub fn new(primary: Ray) -> PathState {
+        PathState {
+            ray: primary,
+            l: Rgb::ZERO,
+            beta: Rgb::ONE,
+            eta_scale: 1.0,
+            prev_delta: true,
+            prev_pdf: 0.0,
+            prev_p: primary.o,
+            medium: None,
+            depth: 0,
+            time: primary.time,
+        }
+    }
+}
+
+/// A light connection from a vertex, waiting for its shadow ray: the path gains `contribution`
+/// unless something blocks `shadow`.
+#[derive(Clone, Copy, Debug)]
+pub struct Connection {
+    pub shadow: Ray,
+    pub contribution: Rgb,
+}
+
+/// The vertices of a path being traced and where its contributing paths go (energy
+/// redistribution seeds).
+pub struct Recorder<'a> {
+    sink: &'a mut dyn PathSink,
+    film: Vec2,
+    frame: u32,
+    tau: f64,
+    vertices: Vec<PathVertex>,
+    /// A light connection's record until its shadow ray is answered: the vertices before it,
+    /// its last two vertices and its MIS weight.
+    pending: Option<(usize, [PathVertex; 2], f32)>,
+}
+
+impl<'a> Recorder<'a> {
+    /// `tau` is the path's time within its frame's shutter.
+    pub fn new(sink: &'a mut dyn PathSink, film: Vec2, frame: u32, tau: f64, primary: &Ray) -> Recorder<'a> {
+        let eye = PathVertex {
+            kind: VertexKind::Eye,
+            surface: None,
+            p: primary.o,
+            ng: primary.d,
+            ns: primary.d,
+            material: u32::MAX,
+            component: None,
+            lobe_probability: 1.0,
+            pdf_fwd: 1.0,
+            pdf_rev: 0.0,
+        };
+        Recorder { sink, film, frame, tau, vertices: vec![eye], pending: None }
+    }
+
+    /// Records the path made of the first `prefix` vertices and `tail` (ending on the light).
+    fn emit(&mut self, prefix: usize, tail: &[PathVertex], estimate: Rgb, mis_weight: f32) {
+        let vertices = [&self.vertices[..prefix], tail].concat();
+        self.sink.push(PathRecord { vertices, estimate, mis_weight, film: self.film, frame: self.frame, tau: self.tau });
+    }
+}
+
 impl PathTracer {
-    /// Radiance estimate along a primary ray. When `sink` is given, every contributing path
+    /// Radiance estimate along a primary ray. When `recorder` is given, every contributing path
     /// (each light connection and each emitter hit) is also recorded with its vertices.
-    pub fn radiance(
+    pub fn radiance(&self, scene: &Scene, primary: Ray, sampler: &mut impl Sampler, stats: &mut SampleStats, mut recorder: Option<&mut Recorder>) -> Rgb {
+        let mut path = PathState::new(primary);
+        while path.depth < self.max_depth {
+            stats.rays += 1;
+            let hit = scene.accel.intersect(&path.ray);
+            let mut connection = None;
+            let goes_on = self.bounce(scene, &mut path, hit, sampler, &mut connection, recorder.as_deref_mut());
+            if let Some(c) = connection {
+                stats.rays += 1;
+                let visible = !scene.accel.occluded(&c.shadow);
+                self.connect(&mut path, c, visible, recorder.as_deref_mut());
+            }
+            if !goes_on {
+                break;
+            }
+        }
+        path.l
+    }
+
+    /// Adds a light connection's contribution once its shadow ray is answered.
+    #[inline(always)]
+    pub fn connect(&self, path: &mut PathState, c: Connection, visible: bool, recorder: Option<&mut Recorder>) {
+        let pending = recorder.and_then(|r| r.pending.take().map(|p| (r, p)));
+        if visible {
+            path.l += c.contribution;
+            if let Some((r, (prefix, tail, w))) = pending {
+                r.emit(prefix, &tail, c.contribution, w);
+            }
+        }
+    }
+
+    /// One vertex: the path meets `hit` (the closest hit of `path.ray`, or nothing). Adds the
+    /// emission found there, leaves a light connection to test in `connection`, samples the
+    /// BSDF for the next ray and returns whether the path goes on along `path.ray`.
+    ///
+    /// The shadow ray is left to the caller so that many paths' shadow rays can be traced
+    /// together; its contribution must be added (`connect`) before the next call.
+    #[inline(always)]
+    pub fn bounce(
         &self,
         scene: &Scene,
-        primary: Ray,
+        path: &mut PathState,
+        hit: Option<Hit>,
         sampler: &mut impl Sampler,
-        stats: &mut SampleStats,
-        mut sink: Option<(&mut dyn PathSink, Vec2, u32, f64)>,
-    ) -> Rgb {
+        connection: &mut Option<Connection>,
+        mut recorder: Option<&mut Recorder>,
+    ) -> bool {
         let accel = &scene.accel;
-        let mut ray = primary;
-        let time = ray.time;
-        let mut l = Rgb::ZERO;
-        let mut beta = Rgb::ONE;
-        let mut eta_scale = 1.0f32;
-        let mut prev_delta = true;
-        let mut prev_pdf = 0.0f32;
-        let mut prev_p = ray.o;
-        let mut medium: Option<Rgb> = None;
-        let mut vertices: Vec<PathVertex> = Vec::new();
-        let recording = sink.is_some();
-        if recording {
-            vertices.push(PathVertex {
-                kind: VertexKind::Eye,
-                surface: None,
-                p: ray.o,
-                ng: ray.d,
-                ns: ray.d,
-                material: u32::MAX,
-                component: None,
-                lobe_probability: 1.0,
-                pdf_fwd: 1.0,
-                pdf_rev: 0.0,
-            });
-        }
-        // Records the path made of the vertices so far and `tail` (ending on the light vertex).
-        let emit = |prefix: &[PathVertex], tail: &[PathVertex], estimate: Rgb, w: f32, sink: &mut Option<(&mut dyn PathSink, Vec2, u32, f64)>| {
-            if let Some((s, film, frame, tau)) = sink {
-                let vertices = [prefix, tail].concat();
-                s.push(PathRecord { vertices, estimate, mis_weight: w, film: *film, frame: *frame, tau: *tau });
+        let depth = path.depth;
+        let time = path.time;
+        let ray = path.ray;
+        let Some(hit) = hit else {
+            if let Some(env) = &scene.environment {
+                let le = env.radiance(ray.d);
+                if !is_black(le) {
+                    let w = if path.prev_delta || !self.nee { 1.0 } else { power_heuristic(path.prev_pdf, scene.lights.pdf_environment(env, ray.d)) };
+                    let c = path.beta * le * w;
+                    path.l += c;
+                    if let Some(r) = recorder {
+                        let lv = PathVertex { kind: VertexKind::Light, surface: None, p: ray.d, ng: -ray.d, ns: -ray.d, material: u32::MAX, component: None, lobe_probability: 1.0, pdf_fwd: 0.0, pdf_rev: 0.0 };
+                        r.emit(r.vertices.len(), &[lv], c, w);
+                    }
+                }
             }
+            return false;
         };
+        let mut sp = accel.pose_hit(&hit, time);
+        if let Some(sigma) = path.medium {
+            let d = hit.t * ray.d.length();
+            path.beta *= Rgb::new((-sigma.x * d).exp(), (-sigma.y * d).exp(), (-sigma.z * d).exp());
+        }
+        let wo = -ray.d.normalize();
+        let mat = &scene.materials[sp.material as usize];
 
-        for depth in 0..self.max_depth {
-            stats.rays += 1;
-            let Some(hit) = accel.intersect(&ray) else {
-                if let Some(env) = &scene.environment {
-                    let le = env.radiance(ray.d);
+        // Emission found by the BSDF-sampled ray (or the camera ray).
+        if mat.is_emissive() {
+            if let Some(li) = scene.lights.area_light_of(sp.instance) {
+                if let Light::Area(area) = &scene.lights.lights[li as usize] {
+                    let le = area.emitted(&sp, wo, &scene.textures);
                     if !is_black(le) {
-                        let w = if prev_delta || !self.nee { 1.0 } else { power_heuristic(prev_pdf, scene.lights.pdf_environment(env, ray.d)) };
-                        let c = beta * le * w;
-                        l += c;
-                        if recording {
-                            let lv = PathVertex { kind: VertexKind::Light, surface: None, p: ray.d, ng: -ray.d, ns: -ray.d, material: u32::MAX, component: None, lobe_probability: 1.0, pdf_fwd: 0.0, pdf_rev: 0.0 };
-                            emit(&vertices, &[lv], c, w, &mut sink);
+                        let w = if path.prev_delta || !self.nee { 1.0 } else { power_heuristic(path.prev_pdf, scene.lights.pdf_area_hit(accel, path.prev_p, &sp.geometric())) };
+                        let c = path.beta * le * w;
+                        path.l += c;
+                        if let Some(r) = recorder.as_deref_mut() {
+                            r.emit(r.vertices.len(), &[light_vertex(&sp.geometric())], c, w);
                         }
                     }
                 }
-                break;
-            };
-            let mut sp = accel.pose_hit(&hit, time);
-            if let Some(sigma) = medium {
-                let d = hit.t * ray.d.length();
-                beta *= Rgb::new((-sigma.x * d).exp(), (-sigma.y * d).exp(), (-sigma.z * d).exp());
-            }
-            let wo = -ray.d.normalize();
-            let mat = &scene.materials[sp.material as usize];
-
-            // Emission found by the BSDF-sampled ray (or the camera ray).
-            if mat.is_emissive() {
-                if let Some(li) = scene.lights.area_light_of(sp.instance) {
-                    if let Light::Area(area) = &scene.lights.lights[li as usize] {
-                        let le = area.emitted(&sp, wo, &scene.textures);
-                        if !is_black(le) {
-                            let w = if prev_delta || !self.nee { 1.0 } else { power_heuristic(prev_pdf, scene.lights.pdf_area_hit(accel, prev_p, &sp.geometric())) };
-                            let c = beta * le * w;
-                            l += c;
-                            if recording {
-                                emit(&vertices, &[light_vertex(&sp.geometric())], c, w, &mut sink);
-                            }
-                        }
-                    }
-                }
-            }
-            if depth + 1 >= self.max_depth {
-                break;
-            }
-            // Recorded as posed, before the frame is turned to the path's side.
-            let mut here = if recording { Some(surface_vertex(&sp)) } else { None };
-            if !face_path_side(&mut sp, wo, mat.is_two_sided(), mat.transmission > 0.0) {
-                break;
-            }
-            let bsdf = scene.bsdf_at(sp.material, sp.uv);
-            let bsdf = &*bsdf;
-            let wo_l = sp.frame.to_local(wo);
-            if wo_l.z == 0.0 {
-                break;
-            }
-
-            // The shadow ray and the continuation ray leave from here.
-            let offset = sp.offset();
-
-            // Next-event estimation: one light point, MIS-weighted against BSDF sampling.
-            if self.nee && bsdf.has_smooth() {
-                let u_sel = sampler.get(dims::bounce(depth, dims::LIGHT_SELECT));
-                let (u0, u1) = sampler.get2(dims::bounce(depth, dims::LIGHT_POINT));
-                if let Some(ls) = scene.lights.sample(accel, &scene.textures, scene.environment.as_ref(), sp.p, time, u_sel, Vec2::new(u0, u1)) {
-                    let wi_l = sp.frame.to_local(ls.wi);
-                    if !is_black(ls.radiance) && ls.pdf > 0.0 && consistent_side(ls.wi, sp.ng, wi_l.z) {
-                        let f = bsdf.eval(wo_l, wi_l, TransportMode::Radiance) * wi_l.z.abs();
-                        if !is_black(f) {
-                            let shadow = match &ls.surface {
-                                Some(lsp) => offset.segment_to_surface(&lsp.offset(), sp.time),
-                                None if ls.delta => offset.segment_to(ls.p, sp.time),
-                                None => {
-                                    let mut r = offset.ray(ls.wi, sp.time);
-                                    r.t_max = f32::INFINITY;
-                                    r
-                                }
-                            };
-                            stats.rays += 1;
-                            if !accel.occluded(&shadow) {
-                                let w = if ls.delta { 1.0 } else { power_heuristic(ls.pdf, bsdf.pdf(wo_l, wi_l, TransportMode::Radiance)) };
-                                let c = beta * f * ls.radiance * (w / ls.pdf);
-                                l += c;
-                                if recording {
-                                    let lv = match &ls.surface {
-                                        Some(lsp) => light_vertex(lsp),
-                                        None => PathVertex { kind: VertexKind::Light, surface: None, p: ls.p, ng: -ls.wi, ns: -ls.wi, material: u32::MAX, component: None, lobe_probability: 1.0, pdf_fwd: ls.pdf, pdf_rev: 0.0 },
-                                    };
-                                    // `here` is Some whenever recording.
-                                    emit(&vertices, &[here.unwrap(), lv], c, w, &mut sink);
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-
-            // Continue the path by sampling the BSDF.
-            let u_lobe = sampler.get(dims::bounce(depth, dims::BSDF_LOBE));
-            let (u0, u1) = sampler.get2(dims::bounce(depth, dims::BSDF_DIR));
-            let Some(bs) = bsdf.sample(wo_l, u_lobe, Vec2::new(u0, u1), TransportMode::Radiance) else { break };
-            let wi = sp.frame.to_world(bs.wi);
-            if !consistent_side(wi, sp.ng, bs.wi.z) || is_black(bs.weight) {
-                break;
-            }
-            beta *= bs.weight;
-            if bs.component.is_transmission() {
-                eta_scale *= bs.eta * bs.eta;
-                if mat.has_volume() {
-                    // Entering the solid when leaving through the back of its outward face.
-                    medium = if wi.dot(sp.ng) < 0.0 { Some(mat.extinction()) } else { None };
-                }
-            }
-            prev_delta = bs.is_delta();
-            prev_pdf = bs.pdf;
-            prev_p = sp.p;
-            if let Some(v) = here.as_mut() {
-                v.kind = if bs.is_delta() { VertexKind::Specular } else { VertexKind::Diffuse };
-                v.component = Some(bs.component);
-                v.lobe_probability = if bs.is_delta() { bs.pdf } else { 1.0 };
-                vertices.push(*v);
-            }
-            ray = offset.ray(wi, sp.time);
-
-            if depth + 1 >= self.rr_depth {
-                let q = (max_component(beta) * eta_scale).min(0.95);
-                if sampler.get(dims::bounce(depth, dims::ROULETTE)) >= q {
-                    break;
-                }
-                beta /= q;
             }
         }
-        l
+        if depth + 1 >= self.max_depth {
+            return false;
+        }
+        // Recorded as posed, before the frame is turned to the path's side.
+        let mut here = recorder.as_ref().map(|_| surface_vertex(&sp));
+        if !face_path_side(&mut sp, wo, mat.is_two_sided(), mat.transmission > 0.0) {
+            return false;
+        }
+        let bsdf = scene.bsdf_at(sp.material, sp.uv);
+        let bsdf = &*bsdf;
+        let wo_l = sp.frame.to_local(wo);
+        if wo_l.z == 0.0 {
+            return false;
+        }
+
+        // The shadow ray and the continuation ray leave from here.
+        let offset = sp.offset();
+
+        // Next-event estimation: one light point, MIS-weighted against BSDF sampling.
+        if self.nee && bsdf.has_smooth() {
+            let u_sel = sampler.get(dims::bounce(depth, dims::LIGHT_SELECT));
+            let (u0, u1) = sampler.get2(dims::bounce(depth, dims::LIGHT_POINT));
+            if let Some(ls) = scene.lights.sample(accel, &scene.textures, scene.environment.as_ref(), sp.p, time, u_sel, Vec2::new(u0, u1)) {
+                let wi_l = sp.frame.to_local(ls.wi);
+                if !is_black(ls.radiance) && ls.pdf > 0.0 && consistent_side(ls.wi, sp.ng, wi_l.z) {
+                    let f = bsdf.eval(wo_l, wi_l, TransportMode::Radiance) * wi_l.z.abs();
+                    if !is_black(f) {
+                        let shadow = match &ls.surface {
+                            Some(lsp) => offset.segment_to_surface(&lsp.offset(), sp.time),
+                            None if ls.delta => offset.segment_to(ls.p, sp.time),
+                            None => {
+                                let mut r = offset.ray(ls.wi, sp.time);
+                                r.t_max = f32::INFINITY;
+                                r
+                            }
+                        };
+                        let w = if ls.delta { 1.0 } else { power_heuristic(ls.pdf, bsdf.pdf(wo_l, wi_l, TransportMode::Radiance)) };
+                        *connection = Some(Connection { shadow, contribution: path.beta * f * ls.radiance * (w / ls.pdf) });
+                        if let (Some(r), Some(h)) = (recorder.as_deref_mut(), here) {
+                            let lv = match &ls.surface {
+                                Some(lsp) => light_vertex(lsp),
+                                None => PathVertex { kind: VertexKind::Light, surface: None, p: ls.p, ng: -ls.wi, ns: -ls.wi, material: u32::MAX, component: None, lobe_probability: 1.0, pdf_fwd: ls.pdf, pdf_rev: 0.0 },
+                            };
+                            r.pending = Some((r.vertices.len(), [h, lv], w));
+                        }
+                    }
+                }
+            }
+        }
+
+        // Continue the path by sampling the BSDF.
+        let u_lobe = sampler.get(dims::bounce(depth, dims::BSDF_LOBE));
+        let (u0, u1) = sampler.get2(dims::bounce(depth, dims::BSDF_DIR));
+        let Some(bs) = bsdf.sample(wo_l, u_lobe, Vec2::new(u0, u1), TransportMode::Radiance) else { return false };
+        let wi = sp.frame.to_world(bs.wi);
+        if !consistent_side(wi, sp.ng, bs.wi.z) || is_black(bs.weight) {
+            return false;
+        }
+        path.beta *= bs.weight;
+        if bs.component.is_transmission() {
+            path.eta_scale *= bs.eta * bs.eta;
+            if mat.has_volume() {
+                // Entering the solid when leaving through the back of its outward face.
+                path.medium = if wi.dot(sp.ng) < 0.0 { Some(mat.extinction()) } else { None };
+            }
+        }
+        path.prev_delta = bs.is_delta();
+        path.prev_pdf = bs.pdf;
+        path.prev_p = sp.p;
+        if let (Some(r), Some(v)) = (recorder, here.as_mut()) {
+            v.kind = if bs.is_delta() { VertexKind::Specular } else { VertexKind::Diffuse };
+            v.component = Some(bs.component);
+            v.lobe_probability = if bs.is_delta() { bs.pdf } else { 1.0 };
+            r.vertices.push(*v);
+        }
+        path.ray = offset.ray(wi, sp.time);
+
+        if depth + 1 >= self.rr_depth {
+            let q = (max_component(path.beta) * path.eta_scale).min(0.95);
+            if sampler.get(dims::bounce(depth, dims::ROULETTE)) >= q {
+                return false;
+            }
+            path.beta /= q;
+        }
+        path.depth += 1;
+        true
     }
 }
