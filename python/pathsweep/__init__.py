@@ -18,7 +18,7 @@ try:
 except _metadata.PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.1.0+source"
 
-from .api import Scene, load_scene, render
+from .api import RayHits, Scene, load_scene, occluded, render, trace_rays
 from .errors import CoreNotBuiltError, SceneError
 from .framespec import FrameRange
 from .render_job import RenderJob, RenderSettings
@@ -26,11 +26,14 @@ from .render_job import RenderJob, RenderSettings
 __all__ = [
     "CoreNotBuiltError",
     "FrameRange",
+    "RayHits",
     "RenderJob",
     "RenderSettings",
     "Scene",
     "SceneError",
     "__version__",
     "load_scene",
+    "occluded",
     "render",
+    "trace_rays",
 ]

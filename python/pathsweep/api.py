@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterable
+from typing import NamedTuple
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,7 @@ from . import framespec
 from ._native import core
 from .errors import SceneError, one_line
 from .framespec import ConstantEnvironment, EnvironmentMap, FrameRange
-from .render_job import RenderJob, RenderSettings
+from .render_job import RenderJob, RenderSettings, available_cores
 
 
 class Scene:
@@ -167,3 +168,47 @@ def render(
     for i, result in enumerate(job.run()):
         out[i] = result.image
     return out
+
+
+class RayHits(NamedTuple):
+    """Closest hits of N rays: distance ``t`` in units of each ray's direction (inf: no hit), and
+    the instance and primitive hit (-1: none). Instances are numbered in scene order."""
+
+    t: np.ndarray
+    instance: np.ndarray
+    primitive: np.ndarray
+
+
+def _ray_arrays(origins, directions) -> tuple[np.ndarray, np.ndarray]:
+    o = np.ascontiguousarray(origins, dtype=np.float32)
+    d = np.ascontiguousarray(directions, dtype=np.float32)
+    if o.ndim != 2 or o.shape[1] != 3 or d.shape != o.shape:
+        raise ValueError(f"origins {o.shape} and directions {d.shape}: expected two (N, 3) arrays")
+    return o, d
+
+
+def _threads(threads: int | None) -> int:
+    if threads is None:
+        return available_cores()
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"threads: expected a positive integer or None, got {threads!r}")
+    return threads
+
+
+def trace_rays(scene: Scene, origins, directions, time: float = 0.0, threads: int | None = None) -> RayHits:
+    """Closest hits of the rays ``origins[i] + t * directions[i]`` (t > 0) at ``time`` seconds.
+
+    The acceleration structure alone (no shading), on ``threads`` cores (``None``: all); both
+    faces of every triangle count. Releases the GIL.
+    """
+    o, d = _ray_arrays(origins, directions)
+    t, instance, primitive = core().trace_rays(scene.native, o, d, float(time), _threads(threads))
+    return RayHits(t, instance, primitive)
+
+
+def occluded(scene: Scene, origins, directions, t_max=np.inf, time: float = 0.0, threads: int | None = None) -> np.ndarray:
+    """Whether anything blocks each open segment ``origins[i] + t * directions[i]``, 0 < t <
+    ``t_max`` (one value or one per ray), at ``time`` seconds: a bool array. Releases the GIL."""
+    o, d = _ray_arrays(origins, directions)
+    limit = np.ascontiguousarray(np.broadcast_to(np.asarray(t_max, dtype=np.float32), (len(o),)))
+    return core().occluded_rays(scene.native, o, d, limit, float(time), _threads(threads))

@@ -1,9 +1,11 @@
 //! `pathsweep._core`: the Python face of the Rust core. Conversions only; rendering releases the GIL.
 
-use numpy::{PyArray1, PyArrayMethods};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pathsweep_core::error::SceneError;
 use pathsweep_core::light::environment::Environment;
-use pathsweep_core::math::Rgb;
+use pathsweep_core::geometry::Ray;
+use pathsweep_core::math::{Rgb, Vec3};
+use pathsweep_core::queries;
 use pathsweep_core::render::{render_frame as core_render_frame, with_threads, RenderSettings};
 use pathsweep_core::scene::environment_io::load_environment_map;
 use pathsweep_core::scene::gltf_import::load_gltf;
@@ -160,10 +162,85 @@ fn render_frame<'py>(
     Ok((arr.into_any(), stats))
 }
 
+/// Ray i of (N, 3) origin and direction arrays (C order), with t_max one value or one per ray,
+/// at `time`.
+struct RayArrays<'a> {
+    o: &'a [f32],
+    d: &'a [f32],
+    t_max: &'a [f32],
+    time: f64,
+}
+
+impl<'a> RayArrays<'a> {
+    fn new(origins: &'a PyReadonlyArray2<f32>, directions: &'a PyReadonlyArray2<f32>, t_max: &'a [f32], time: f64) -> PyResult<Self> {
+        let (shape_o, shape_d) = (origins.shape(), directions.shape());
+        let n = shape_o[0];
+        if shape_o[1] != 3 || shape_d != shape_o || !(t_max.len() == 1 || t_max.len() == n) {
+            return Err(PyValueError::new_err(format!("rays: origins {shape_o:?} and directions {shape_d:?} must both be (N, 3), t_max one value or N")));
+        }
+        Ok(RayArrays { o: origins.as_slice()?, d: directions.as_slice()?, t_max, time })
+    }
+
+    fn len(&self) -> usize {
+        self.o.len() / 3
+    }
+
+    fn ray(&self, i: usize) -> Ray {
+        let v = |a: &[f32]| Vec3::new(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
+        Ray::segment(v(self.o), v(self.d), self.t_max[if self.t_max.len() == 1 { 0 } else { i }], self.time)
+    }
+}
+
+/// Closest hits: (t, instance, primitive) arrays; t is inf and the indices -1 where nothing is hit.
+#[pyfunction]
+#[pyo3(signature = (scene, origins, directions, time, threads))]
+fn trace_rays<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    origins: PyReadonlyArray2<'py, f32>,
+    directions: PyReadonlyArray2<'py, f32>,
+    time: f64,
+    threads: usize,
+) -> PyResult<(Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>)> {
+    let rays = RayArrays::new(&origins, &directions, &[f32::INFINITY], time)?;
+    let mut hits = vec![None; rays.len()];
+    py.allow_threads(|| {
+        let guard = scene.inner.read().unwrap();
+        with_threads(threads, || queries::closest_hits(&guard, |i| rays.ray(i), &mut hits))
+    });
+    let t = hits.iter().map(|h| h.map_or(f32::INFINITY, |h| h.t)).collect();
+    let instance = hits.iter().map(|h| h.map_or(-1, |h| h.instance as i64)).collect();
+    let prim = hits.iter().map(|h| h.map_or(-1, |h| h.prim as i64)).collect();
+    Ok((PyArray1::from_vec(py, t), PyArray1::from_vec(py, instance), PyArray1::from_vec(py, prim)))
+}
+
+/// Whether something blocks each segment (0, t_max) of the rays: a bool array.
+#[pyfunction]
+#[pyo3(signature = (scene, origins, directions, t_max, time, threads))]
+fn occluded_rays<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    origins: PyReadonlyArray2<'py, f32>,
+    directions: PyReadonlyArray2<'py, f32>,
+    t_max: PyReadonlyArray1<'py, f32>,
+    time: f64,
+    threads: usize,
+) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    let rays = RayArrays::new(&origins, &directions, t_max.as_slice()?, time)?;
+    let mut blocked = vec![false; rays.len()];
+    py.allow_threads(|| {
+        let guard = scene.inner.read().unwrap();
+        with_threads(threads, || queries::occlusions(&guard, |i| rays.ray(i), &mut blocked))
+    });
+    Ok(PyArray1::from_vec(py, blocked))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyScene>()?;
     m.add_function(wrap_pyfunction!(render_frame, m)?)?;
+    m.add_function(wrap_pyfunction!(trace_rays, m)?)?;
+    m.add_function(wrap_pyfunction!(occluded_rays, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
