@@ -8,13 +8,14 @@
 //! Build: a binary tree by SAH (binned over all three centroid axes, 32 bins for large nodes and
 //! 16 below; an exact sweep for nodes of at most 16 primitives; plus a split of the largest boxes
 //! from the rest, which keeps big triangles such as walls near the root), then collapsed greedily
-//! (largest surface area first) into nodes of up to `WIDTH` children. Each node stores its
-//! children's boxes as a structure of arrays, so one visit tests all of them with the same
-//! arithmetic lane by lane: one 8-wide AVX test on machines with AVX2 (`Isa`), two 4-wide SSE
-//! halves elsewhere, bit for bit alike. Eight children rather than four halve the node visits per
-//! ray in the Cornell box (3.6 to 1.9), for fewer instructions per visit with AVX2 (40, against 45
-//! for four children in SSE). The children hit are visited nearest entry first; the others wait
-//! on a stack with their entry distance and are skipped once a closer hit is known. The build is
+//! (largest surface area first) into nodes of up to `WIDTH` children, the largest box in the
+//! first lane. Each node stores its children's boxes as a structure of arrays, so one visit tests
+//! all of them with the same arithmetic lane by lane: one 8-wide AVX test on machines with AVX2
+//! (`Isa`), two 4-wide SSE halves elsewhere, bit for bit alike. Eight children rather than four
+//! halve the node visits per ray in the Cornell box (3.6 to 1.9), for fewer instructions per
+//! visit with AVX2 (40, against 45 for four children in SSE). Closest-hit queries visit the
+//! children hit nearest entry first; the others wait on a stack with their entry distance and are
+//! skipped once a closer hit is known. Occlusion queries visit them largest first. The build is
 //! deterministic (ties are broken by primitive index).
 
 use std::mem::MaybeUninit;
@@ -171,6 +172,10 @@ impl Bvh {
             kids[n] = c.b;
             n += 1;
         }
+        // Largest box in lane 0: occlusion queries visit the lanes in order, and a large box is
+        // the likeliest to hold a blocker (the walls of a room). Closest-hit queries sort the
+        // lanes by distance; among equal distances they, too, take the largest box first.
+        kids[..n].sort_by(|&a, &b| bin[b as usize].bounds.surface_area().total_cmp(&bin[a as usize].bounds.surface_area()));
         let index = self.nodes.len();
         self.nodes.push(empty_node());
         for (lane, &k) in kids[..n].iter().enumerate() {
@@ -220,9 +225,13 @@ impl Bvh {
         self.walk::<true>(isa, o, d, t_max, leaf)
     }
 
-    /// As `traverse_leaves`, but children are visited in lane order rather than nearest first:
-    /// for occlusion queries, whose answer does not depend on the order, sorting costs more than
-    /// it saves (5% of the occlusion instructions in the Cornell box).
+    /// As `traverse_leaves`, but children are visited in lane order (largest box first) rather
+    /// than nearest first: for occlusion queries, whose answer does not depend on the order,
+    /// sorting by distance costs more than it saves (5% of the occlusion instructions in the
+    /// Cornell box), while large boxes first find a blocker sooner: 1.4× the occlusion queries per
+    /// second on incoherent unbounded rays in the Cornell box, 1.7× in the chess scene, than the
+    /// lane order the collapse happens to leave (renders gain ~1 %: most of their shadow rays
+    /// reach the light, and an unblocked ray visits every box it crosses in any order).
     #[inline(always)]
     pub fn traverse_leaves_any(&self, isa: Isa, o: Vec3, d: Vec3, t_max: f32, leaf: impl FnMut(u32, u32, f32) -> f32) -> f32 {
         self.walk::<false>(isa, o, d, t_max, leaf)
@@ -258,10 +267,12 @@ impl Bvh {
                         continue 'visit;
                     }
                     if !ORDERED {
+                        // Pushed from the last lane down, so they are popped in lane order.
                         while mask != 0 {
-                            stack[sp].write(entry(mask.trailing_zeros()));
+                            let last = 31 - mask.leading_zeros();
+                            stack[sp].write(entry(last));
                             sp += 1;
-                            mask &= mask - 1;
+                            mask &= !(1 << last);
                         }
                         cur = first;
                         continue 'visit;
@@ -917,6 +928,15 @@ mod tests {
             // Every child box holds its subtree's primitive boxes.
             fn check(bvh: &Bvh, boxes: &[Aabb], node: usize, lane_box: Aabb, leaves: &mut usize) {
                 let nd = &bvh.nodes[node];
+                // Valid lanes come first, largest box first.
+                assert_eq!(nd.valid.trailing_ones(), nd.valid.count_ones());
+                let area = |lane: usize| {
+                    let b = &nd.bounds;
+                    Aabb { min: Vec3::new(b[0][lane], b[2][lane], b[4][lane]), max: Vec3::new(b[1][lane], b[3][lane], b[5][lane]) }.surface_area()
+                };
+                for lane in 1..nd.valid.count_ones() as usize {
+                    assert!(area(lane - 1) >= area(lane), "node {node}: lane {lane} larger than lane {}", lane - 1);
+                }
                 for lane in 0..WIDTH {
                     if nd.valid & (1 << lane) == 0 {
                         continue;
@@ -945,6 +965,40 @@ mod tests {
             check(&bvh, &boxes, 0, bb, &mut leaves);
             assert_eq!(leaves, n);
         }
+    }
+
+    /// Occlusion queries take the larger of two sibling boxes first, wherever it is along the
+    /// ray; closest-hit queries the nearer.
+    #[test]
+    fn occlusion_visits_larger_boxes_first() {
+        // Four clusters of four small boxes along the x axis; cluster c spans 1 + c in y and z,
+        // so the nearest cluster is the smallest.
+        let boxes: Vec<Aabb> = (0..16)
+            .map(|i| {
+                let (c, k) = ((i / 4) as f32, (i % 4) as f32);
+                let half = 0.5 + 0.5 * c;
+                let x = 10.0 * c + 0.1 * k;
+                Aabb { min: Vec3::new(x, -half, -half), max: Vec3::new(x + 0.05, half, half) }
+            })
+            .collect();
+        let bvh = Bvh::build(&boxes);
+        let cluster_order = |any: bool| {
+            let mut seen = Vec::new();
+            let visit = |first: u32, _: u32, t_max: f32| {
+                seen.push(bvh.order[first as usize] / 4);
+                t_max
+            };
+            let (o, d) = (Vec3::new(-1.0, 0.0, 0.0), Vec3::X);
+            if any {
+                bvh.traverse_leaves_any(Isa::detect(), o, d, f32::INFINITY, visit);
+            } else {
+                bvh.traverse_leaves(Isa::detect(), o, d, f32::INFINITY, visit);
+            }
+            seen.dedup();
+            seen
+        };
+        assert_eq!(cluster_order(true), [3, 2, 1, 0]);
+        assert_eq!(cluster_order(false), [0, 1, 2, 3]);
     }
 
     #[test]
