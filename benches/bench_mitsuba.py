@@ -31,9 +31,9 @@ import tempfile
 import time
 from pathlib import Path
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
+from bench_common import REPO_ROOT, SCRIPTS, run_worker, text_table
+
 SCENE_FILE = REPO_ROOT / "scenes" / "cornell_static.gltf"
-SCRIPTS = REPO_ROOT / "scripts"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -161,20 +161,7 @@ def spawn_worker(kind: str, args, variant: str = "") -> dict:
         "--resolution", str(args.resolution), "--spp", str(args.spp), "--max-depth", str(args.max_depth),
         "--repeats", str(args.repeats), "--threads", str(args.threads),
     ]  # fmt: skip
-    env = dict(os.environ)
-    if variant.startswith("llvm") and "DRJIT_LIBLLVM_PATH" not in env:
-        sys.path.insert(0, str(SCRIPTS))
-        from mitsuba_scene import find_libllvm
-
-        lib = find_libllvm()
-        if lib:
-            env["DRJIT_LIBLLVM_PATH"] = lib
-    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, env=env, cwd=REPO_ROOT)
-    lines = proc.stdout.strip().splitlines()
-    if proc.returncode != 0 or not lines:
-        tail = (proc.stderr.strip() or proc.stdout.strip()).splitlines()[-1:] or ["no output"]
-        raise RuntimeError(f"{' '.join(filter(None, [kind, variant]))} worker failed ({proc.returncode}): {tail[0]}")
-    return json.loads(lines[-1])
+    return run_worker(cmd, " ".join(filter(None, [kind, variant])), variant)
 
 
 def table(results: list[dict], pixels_x_spp: int) -> str:
@@ -184,10 +171,7 @@ def table(results: list[dict], pixels_x_spp: int) -> str:
         wall = r["wall_s"]
         ratio = f"{wall / base['wall_s']:.2f}" if base else "-"
         rows.append((r["renderer"], r["label"], str(r["threads"]), f"{wall:.3f}", f"{pixels_x_spp / wall:.3e}", ratio))
-    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
-    lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)) for row in rows]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
+    return text_table(rows)
 
 
 def main(argv: list[str] | None = None) -> None:

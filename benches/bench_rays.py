@@ -21,17 +21,15 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from bench_common import REPO_ROOT, SCRIPTS, run_worker, text_table
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
 SCENE_FILE = REPO_ROOT / "scenes" / "cornell_static.gltf"
-SCRIPTS = REPO_ROOT / "scripts"
 
 
 def make_rays(n: int, seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
@@ -72,7 +70,10 @@ def worker_mitsuba(args, origins, directions) -> dict:
         # One ray per call in the scalar variants: a Python loop would time Python, so those
         # variants are timed on a sample of the rays and scaled.
         count = min(len(origins), 20000)
-        rays = [mi.Ray3f(mi.Point3f(*map(float, o)), mi.Vector3f(*map(float, d))) for o, d in zip(origins[:count], directions[:count])]
+        rays = [
+            mi.Ray3f(mi.Point3f(*map(float, o)), mi.Vector3f(*map(float, d)))
+            for o, d in zip(origins[:count], directions[:count], strict=True)
+        ]
 
         def closest():
             return np.array([scene.ray_intersect_preliminary(r).t for r in rays], np.float32)
@@ -81,7 +82,9 @@ def worker_mitsuba(args, origins, directions) -> dict:
             return np.array([scene.ray_test(r) for r in rays], bool)
     else:
         count = len(origins)
-        ray = mi.Ray3f(mi.Point3f(*(origins[:, i] for i in range(3))), mi.Vector3f(*(directions[:, i] for i in range(3))))
+        ray = mi.Ray3f(
+            mi.Point3f(*(origins[:, i] for i in range(3))), mi.Vector3f(*(directions[:, i] for i in range(3)))
+        )
         dr.eval(ray)
 
         def closest():
@@ -119,7 +122,9 @@ def worker_pathsweep(args, origins, directions) -> dict:
         sys.path.insert(0, str(REPO_ROOT / "python"))
         import pathsweep
     scene = pathsweep.load_scene(SCENE_FILE)
-    closest_s, hits = best_of(args.repeats, lambda: pathsweep.trace_rays(scene, origins, directions, threads=args.threads))
+    closest_s, hits = best_of(
+        args.repeats, lambda: pathsweep.trace_rays(scene, origins, directions, threads=args.threads)
+    )
     occlusion_s, b = best_of(args.repeats, lambda: pathsweep.occluded(scene, origins, directions, threads=args.threads))
     np.save(args.out / f"pathsweep-{args.threads}.npy", hits.t)
     return {
@@ -145,20 +150,7 @@ def spawn_worker(kind: str, variant: str, threads: int, args, out: Path) -> dict
         sys.executable, str(Path(__file__).resolve()), "--worker", kind, "--variant", variant,
         "--rays", str(args.rays), "--repeats", str(args.repeats), "--threads", str(threads), "--out", str(out),
     ]  # fmt: skip
-    env = dict(os.environ)
-    if variant.startswith("llvm") and "DRJIT_LIBLLVM_PATH" not in env:
-        sys.path.insert(0, str(SCRIPTS))
-        from mitsuba_scene import find_libllvm
-
-        lib = find_libllvm()
-        if lib:
-            env["DRJIT_LIBLLVM_PATH"] = lib
-    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, env=env, cwd=REPO_ROOT)
-    lines = proc.stdout.strip().splitlines()
-    if proc.returncode != 0 or not lines:
-        tail = (proc.stderr.strip() or proc.stdout.strip()).splitlines()[-1:] or ["no output"]
-        raise RuntimeError(f"{kind} {variant} worker failed ({proc.returncode}): {tail[0]}")
-    return json.loads(lines[-1])
+    return run_worker(cmd, f"{kind} {variant}".strip(), variant)
 
 
 def agreement(a: np.ndarray, b: np.ndarray) -> str:
@@ -175,16 +167,30 @@ def table(results: list[dict]) -> str:
     def base(threads: int) -> dict | None:
         return next((r for r in results if r["variant"] == "llvm_ad_rgb" and r["threads"] == threads), None)
 
-    rows = [("renderer", "variant", "threads", "closest hit Mray/s", "occlusion Mray/s", "closest / llvm", "occlusion / llvm")]
+    rows = [
+        (
+            "renderer",
+            "variant",
+            "threads",
+            "closest hit Mray/s",
+            "occlusion Mray/s",
+            "closest / llvm",
+            "occlusion / llvm",
+        )
+    ]
     for r in results:
         closest, occlusion = r["rays"] / r["closest_s"] / 1e6, r["rays"] / r["occlusion_s"] / 1e6
         b = base(r["threads"])
-        ratios = (f"{b['closest_s'] / b['rays'] / (r['closest_s'] / r['rays']):.2f}", f"{b['occlusion_s'] / b['rays'] / (r['occlusion_s'] / r['rays']):.2f}") if b else ("-", "-")
+        ratios = (
+            (
+                f"{b['closest_s'] / b['rays'] / (r['closest_s'] / r['rays']):.2f}",
+                f"{b['occlusion_s'] / b['rays'] / (r['occlusion_s'] / r['rays']):.2f}",
+            )
+            if b
+            else ("-", "-")
+        )
         rows.append((r["renderer"], r["variant"], str(r["threads"]), f"{closest:.2f}", f"{occlusion:.2f}", *ratios))
-    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
-    lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)) for row in rows]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
+    return text_table(rows)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -204,7 +210,10 @@ def main(argv: list[str] | None = None) -> None:
         print(json.dumps(worker(args, origins, directions)))
         return
 
-    print(f"Ray queries on the static Cornell box: {args.rays} incoherent rays, best of {args.repeats} after a warm-up", flush=True)
+    print(
+        f"Ray queries on the static Cornell box: {args.rays} incoherent rays, best of {args.repeats} after a warm-up",
+        flush=True,
+    )
     results, notes = [], []
     with tempfile.TemporaryDirectory(prefix="pathsweep-bench-rays-") as tmp:
         out = Path(tmp)
@@ -224,7 +233,11 @@ def main(argv: list[str] | None = None) -> None:
     for note in notes:
         print(f"note: {note}")
     if args.json:
-        Path(args.json).write_text(json.dumps({"settings": {k: str(v) for k, v in vars(args).items()}, "results": results, "notes": notes}, indent=2))
+        Path(args.json).write_text(
+            json.dumps(
+                {"settings": {k: str(v) for k, v in vars(args).items()}, "results": results, "notes": notes}, indent=2
+            )
+        )
 
 
 if __name__ == "__main__":

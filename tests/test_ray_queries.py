@@ -24,7 +24,9 @@ def two_quads(tmp_path, real_core) -> pathsweep.Scene:
     white = gw.diffuse("white", (0.5, 0.5, 0.5))
     doc.static("fixed", gw.quad((0, 0, 0), (1, 0, 0), (0, 1, 0)), white)
     key = doc.geometry("small", gw.quad((0, 0, 0), (0.5, 0, 0), (0, 0.5, 0)))
-    doc.instance("moving", key, white, translation_track=gw.Track(times=(0.0, 1.0), values=((2.5, 2.5, 1.0), (2.5, 2.5, 3.0))))
+    doc.instance(
+        "moving", key, white, translation_track=gw.Track(times=(0.0, 1.0), values=((2.5, 2.5, 1.0), (2.5, 2.5, 3.0)))
+    )
     doc.camera("camera", 0.8, translation=(0, 0, 5), rotation=(0, 0, 0, 1))
     path = tmp_path / "two_quads.gltf"
     doc.write(path)
@@ -82,7 +84,7 @@ def test_queries_agree_with_a_renderer_s_view_of_the_sample_scene(real_core):
     directions = np.column_stack([RNG.uniform(-0.2, 0.2, (n, 2)), -np.ones(n)]).astype(np.float32)
     one = pathsweep.trace_rays(scene, origins, directions, threads=1)
     two = pathsweep.trace_rays(scene, origins, directions, threads=2)
-    for a, b in zip(one, two):
+    for a, b in zip(one, two, strict=True):
         np.testing.assert_array_equal(a, b)
     assert np.isfinite(one.t).all() and (one.t > 2.0).all() and (one.t < 6.0).all()
     # Whatever is hit first blocks the segment up to just past it, and nothing blocks short of it.

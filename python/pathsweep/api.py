@@ -14,8 +14,8 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterable
-from typing import NamedTuple
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -206,7 +206,9 @@ def trace_rays(scene: Scene, origins, directions, time: float = 0.0, threads: in
     return RayHits(t, instance, primitive)
 
 
-def occluded(scene: Scene, origins, directions, t_max=np.inf, time: float = 0.0, threads: int | None = None) -> np.ndarray:
+def occluded(
+    scene: Scene, origins, directions, t_max=np.inf, time: float = 0.0, threads: int | None = None
+) -> np.ndarray:
     """Whether anything blocks each open segment ``origins[i] + t * directions[i]``, 0 < t <
     ``t_max`` (one value or one per ray), at ``time`` seconds: a bool array. Releases the GIL."""
     o, d = _ray_arrays(origins, directions)

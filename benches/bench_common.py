@@ -1,0 +1,42 @@
+"""What the benchmark scripts share: running one renderer in its own subprocess, and tables."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+SCRIPTS = REPO_ROOT / "scripts"
+
+
+def run_worker(cmd: list[str], label: str, variant: str = "") -> dict:
+    """Runs a worker command, which prints one JSON object on its last line, and returns it.
+
+    For an LLVM variant of Mitsuba, ``DRJIT_LIBLLVM_PATH`` is set to the shared libLLVM that
+    ``scripts/mitsuba_scene.py`` finds, unless it is set already.
+    """
+    env = dict(os.environ)
+    if variant.startswith("llvm") and "DRJIT_LIBLLVM_PATH" not in env:
+        sys.path.insert(0, str(SCRIPTS))
+        from mitsuba_scene import find_libllvm
+
+        lib = find_libllvm()
+        if lib:
+            env["DRJIT_LIBLLVM_PATH"] = lib
+    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, env=env, cwd=REPO_ROOT)
+    lines = proc.stdout.strip().splitlines()
+    if proc.returncode != 0 or not lines:
+        tail = (proc.stderr.strip() or proc.stdout.strip()).splitlines()[-1:] or ["no output"]
+        raise RuntimeError(f"{label} worker failed ({proc.returncode}): {tail[0]}")
+    return json.loads(lines[-1])
+
+
+def text_table(rows: list[tuple[str, ...]]) -> str:
+    """Rows of cells as aligned columns, the first row a header underlined with dashes."""
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)) for row in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
