@@ -116,7 +116,7 @@ impl<'a> RowPaths<'a> {
         Lane { path: PathState::new(ray), sampler, x, k, sum }
     }
 
-    /// Adds every pixel's sums of the pass to `row` (x, y, z per pixel).
+    /// Writes every pixel's sums over the pass's samples into `row` (three channels per pixel).
     fn render(&self, row: &mut [f64], stats: &mut SampleStats) {
         let (s, accel) = (self.s, &self.scene.accel);
         let end = s.spp_start + s.spp_count;
