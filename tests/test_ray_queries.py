@@ -97,5 +97,7 @@ def test_bad_ray_arrays_are_refused(two_quads):
         pathsweep.trace_rays(two_quads, np.zeros((4, 3)), np.zeros((5, 3)))
     with pytest.raises(ValueError, match="expected two"):
         pathsweep.occluded(two_quads, np.zeros((4, 2)), np.zeros((4, 2)))
+    with pytest.raises(ValueError, match="t_max: expected one value or one per ray"):
+        pathsweep.occluded(two_quads, np.zeros((4, 3)), np.zeros((4, 3)), t_max=[1.0, 2.0])
     with pytest.raises(ValueError, match="threads"):
         pathsweep.trace_rays(two_quads, np.zeros((4, 3)), np.zeros((4, 3)), threads=0)

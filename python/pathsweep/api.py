@@ -212,5 +212,8 @@ def occluded(
     """Whether anything blocks each open segment ``origins[i] + t * directions[i]``, 0 < t <
     ``t_max`` (one value or one per ray), at ``time`` seconds: a bool array. Releases the GIL."""
     o, d = _ray_arrays(origins, directions)
-    limit = np.ascontiguousarray(np.broadcast_to(np.asarray(t_max, dtype=np.float32), (len(o),)))
+    limit = np.asarray(t_max, dtype=np.float32)
+    if limit.shape not in ((), (1,), (len(o),)):
+        raise ValueError(f"t_max: expected one value or one per ray ({len(o)}), got shape {limit.shape}")
+    limit = np.ascontiguousarray(np.broadcast_to(limit, (len(o),)))
     return core().occluded_rays(scene.native, o, d, limit, float(time), _threads(threads))
