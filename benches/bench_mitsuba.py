@@ -108,7 +108,9 @@ def worker_pathsweep_api(args) -> dict:
 
 
 def _pathsweep_cli() -> list[str]:
-    exe = shutil.which("pathsweep", path=os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")]))
+    exe = shutil.which(
+        "pathsweep", path=os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
+    )
     return [exe] if exe else [sys.executable, "-m", "pathsweep.cli"]
 
 
@@ -192,8 +194,11 @@ def main(argv: list[str] | None = None) -> None:
         print(json.dumps(worker(args)))
         return
 
-    print(f"Cornell box (static), {args.resolution}x{args.resolution}, {args.spp} spp, max depth {args.max_depth}, "
-          f"{args.threads} threads, median of {args.repeats} timed renders after one warm-up", flush=True)
+    print(
+        f"Cornell box (static), {args.resolution}x{args.resolution}, {args.spp} spp, max depth {args.max_depth}, "
+        f"{args.threads} threads, median of {args.repeats} timed renders after one warm-up",
+        flush=True,
+    )
     raw, results, notes = [], [], []
     for variant in ("scalar_rgb", "llvm_ad_rgb"):
         try:

@@ -72,7 +72,9 @@ def main(argv: list[str] | None = None) -> int:
         runs = []
         for method, flags, share in METHODS:
             out = base / method
-            pathsweep("render", str(scene), "--out", str(out), "--time-budget", f"{args.budget * share:g}", *common, *flags)
+            pathsweep(
+                "render", str(scene), "--out", str(out), "--time-budget", f"{args.budget * share:g}", *common, *flags
+            )
             pathsweep("compare", str(out), str(ref))
             metrics = json.loads((out / "metrics.json").read_text())
             report = json.loads((out / "render.json").read_text())
@@ -90,7 +92,16 @@ def main(argv: list[str] | None = None) -> int:
                 }
             )
             runs.append(str(out))
-        pathsweep("report", *runs, "--reference", str(ref), "--out", str(base / "report.html"), "--title", f"{name}: equal time")
+        pathsweep(
+            "report",
+            *runs,
+            "--reference",
+            str(ref),
+            "--out",
+            str(base / "report.html"),
+            "--title",
+            f"{name}: equal time",
+        )
         print(f"{name}: reference {ref_time:.0f} s", flush=True)
 
     lines = [

@@ -43,7 +43,7 @@ REPO_ROOT = mitsuba_scene.REPO_ROOT
 
 
 def _channel_dict(values) -> dict:
-    return {c: float(v) for c, v in zip("RGB", values)}
+    return {c: float(v) for c, v in zip("RGB", values, strict=True)}
 
 
 def render_batches(mi, scene, batches: int, spp: int, seed: int, label: str):
@@ -89,8 +89,11 @@ def main(argv: list[str] | None = None) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
     scene_path = REPO_ROOT / mitsuba_scene.SCENE_FILE
     scene = mitsuba_scene.load(args.resolution, spp_per_batch, args.max_depth, args.rr_depth)
-    print(f"variant {mi.variant()}, {args.resolution}x{args.resolution}, {args.spp} spp in "
-          f"{args.batches} batches of {spp_per_batch}, max_depth {args.max_depth}", flush=True)
+    print(
+        f"variant {mi.variant()}, {args.resolution}x{args.resolution}, {args.spp} spp in "
+        f"{args.batches} batches of {spp_per_batch}, max_depth {args.max_depth}",
+        flush=True,
+    )
 
     # Warm-up (JIT compilation for llvm); not part of the estimate.
     mi.render(scene, spp=1, seed=2**31 - 1)
@@ -102,8 +105,11 @@ def main(argv: list[str] | None = None) -> None:
     write_rgb(out_dir / "mean.exr", mean.astype(np.float32))
     write_rgb(out_dir / "variance.exr", var_of_mean.astype(np.float32))
     channel_means = mean.reshape(-1, 3).mean(axis=0)
-    print(f"reference: {seconds:.1f} s, {args.spp * args.resolution**2 / seconds / 1e6:.2f} Msamples/s, "
-          f"mean RGB {channel_means}", flush=True)
+    print(
+        f"reference: {seconds:.1f} s, {args.spp * args.resolution**2 / seconds / 1e6:.2f} Msamples/s, "
+        f"mean RGB {channel_means}",
+        flush=True,
+    )
 
     # ---- Noise at low spp ----------------------------------------------------------------------
     noise_scene = mitsuba_scene.load(args.resolution, args.noise_spp, args.max_depth, args.rr_depth)
@@ -131,9 +137,7 @@ def main(argv: list[str] | None = None) -> None:
             "definition": "pixels whose reference mean (mean.exr) is below 1.0 in every channel",
             "count": int(dim.sum()),
             "mean_pixel_variance": _channel_dict(per_pixel_var.reshape(-1, 3)[dim].mean(axis=0)),
-            "predicted_mean_pixel_variance_from_reference": _channel_dict(
-                predicted.reshape(-1, 3)[dim].mean(axis=0)
-            ),
+            "predicted_mean_pixel_variance_from_reference": _channel_dict(predicted.reshape(-1, 3)[dim].mean(axis=0)),
         },
         "mean_of_renders": _channel_dict(n_mean.reshape(-1, 3).mean(axis=0)),
         "resolution": [args.resolution, args.resolution],

@@ -108,7 +108,9 @@ def interpolation():
     cubic_vals = b.vec3([(9, 9, 9), (0, 0, 0), (1, 0, 1), (3, 0, -1), (4, 2, 0), (9, 9, 9)])
     t01 = b.scalars([0.0, 1.0])
     # Zero tangents, identity -> 90 degrees about Z.
-    cubic_rot = b.vec4([(0, 0, 0, 0), (0, 0, 0, 1), (0, 0, 0, 0), (0, 0, 0, 0), tuple(q_axis((0, 0, 1), 90)), (0, 0, 0, 0)])
+    cubic_rot = b.vec4(
+        [(0, 0, 0, 0), (0, 0, 0, 1), (0, 0, 0, 0), (0, 0, 0, 0), tuple(q_axis((0, 0, 1), 90)), (0, 0, 0, 0)]
+    )
     # Normalized SHORT rotation keys: identity and 90 degrees about Z (23170/32767 = 0.7071).
     short_rot = b.acc([(0, 0, 0, 32767), (0, 0, 23170, 23170)], "h", 5122, "VEC4", 4, normalized=True)
     d = doc(
@@ -209,12 +211,20 @@ def modes():
                 "name": "glass",
                 "alphaMode": "BLEND",
                 "doubleSided": True,
-                "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.25, 1.0, 0.5], "metallicFactor": 0.0, "roughnessFactor": 0.0},
+                "pbrMetallicRoughness": {
+                    "baseColorFactor": [0.5, 0.25, 1.0, 0.5],
+                    "metallicFactor": 0.0,
+                    "roughnessFactor": 0.0,
+                },
                 "emissiveFactor": [1.0, 0.5, 0.25],
                 "extensions": {
                     "KHR_materials_emissive_strength": {"emissiveStrength": 4.0},
                     "KHR_materials_transmission": {"transmissionFactor": 1.0},
-                    "KHR_materials_volume": {"thicknessFactor": 0.5, "attenuationColor": [0.5, 0.8, 1.0], "attenuationDistance": 2.0},
+                    "KHR_materials_volume": {
+                        "thicknessFactor": 0.5,
+                        "attenuationColor": [0.5, 0.8, 1.0],
+                        "attenuationDistance": 2.0,
+                    },
                     "KHR_materials_specular": {"specularFactor": 0.5, "specularColorFactor": [1.0, 0.9, 0.8]},
                     "KHR_materials_ior": {"ior": 1.33},
                     "KHR_materials_clearcoat": {"clearcoatFactor": 1.0},
@@ -249,7 +259,14 @@ def lights():
         extensions={
             "KHR_lights_punctual": {
                 "lights": [
-                    {"name": "spot", "type": "spot", "color": [1.0, 0.5, 0.25], "intensity": 8.0, "range": 10.0, "spot": {"innerConeAngle": 0.25, "outerConeAngle": 0.5}},
+                    {
+                        "name": "spot",
+                        "type": "spot",
+                        "color": [1.0, 0.5, 0.25],
+                        "intensity": 8.0,
+                        "range": 10.0,
+                        "spot": {"innerConeAngle": 0.25, "outerConeAngle": 0.5},
+                    },
                     {"type": "point", "intensity": 3.0},
                     {"name": "sun", "type": "directional", "intensity": 2.0},
                 ]
@@ -300,7 +317,9 @@ def external():
             },
             {"name": "no image", "pbrMetallicRoughness": {"baseColorTexture": {"index": 1}}},
         ],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": 0}]}],
+        "meshes": [
+            {"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": 0}]}
+        ],
         "nodes": [{"mesh": 0}],
         "extensionsUsed": ["KHR_texture_transform"],
     }
@@ -342,19 +361,43 @@ def sparse_quantized():
     sp_idx = b.view(struct.pack("<B", 1))
     sp_val = b.view(struct.pack("<3f", 2.0, 0.0, 0.0))
     sparse = dict(b.accessors[base])
-    sparse.update({"min": [0, 0, 0], "max": [2, 1, 0], "sparse": {"count": 1, "indices": {"bufferView": sp_idx, "componentType": 5121}, "values": {"bufferView": sp_val}}})
+    sparse.update(
+        {
+            "min": [0, 0, 0],
+            "max": [2, 1, 0],
+            "sparse": {
+                "count": 1,
+                "indices": {"bufferView": sp_idx, "componentType": 5121},
+                "values": {"bufferView": sp_val},
+            },
+        }
+    )
     b.accessors.append(sparse)
     sparse_acc = len(b.accessors) - 1
     # Zeros with a sparse override and no bufferView at all: vertex 2 becomes (0, 3, 0).
     sp_val2 = b.view(struct.pack("<3f", 0.0, 3.0, 0.0))
     sp_idx2 = b.view(struct.pack("<B", 2))
-    b.accessors.append({"componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [0, 3, 0],
-                        "sparse": {"count": 1, "indices": {"bufferView": sp_idx2, "componentType": 5121}, "values": {"bufferView": sp_val2}}})
+    b.accessors.append(
+        {
+            "componentType": 5126,
+            "count": 3,
+            "type": "VEC3",
+            "min": [0, 0, 0],
+            "max": [0, 3, 0],
+            "sparse": {
+                "count": 1,
+                "indices": {"bufferView": sp_idx2, "componentType": 5121},
+                "values": {"bufferView": sp_val2},
+            },
+        }
+    )
     zeros_acc = len(b.accessors) - 1
     # Quantized: SHORT positions (not normalized) and normalized UNSIGNED_BYTE texture coordinates,
     # padded to 4-byte elements as the spec requires (byteStride 8 and 4).
     qpos = b.view(b"".join(struct.pack("<3hxx", *v) for v in [(0, 0, 0), (4, 0, 0), (0, 0, 4)]), stride=8)
-    b.accessors.append({"bufferView": qpos, "componentType": 5122, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [4, 0, 4]})
+    b.accessors.append(
+        {"bufferView": qpos, "componentType": 5122, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [4, 0, 4]}
+    )
     qpos_acc = len(b.accessors) - 1
     quv = b.view(b"".join(struct.pack("<2Bxx", *v) for v in [(0, 0), (255, 0), (0, 255)]), stride=4)
     b.accessors.append({"bufferView": quv, "componentType": 5121, "count": 3, "type": "VEC2", "normalized": True})
@@ -363,7 +406,11 @@ def sparse_quantized():
     d = doc(
         b,
         scenes=[{"nodes": [0, 1, 2]}],
-        nodes=[{"name": "sparse", "mesh": 0}, {"name": "zeros", "mesh": 1}, {"name": "quantized", "mesh": 2, "scale": [0.25, 0.25, 0.25]}],
+        nodes=[
+            {"name": "sparse", "mesh": 0},
+            {"name": "zeros", "mesh": 1},
+            {"name": "quantized", "mesh": 2, "scale": [0.25, 0.25, 0.25]},
+        ],
         meshes=[
             {"primitives": [{"attributes": {"POSITION": sparse_acc}, "indices": idx}]},
             {"primitives": [{"attributes": {"POSITION": zeros_acc}, "indices": idx}]},
@@ -429,7 +476,17 @@ def bad():
     mesh = triangle_mesh(b, normals=False)
     t = b.scalars([0.0, 1.0])
     v = b.vec3([(0, 0, 0), (float("nan"), 0, 0)])
-    d = doc(b, nodes=[{"mesh": 0}], meshes=[mesh], animations=[{"samplers": [{"input": t, "output": v}], "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}])
+    d = doc(
+        b,
+        nodes=[{"mesh": 0}],
+        meshes=[mesh],
+        animations=[
+            {
+                "samplers": [{"input": t, "output": v}],
+                "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
+            }
+        ],
+    )
     write("bad_nan_keyframe.gltf", d)
 
     # Key times out of order.
@@ -437,7 +494,17 @@ def bad():
     mesh = triangle_mesh(b, normals=False)
     t = b.scalars([0.0, 2.0, 1.0])
     v = b.vec3([(0, 0, 0), (1, 0, 0), (2, 0, 0)])
-    d = doc(b, nodes=[{"mesh": 0}], meshes=[mesh], animations=[{"samplers": [{"input": t, "output": v}], "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}])
+    d = doc(
+        b,
+        nodes=[{"mesh": 0}],
+        meshes=[mesh],
+        animations=[
+            {
+                "samplers": [{"input": t, "output": v}],
+                "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
+            }
+        ],
+    )
     write("bad_unsorted_times.gltf", d)
 
     # CUBICSPLINE output with one value per key instead of three.
@@ -449,7 +516,12 @@ def bad():
         b,
         nodes=[{"mesh": 0}],
         meshes=[mesh],
-        animations=[{"samplers": [{"input": t, "output": v, "interpolation": "CUBICSPLINE"}], "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}],
+        animations=[
+            {
+                "samplers": [{"input": t, "output": v, "interpolation": "CUBICSPLINE"}],
+                "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
+            }
+        ],
     )
     write("bad_cubic_count.gltf", d)
 
