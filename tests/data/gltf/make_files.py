@@ -90,6 +90,18 @@ def triangle_mesh(buf, name="triangle", normals=True):
     return {"name": name, "primitives": [{"attributes": attrs, "indices": buf.indices([0, 1, 2])}]}
 
 
+def translated_triangle(times, values, interpolation=None):
+    """A triangle whose node's translation has keys ``values`` at ``times`` (the sampler states
+    ``interpolation`` only when one is given)."""
+    b = Buf()
+    mesh = triangle_mesh(b, normals=False)
+    sampler = {"input": b.scalars(times), "output": b.vec3(values)}
+    if interpolation:
+        sampler["interpolation"] = interpolation
+    channel = {"sampler": 0, "target": {"node": 0, "path": "translation"}}
+    return doc(b, nodes=[{"mesh": 0}], meshes=[mesh], animations=[{"samplers": [sampler], "channels": [channel]}])
+
+
 def q_axis(axis, deg):
     s = math.sin(math.radians(deg) / 2)
     c = math.cos(math.radians(deg) / 2)
@@ -472,58 +484,13 @@ def bad():
     write("bad_position_index.gltf", d)
 
     # A NaN in the keyframe values.
-    b = Buf()
-    mesh = triangle_mesh(b, normals=False)
-    t = b.scalars([0.0, 1.0])
-    v = b.vec3([(0, 0, 0), (float("nan"), 0, 0)])
-    d = doc(
-        b,
-        nodes=[{"mesh": 0}],
-        meshes=[mesh],
-        animations=[
-            {
-                "samplers": [{"input": t, "output": v}],
-                "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
-            }
-        ],
-    )
-    write("bad_nan_keyframe.gltf", d)
+    write("bad_nan_keyframe.gltf", translated_triangle([0.0, 1.0], [(0, 0, 0), (float("nan"), 0, 0)]))
 
     # Key times out of order.
-    b = Buf()
-    mesh = triangle_mesh(b, normals=False)
-    t = b.scalars([0.0, 2.0, 1.0])
-    v = b.vec3([(0, 0, 0), (1, 0, 0), (2, 0, 0)])
-    d = doc(
-        b,
-        nodes=[{"mesh": 0}],
-        meshes=[mesh],
-        animations=[
-            {
-                "samplers": [{"input": t, "output": v}],
-                "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
-            }
-        ],
-    )
-    write("bad_unsorted_times.gltf", d)
+    write("bad_unsorted_times.gltf", translated_triangle([0.0, 2.0, 1.0], [(0, 0, 0), (1, 0, 0), (2, 0, 0)]))
 
     # CUBICSPLINE output with one value per key instead of three.
-    b = Buf()
-    mesh = triangle_mesh(b, normals=False)
-    t = b.scalars([0.0, 1.0])
-    v = b.vec3([(0, 0, 0), (1, 0, 0)])
-    d = doc(
-        b,
-        nodes=[{"mesh": 0}],
-        meshes=[mesh],
-        animations=[
-            {
-                "samplers": [{"input": t, "output": v, "interpolation": "CUBICSPLINE"}],
-                "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
-            }
-        ],
-    )
-    write("bad_cubic_count.gltf", d)
+    write("bad_cubic_count.gltf", translated_triangle([0.0, 1.0], [(0, 0, 0), (1, 0, 0)], "CUBICSPLINE"))
 
     # A node with two parents.
     d = doc(None, nodes=[{"children": [2]}, {"children": [2]}, {}], scenes=[{"nodes": [0, 1]}])
