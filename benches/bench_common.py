@@ -34,6 +34,30 @@ def run_worker(cmd: list[str], label: str, variant: str = "") -> dict:
     return json.loads(lines[-1])
 
 
+def start_mitsuba(variant: str, threads: int):
+    """Mitsuba 3 with ``variant`` set, warnings only, on ``threads`` threads: (mitsuba, drjit,
+    the ``scripts/mitsuba_scene`` module that builds the Cornell box)."""
+    sys.path.insert(0, str(SCRIPTS))
+    import mitsuba_scene
+
+    mi = mitsuba_scene.set_variant((variant,))
+    import drjit as dr
+
+    mi.set_log_level(mi.LogLevel.Warn)
+    dr.set_thread_count(threads)
+    return mi, dr, mitsuba_scene
+
+
+def import_pathsweep():
+    """The pathsweep package: installed, or else from this checkout's ``python/`` folder."""
+    try:
+        import pathsweep
+    except ImportError:
+        sys.path.insert(0, str(REPO_ROOT / "python"))
+        import pathsweep
+    return pathsweep
+
+
 def text_table(rows: list[tuple[str, ...]]) -> str:
     """Rows of cells as aligned columns, the first row a header underlined with dashes."""
     widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]

@@ -31,7 +31,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_common import REPO_ROOT, SCRIPTS, run_worker, text_table
+from bench_common import REPO_ROOT, import_pathsweep, run_worker, start_mitsuba, text_table
 
 SCENE_FILE = REPO_ROOT / "scenes" / "cornell_static.gltf"
 
@@ -42,14 +42,7 @@ SCENE_FILE = REPO_ROOT / "scenes" / "cornell_static.gltf"
 
 
 def worker_mitsuba(args) -> dict:
-    sys.path.insert(0, str(SCRIPTS))
-    import mitsuba_scene
-
-    mi = mitsuba_scene.set_variant((args.variant,))
-    import drjit as dr
-
-    mi.set_log_level(mi.LogLevel.Warn)
-    dr.set_thread_count(args.threads)
+    mi, dr, mitsuba_scene = start_mitsuba(args.variant, args.threads)
     t0 = time.perf_counter()
     scene = mitsuba_scene.load(args.resolution, args.spp, args.max_depth)
     load_s = time.perf_counter() - t0
@@ -74,17 +67,8 @@ def worker_mitsuba(args) -> dict:
     }
 
 
-def _import_pathsweep():
-    try:
-        import pathsweep
-    except ImportError:
-        sys.path.insert(0, str(REPO_ROOT / "python"))
-        import pathsweep
-    return pathsweep
-
-
 def worker_pathsweep_api(args) -> dict:
-    pathsweep = _import_pathsweep()
+    pathsweep = import_pathsweep()
     t0 = time.perf_counter()
     scene = pathsweep.load_scene(SCENE_FILE)
     load_s = time.perf_counter() - t0

@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from bench_common import REPO_ROOT, SCRIPTS, run_worker, text_table
+from bench_common import REPO_ROOT, import_pathsweep, run_worker, start_mitsuba, text_table
 
 SCENE_FILE = REPO_ROOT / "scenes" / "cornell_static.gltf"
 
@@ -57,18 +57,11 @@ def best_of(repeats: int, query) -> tuple[float, np.ndarray]:
 
 
 def worker_mitsuba(args, origins, directions) -> dict:
-    sys.path.insert(0, str(SCRIPTS))
-    import mitsuba_scene
-
-    mi = mitsuba_scene.set_variant((args.variant,))
-    import drjit as dr
-
-    mi.set_log_level(mi.LogLevel.Warn)
-    dr.set_thread_count(args.threads)
+    mi, dr, mitsuba_scene = start_mitsuba(args.variant, args.threads)
     scene = mitsuba_scene.load(16, 1, 8)
     if mi.variant().startswith("scalar"):
-        # One ray per call in the scalar variants: a Python loop would time Python, so those
-        # variants are timed on a sample of the rays and scaled.
+        # One ray per call in the scalar variants, from Python: timed on the first 20 000 rays
+        # only (and the figure is mostly Python's).
         count = min(len(origins), 20000)
         rays = [
             mi.Ray3f(mi.Point3f(*map(float, o)), mi.Vector3f(*map(float, d)))
@@ -116,11 +109,7 @@ def worker_mitsuba(args, origins, directions) -> dict:
 
 
 def worker_pathsweep(args, origins, directions) -> dict:
-    try:
-        import pathsweep
-    except ImportError:
-        sys.path.insert(0, str(REPO_ROOT / "python"))
-        import pathsweep
+    pathsweep = import_pathsweep()
     scene = pathsweep.load_scene(SCENE_FILE)
     closest_s, hits = best_of(
         args.repeats, lambda: pathsweep.trace_rays(scene, origins, directions, threads=args.threads)
