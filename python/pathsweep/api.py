@@ -23,7 +23,7 @@ from . import framespec
 from ._native import core
 from .errors import SceneError, one_line
 from .framespec import ConstantEnvironment, EnvironmentMap, FrameRange
-from .render_job import RenderJob, RenderSettings, available_cores
+from .render_job import RenderJob, RenderSettings, _check_int, available_cores
 
 
 class Scene:
@@ -190,9 +190,8 @@ def _ray_arrays(origins, directions) -> tuple[np.ndarray, np.ndarray]:
 def _threads(threads: int | None) -> int:
     if threads is None:
         return available_cores()
-    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
-        raise ValueError(f"threads: expected a positive integer or None, got {threads!r}")
-    return threads
+    _check_int("threads", threads, minimum=1)
+    return int(threads)
 
 
 def trace_rays(scene: Scene, origins, directions, time: float = 0.0, threads: int | None = None) -> RayHits:
