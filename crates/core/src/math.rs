@@ -18,7 +18,7 @@ pub fn max_component(c: Rgb) -> f32 {
 
 #[inline]
 pub fn is_black(c: Rgb) -> bool {
-    c.x <= 0.0 && c.y <= 0.0 && c.z <= 0.0
+    (c.x <= 0.0) & (c.y <= 0.0) & (c.z <= 0.0)
 }
 
 #[inline]

@@ -7,7 +7,9 @@ use crate::camera::Camera;
 use crate::film::Film;
 use crate::geometry::Ray;
 use crate::integrator::path_tracer::{Connection, PathState, Recorder};
+use crate::integrator::diffuse_lanes::{self, DiffuseLanes};
 use crate::integrator::{PathTracer, SampleStats};
+use crate::material::SurfaceBsdf;
 use crate::math::{is_finite_rgb, Vec2};
 use crate::path::PathRecord;
 use crate::rng::{dims, IndependentSampler, Sampler, StreamKey};
@@ -84,7 +86,7 @@ pub fn render_frame(scene: &Scene, frame: u32, s: &RenderSettings) -> FrameResul
 /// predictor and the instruction cache reward: the Cornell box renders 4–8 % faster on one
 /// thread, 11–16 % on two, than tracing each path to its end. 64 paths measured as fast as 256
 /// and faster than 16.
-const PATHS_IN_FLIGHT: usize = 64;
+const PATHS_IN_FLIGHT: usize = diffuse_lanes::LANES;
 
 /// One path in flight: pixel `x` of the row renders its samples one after another, so each
 /// pixel's sum adds its samples in index order, exactly as tracing them one by one would.
@@ -128,13 +130,28 @@ impl<'a> RowPaths<'a> {
         let mut hits = [None; PATHS_IN_FLIGHT];
         let mut connections: [Option<Connection>; PATHS_IN_FLIGHT] = [None; PATHS_IN_FLIGHT];
         let mut goes_on = [false; PATHS_IN_FLIGHT];
+        let mut diffuse = DiffuseLanes::new();
         while !lanes.is_empty() {
             for (lane, hit) in lanes.iter().zip(hits.iter_mut()) {
                 *hit = accel.intersect(&lane.path.ray);
             }
             stats.rays += lanes.len() as u64;
+            // Paths on Lambertian surfaces scatter together in vector lanes, the others one by one.
+            diffuse.clear();
             for (i, lane) in lanes.iter_mut().enumerate() {
-                goes_on[i] = self.pt.bounce(self.scene, &mut lane.path, hits[i], &mut lane.sampler, &mut connections[i], None);
+                goes_on[i] = false;
+                let Some(vertex) = self.pt.arrive(self.scene, &mut lane.path, hits[i], None) else { continue };
+                match &*vertex.bsdf {
+                    SurfaceBsdf::Lambert(lambert) if self.pt.nee => diffuse.push(i, &lane.path, lane.sampler.key(), &vertex, lambert),
+                    _ => goes_on[i] = self.pt.scatter(self.scene, &mut lane.path, vertex, &mut lane.sampler, &mut connections[i], None),
+                }
+            }
+            if !diffuse.is_empty() {
+                diffuse.scatter(self.pt, self.scene);
+                for j in 0..diffuse.len() {
+                    let i = diffuse.lane(j);
+                    goes_on[i] = diffuse.apply(j, &mut lanes[i].path, &mut connections[i]);
+                }
             }
             for (lane, connection) in lanes.iter_mut().zip(connections.iter_mut()) {
                 if let Some(c) = connection.take() {

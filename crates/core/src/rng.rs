@@ -82,10 +82,24 @@ impl IndependentSampler {
     }
 }
 
+impl IndependentSampler {
+    /// The hashed stream key (what `uniform_at` takes).
+    pub fn key(&self) -> u64 {
+        self.key
+    }
+}
+
+/// Dimension `dim` of the independent stream with hashed key `key`: what
+/// `IndependentSampler::get` returns, as a pure function for loops over many streams at once.
+#[inline(always)]
+pub fn uniform_at(key: u64, dim: u32) -> f32 {
+    to_unit_f32(mix64(key ^ (dim as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)))
+}
+
 impl Sampler for IndependentSampler {
     #[inline]
     fn get(&mut self, dim: u32) -> f32 {
-        to_unit_f32(mix64(self.key ^ (dim as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)))
+        uniform_at(self.key, dim)
     }
 }
 

@@ -8,16 +8,16 @@ use std::hint::select_unpredictable;
 /// `select_unpredictable`: they are coin flips, which branches mispredict half the time.
 pub fn concentric_disk(u: Vec2) -> Vec2 {
     let o = u * 2.0 - Vec2::ONE;
-    if o.x == 0.0 && o.y == 0.0 {
-        return Vec2::ZERO;
-    }
     let x_major = o.x.abs() > o.y.abs();
     let (r, minor) = select_unpredictable(x_major, (o.x, o.y), (o.y, o.x));
     let angle = FRAC_PI_4 * (minor / r);
     // θ = angle (x major) or π/2 − angle, whose cosine and sine are angle's sine and cosine.
     let (sin, cos) = sin_cos_octant(angle);
     let (cos_theta, sin_theta) = select_unpredictable(x_major, (cos, sin), (sin, cos));
-    Vec2::new(r * cos_theta, r * sin_theta)
+    // The centre (0/0 above) is chosen last rather than returned early, so that loops over many
+    // samples have no branch here and vectorize.
+    let centre = (o.x == 0.0) & (o.y == 0.0);
+    Vec2::new(if centre { 0.0 } else { r * cos_theta }, if centre { 0.0 } else { r * sin_theta })
 }
 
 /// sin x and cos x for |x| ≤ π/4, within 2 ulp: Taylor polynomials to x⁹ and x⁸, whose
@@ -60,15 +60,15 @@ pub fn uniform_triangle(u: Vec2) -> (f32, f32) {
 /// Power heuristic with β = 2 (Veach).
 #[inline]
 pub fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
-    if pdf_a.is_infinite() {
-        return 1.0;
-    }
+    // Every value computed, then chosen: without branches, loops over many paths vectorize it.
     let a = pdf_a * pdf_a;
     let b = pdf_b * pdf_b;
-    if a + b == 0.0 {
-        0.0
+    let ratio = a / (a + b);
+    let w = if a + b == 0.0 { 0.0 } else { ratio };
+    if pdf_a.is_infinite() {
+        1.0
     } else {
-        a / (a + b)
+        w
     }
 }
 

@@ -5,14 +5,16 @@
 //! max_depth 2 adds direct lighting. Russian roulette starts after `rr_depth` interactions with
 //! q = min(max(β)·η², 0.95), as Mitsuba does.
 
-use crate::geometry::{GeometricPoint, Hit, Ray, SurfacePoint};
+use super::diffuse_lanes::shadow_ray;
+use crate::geometry::{GeometricPoint, Hit, Offset, Ray, SurfacePoint};
 use crate::light::Light;
-use crate::material::{Bsdf, TransportMode};
+use crate::material::{Bsdf, MaterialDesc, SurfaceBsdf, TransportMode};
 use crate::math::{is_black, max_component, Rgb, Vec2, Vec3};
 use crate::path::{PathRecord, PathVertex, SurfaceAddress, VertexKind};
 use crate::rng::{dims, Sampler};
 use crate::sampling::power_heuristic;
 use crate::scene::Scene;
+use std::borrow::Cow;
 
 #[derive(Clone, Copy, Debug)]
 pub struct PathTracer {
@@ -101,16 +103,16 @@ pub struct PathState {
     pub ray: Ray,
     /// Radiance gathered so far.
     pub l: Rgb,
-    beta: Rgb,
-    eta_scale: f32,
-    prev_delta: bool,
-    prev_pdf: f32,
-    prev_p: Vec3,
+    pub(super) beta: Rgb,
+    pub(super) eta_scale: f32,
+    pub(super) prev_delta: bool,
+    pub(super) prev_pdf: f32,
+    pub(super) prev_p: Vec3,
     /// Extinction of the solid the ray travels in.
     medium: Option<Rgb>,
     /// Vertices so far, the camera's not counted.
-    depth: u32,
-    time: f64,
+    pub(super) depth: u32,
+    pub(super) time: f64,
 }
 
 impl PathState {
@@ -136,6 +138,19 @@ impl PathState {
 pub struct Connection {
     pub shadow: Ray,
     pub contribution: Rgb,
+}
+
+/// A surface vertex between arriving and scattering: the posed point turned to the path's side,
+/// the direction back along the path in its shading frame, where rays leave from, and the BSDF.
+#[derive(Clone)]
+pub struct Vertex<'s> {
+    pub sp: SurfacePoint,
+    pub wo_l: Vec3,
+    pub offset: Offset,
+    pub bsdf: Cow<'s, SurfaceBsdf>,
+    mat: &'s MaterialDesc,
+    /// The vertex as recorded (only when recording).
+    here: Option<PathVertex>,
 }
 
 /// The vertices of a path being traced and where its contributing paths go (energy
@@ -226,9 +241,18 @@ impl PathTracer {
         connection: &mut Option<Connection>,
         mut recorder: Option<&mut Recorder>,
     ) -> bool {
+        match self.arrive(scene, path, hit, recorder.as_deref_mut()) {
+            Some(vertex) => self.scatter(scene, path, vertex, sampler, connection, recorder),
+            None => false,
+        }
+    }
+
+    /// The first half of a vertex: the path meets `hit`, gathers the emission found there, and
+    /// comes back with the vertex to scatter from, or `None` where it ends (no hit, the depth
+    /// limit, a black back face).
+    #[inline(always)]
+    pub fn arrive<'s>(&self, scene: &'s Scene, path: &mut PathState, hit: Option<Hit>, mut recorder: Option<&mut Recorder>) -> Option<Vertex<'s>> {
         let accel = &scene.accel;
-        let depth = path.depth;
-        let time = path.time;
         let ray = path.ray;
         let Some(hit) = hit else {
             if let Some(env) = &scene.environment {
@@ -243,9 +267,9 @@ impl PathTracer {
                     }
                 }
             }
-            return false;
+            return None;
         };
-        let mut sp = accel.pose_hit(&hit, time);
+        let mut sp = accel.pose_hit(&hit, path.time);
         if let Some(sigma) = path.medium {
             let d = hit.t * ray.d.length();
             path.beta *= Rgb::new((-sigma.x * d).exp(), (-sigma.y * d).exp(), (-sigma.z * d).exp());
@@ -269,23 +293,40 @@ impl PathTracer {
                 }
             }
         }
-        if depth + 1 >= self.max_depth {
-            return false;
+        if path.depth + 1 >= self.max_depth {
+            return None;
         }
         // Recorded as posed, before the frame is turned to the path's side.
-        let mut here = recorder.as_ref().map(|_| surface_vertex(&sp));
+        let here = recorder.as_ref().map(|_| surface_vertex(&sp));
         if !face_path_side(&mut sp, wo, mat.is_two_sided(), mat.transmission > 0.0) {
-            return false;
+            return None;
         }
         let bsdf = scene.bsdf_at(sp.material, sp.uv);
-        let bsdf = &*bsdf;
         let wo_l = sp.frame.to_local(wo);
         if wo_l.z == 0.0 {
-            return false;
+            return None;
         }
-
         // The shadow ray and the continuation ray leave from here.
         let offset = sp.offset();
+        Some(Vertex { sp, wo_l, offset, bsdf, mat, here })
+    }
+
+    /// The second half of a vertex: next-event estimation, then sampling the BSDF for the next
+    /// ray and Russian roulette. Returns whether the path goes on along `path.ray`.
+    #[inline(always)]
+    pub fn scatter(
+        &self,
+        scene: &Scene,
+        path: &mut PathState,
+        vertex: Vertex,
+        sampler: &mut impl Sampler,
+        connection: &mut Option<Connection>,
+        mut recorder: Option<&mut Recorder>,
+    ) -> bool {
+        let accel = &scene.accel;
+        let (depth, time) = (path.depth, path.time);
+        let Vertex { sp, wo_l, offset, bsdf, mat, mut here } = vertex;
+        let bsdf = &*bsdf;
 
         // Next-event estimation: one light point, MIS-weighted against BSDF sampling.
         if self.nee && bsdf.has_smooth() {
@@ -296,15 +337,7 @@ impl PathTracer {
                 if !is_black(ls.radiance) && ls.pdf > 0.0 && consistent_side(ls.wi, sp.ng, wi_l.z) {
                     let f = bsdf.eval(wo_l, wi_l, TransportMode::Radiance) * wi_l.z.abs();
                     if !is_black(f) {
-                        let shadow = match &ls.surface {
-                            Some(lsp) => offset.segment_to_surface(&lsp.offset(), sp.time),
-                            None if ls.delta => offset.segment_to(ls.p, sp.time),
-                            None => {
-                                let mut r = offset.ray(ls.wi, sp.time);
-                                r.t_max = f32::INFINITY;
-                                r
-                            }
-                        };
+                        let shadow = shadow_ray(&offset, &ls, sp.time);
                         let w = if ls.delta { 1.0 } else { power_heuristic(ls.pdf, bsdf.pdf(wo_l, wi_l, TransportMode::Radiance)) };
                         *connection = Some(Connection { shadow, contribution: path.beta * f * ls.radiance * (w / ls.pdf) });
                         if let (Some(r), Some(h)) = (recorder.as_deref_mut(), here) {

@@ -60,27 +60,74 @@ impl AreaLight {
 
     #[inline]
     pub fn sample(&self, accel: &Accel, textures: &[Texture], p: Vec3, time: f64, u: Vec2) -> Option<LightSample> {
+        let point = self.choose(accel, textures, time, u)?;
+        let seen = point.seen_from(p);
+        if !seen.valid {
+            return None;
+        }
+        Some(LightSample { radiance: seen.radiance, wi: seen.wi, dist: seen.dist, pdf: seen.pdf, delta: false, surface: Some(point.sp), p: point.sp.p, light: 0 })
+    }
+
+    /// The first half of `sample`: a point by area, with what it emits towards its front.
+    #[inline]
+    pub fn choose(&self, accel: &Accel, textures: &[Texture], time: f64, u: Vec2) -> Option<AreaPoint> {
         if self.triangles.is_empty() {
             return None;
         }
         let (tri, pmf, ux) = self.triangles.sample(u.x);
         let (b1, b2) = uniform_triangle(Vec2::new(ux, u.y));
         let sp = accel.pose_geometric(self.instance, tri as u32, b1, b2, time);
-        let d = sp.p - p;
-        let dist2 = d.length_squared();
-        if dist2 <= 0.0 || sp.triangle_area <= 0.0 {
+        if sp.triangle_area <= 0.0 {
             return None;
         }
-        let dist = dist2.sqrt();
-        let wi = d / dist;
-        let cos = wi.dot(sp.ng);
-        // Towards the reference point, -wi: the cosine's negation, exactly.
-        let le = self.emitted_at(sp.uv, -cos, textures);
-        let cos_l = cos.abs();
-        if cos_l <= 0.0 {
-            return None;
-        }
-        let pdf = super::area_to_solid_angle(pmf / sp.triangle_area, dist, cos_l);
-        Some(LightSample { radiance: le, wi, dist, pdf, delta: false, surface: Some(sp), p: sp.p, light: 0 })
+        let radiance = self.emitted_at(sp.uv, 1.0, textures);
+        Some(AreaPoint { sp, radiance, two_sided: self.two_sided, pdf_area: pmf / sp.triangle_area })
     }
+}
+
+/// A point chosen on an area light (`AreaLight::choose`), not yet seen from anywhere.
+#[derive(Clone, Copy, Debug)]
+pub struct AreaPoint {
+    pub sp: GeometricPoint,
+    /// What it emits towards its front.
+    pub radiance: Rgb,
+    pub two_sided: bool,
+    /// Area density of the choice (without the light's selection).
+    pub pdf_area: f32,
+}
+
+/// An area point seen from a reference point: the second half of `AreaLight::sample`.
+#[derive(Clone, Copy, Debug)]
+pub struct SeenPoint {
+    pub wi: Vec3,
+    pub dist: f32,
+    pub radiance: Rgb,
+    /// Solid-angle density (without the light's selection).
+    pub pdf: f32,
+    /// Whether there is a sample at all (not at the reference point, not seen edge-on).
+    pub valid: bool,
+}
+
+impl AreaPoint {
+    /// Computes every value and then chooses, without branches, so loops over many reference
+    /// points vectorize it.
+    #[inline(always)]
+    pub fn seen_from(&self, p: Vec3) -> SeenPoint {
+        seen_from(self.sp.p, self.sp.ng, self.radiance, self.two_sided, self.pdf_area, p)
+    }
+}
+
+/// `AreaPoint::seen_from` on its values (what vector lanes hold).
+#[inline(always)]
+pub fn seen_from(light_p: Vec3, light_ng: Vec3, radiance: Rgb, two_sided: bool, pdf_area: f32, p: Vec3) -> SeenPoint {
+    let d = light_p - p;
+    let dist2 = d.length_squared();
+    let dist = dist2.sqrt();
+    let wi = d / dist;
+    let cos = wi.dot(light_ng);
+    // Towards the reference point, -wi: the cosine's negation, exactly.
+    let lit = two_sided | (-cos > 0.0);
+    let cos_l = cos.abs();
+    let pdf = super::area_to_solid_angle(pdf_area, dist, cos_l);
+    SeenPoint { wi, dist, radiance: if lit { radiance } else { Rgb::ZERO }, pdf, valid: (dist2 > 0.0) & (cos_l > 0.0) }
 }

@@ -11,7 +11,7 @@ pub mod punctual;
 use crate::geometry::{Accel, GeometricPoint};
 use crate::math::{luminance, Rgb, Vec2, Vec3};
 use crate::sampling::Distribution1D;
-use area::AreaLight;
+use area::{AreaLight, AreaPoint};
 use environment::Environment;
 use punctual::PunctualLight;
 
@@ -19,10 +19,12 @@ use punctual::PunctualLight;
 /// distance `dist` (|cos θ| at the light).
 #[inline]
 pub fn area_to_solid_angle(pdf_area: f32, dist: f32, abs_cos_light: f32) -> f32 {
+    let pdf = pdf_area * dist * dist / abs_cos_light;
     if abs_cos_light <= 0.0 {
-        return 0.0;
+        0.0
+    } else {
+        pdf
     }
-    pdf_area * dist * dist / abs_cos_light
 }
 
 #[derive(Clone, Debug)]
@@ -49,6 +51,16 @@ pub struct LightSample {
     /// The world position for delta lights, far away for the environment.
     pub p: Vec3,
     pub light: u32,
+}
+
+/// What `LightSampler::choose` found.
+#[derive(Clone, Copy, Debug)]
+pub enum Chosen {
+    Nothing,
+    /// A point on an area light picked with selection probability `pmf`.
+    Area { point: AreaPoint, pmf: f32 },
+    /// A whole sample of another light.
+    Whole(LightSample),
 }
 
 #[derive(Clone, Debug, Default)]
@@ -112,6 +124,30 @@ impl LightSampler {
         // Delta lights carry the discrete selection probability as their "pdf".
         s.pdf = if s.delta { pmf } else { s.pdf * pmf };
         Some(s)
+    }
+
+    /// `sample` in two halves for area lights: the light and its point are chosen here, and
+    /// the point is seen from `p` by `AreaPoint::seen_from` (with the pdf times `pmf`), so that
+    /// many vertices can do that second half together. Other lights are sampled whole.
+    #[inline]
+    pub fn choose(
+        &self,
+        accel: &Accel,
+        textures: &[crate::material::Texture],
+        env: Option<&Environment>,
+        p: Vec3,
+        time: f64,
+        u_select: f32,
+        u: Vec2,
+    ) -> Chosen {
+        if self.select.is_empty() {
+            return Chosen::Nothing;
+        }
+        let (i, pmf, _) = self.select.sample(u_select);
+        if let Light::Area(a) = &self.lights[i] {
+            return a.choose(accel, textures, time, u).map_or(Chosen::Nothing, |point| Chosen::Area { point, pmf });
+        }
+        self.sample(accel, textures, env, p, time, u_select, u).map_or(Chosen::Nothing, Chosen::Whole)
     }
 
     /// Solid-angle density with which `sample` picks the emitter point `light_point` seen from `p`.

@@ -11,17 +11,24 @@ pub struct Lambert {
 }
 
 impl Bsdf for Lambert {
+    #[inline]
     fn eval(&self, wo: Vec3, wi: Vec3, _mode: TransportMode) -> Rgb {
-        if wo.z <= 0.0 || wi.z <= 0.0 {
-            return Rgb::ZERO;
+        // Selects, not early returns: loops over many vertices vectorize them.
+        let f = self.albedo * FRAC_1_PI;
+        if (wo.z <= 0.0) | (wi.z <= 0.0) {
+            Rgb::ZERO
+        } else {
+            f
         }
-        self.albedo * FRAC_1_PI
     }
+    #[inline]
     fn pdf(&self, wo: Vec3, wi: Vec3, _mode: TransportMode) -> f32 {
-        if wo.z <= 0.0 || wi.z <= 0.0 {
-            return 0.0;
+        let pdf = cosine_hemisphere_pdf(abs_cos_theta(wi));
+        if (wo.z <= 0.0) | (wi.z <= 0.0) {
+            0.0
+        } else {
+            pdf
         }
-        cosine_hemisphere_pdf(abs_cos_theta(wi))
     }
     #[inline(always)]
     fn sample(&self, wo: Vec3, _u_lobe: f32, u: Vec2, _mode: TransportMode) -> Option<BsdfSample> {
