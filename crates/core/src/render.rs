@@ -7,7 +7,7 @@ use crate::camera::Camera;
 use crate::film::Film;
 use crate::geometry::Ray;
 use crate::integrator::path_tracer::{Connection, PathState, Recorder};
-use crate::integrator::diffuse_lanes::{self, DiffuseLanes};
+use crate::integrator::diffuse_lanes::{self, DiffuseLanes, PlainSurfaces};
 use crate::integrator::{PathTracer, SampleStats};
 use crate::material::SurfaceBsdf;
 use crate::math::{is_finite_rgb, Vec2};
@@ -61,12 +61,13 @@ fn start_sample(camera: &Camera, s: &RenderSettings, frame: u32, (x, y): (u32, u
 pub fn render_frame(scene: &Scene, frame: u32, s: &RenderSettings) -> FrameResult {
     let camera = scene.camera.with_resolution(s.width, s.height);
     let pt = PathTracer { max_depth: s.max_depth, nee: s.nee, ..PathTracer::default() };
+    let plain = PlainSurfaces::of(scene);
     let rows: Vec<(Vec<f64>, SampleStats)> = (0..s.height)
         .into_par_iter()
         .map(|y| {
             let mut row = vec![0.0f64; (s.width * 3) as usize];
             let mut stats = SampleStats::default();
-            RowPaths::new(&pt, scene, &camera, s, frame, y).render(&mut row, &mut stats);
+            RowPaths { pt: &pt, scene, plain: &plain, camera: &camera, s, frame, y }.render(&mut row, &mut stats);
             (row, stats)
         })
         .collect();
@@ -102,6 +103,7 @@ struct Lane {
 struct RowPaths<'a> {
     pt: &'a PathTracer,
     scene: &'a Scene,
+    plain: &'a PlainSurfaces<'a>,
     camera: &'a Camera,
     s: &'a RenderSettings,
     frame: u32,
@@ -109,10 +111,6 @@ struct RowPaths<'a> {
 }
 
 impl<'a> RowPaths<'a> {
-    fn new(pt: &'a PathTracer, scene: &'a Scene, camera: &'a Camera, s: &'a RenderSettings, frame: u32, y: u32) -> Self {
-        RowPaths { pt, scene, camera, s, frame, y }
-    }
-
     fn lane(&self, x: u32, k: u32, sum: [f64; 3]) -> Lane {
         let (sampler, ray, _) = start_sample(self.camera, self.s, self.frame, (x, self.y), k);
         Lane { path: PathState::new(ray), sampler, x, k, sum }
@@ -140,6 +138,11 @@ impl<'a> RowPaths<'a> {
             diffuse.clear();
             for (i, lane) in lanes.iter_mut().enumerate() {
                 goes_on[i] = false;
+                if let Some(hit) = &hits[i] {
+                    if diffuse.take_hit(i, &lane.path, lane.sampler.key(), hit, self.plain, self.pt) {
+                        continue;
+                    }
+                }
                 let Some(vertex) = self.pt.arrive(self.scene, &mut lane.path, hits[i], None) else { continue };
                 match &*vertex.bsdf {
                     SurfaceBsdf::Lambert(lambert) if self.pt.nee => diffuse.push(i, &lane.path, lane.sampler.key(), &vertex, lambert),

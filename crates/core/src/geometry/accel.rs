@@ -14,7 +14,7 @@ use super::placement::{self, Placement};
 use super::tri4::PackedBvh;
 use super::ray::Ray;
 use crate::animation::Motion;
-use super::world_mesh::WorldMesh;
+use super::world_mesh::{WorldMesh, WorldTriangle};
 use crate::math::{Aabb, Affine3A};
 
 /// Static instances of meshes used more than once are copied into the flat world-space BVH only
@@ -135,6 +135,15 @@ impl Accel {
     #[inline]
     pub(super) fn world_mesh(&self, instance: usize) -> &WorldMesh {
         &self.world[instance]
+    }
+
+    /// The world triangles of an instance posed by interpolating them alone (flattened, flat
+    /// shaded, without tangents), which vector lanes pose its hits on; `None` for the others.
+    pub(crate) fn plain_world_triangles(&self, instance: usize) -> Option<&[WorldTriangle]> {
+        let world = &self.world[instance];
+        let mesh = &self.meshes[self.instances[instance].mesh];
+        let plain = self.fixed[instance].is_some() && !world.triangles.is_empty() && world.normals.is_none() && mesh.tangents.is_none();
+        plain.then_some(&world.triangles[..])
     }
 
     /// The placement of an instance that never moves.

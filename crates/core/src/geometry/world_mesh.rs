@@ -32,11 +32,11 @@ impl WorldMesh {
 #[repr(C, align(64))]
 pub(crate) struct WorldTriangle {
     /// xyz: world corner p0 of the flattened BVH's triangle; w: error constant x.
-    p0: Vec4,
+    pub p0: Vec4,
     /// xyz: world edge p1 − p0, rounded as the flattened BVH rounds it; w: error constant y.
-    e1: Vec4,
+    pub e1: Vec4,
     /// xyz: world edge p2 − p0; w: error constant z.
-    e2: Vec4,
+    pub e2: Vec4,
     /// Front-face normal and doubled area (`world_face`, as the object-space route gets them).
     pub face: Vec4,
 }

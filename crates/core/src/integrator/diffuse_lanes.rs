@@ -14,11 +14,11 @@
 use super::path_tracer::{consistent_side, Connection, PathState, Vertex};
 use super::PathTracer;
 use crate::geometry::isa::Isa;
-use crate::geometry::Offset;
+use crate::geometry::{Hit, Offset, WorldTriangle};
 use crate::light::area::seen_from;
 use crate::light::{Chosen, LightSample};
-use crate::material::{Bsdf, Lambert, TransportMode};
-use crate::math::{is_black, max_component, Frame, Rgb, Vec2, Vec3};
+use crate::material::{Bsdf, Lambert, SurfaceBsdf, TransportMode};
+use crate::math::{gamma, is_black, max_component, Frame, Rgb, Vec2, Vec3};
 use crate::rng::{dims, uniform_at};
 use crate::sampling::{cosine_hemisphere, cosine_hemisphere_pdf, power_heuristic};
 use crate::scene::Scene;
@@ -27,8 +27,9 @@ use crate::scene::Scene;
 pub const LANES: usize = 64;
 
 // The lane loops.
-const DRAW_NUMBERS: u8 = 0;
-const LAMBERT_ARITHMETIC: u8 = 1;
+const ARRIVE: u8 = 0;
+const DRAW_NUMBERS: u8 = 1;
+const LAMBERT_ARITHMETIC: u8 = 2;
 
 /// Three coordinates of every lane.
 #[derive(Clone, Copy)]
@@ -52,6 +53,33 @@ impl Lanes3 {
     }
 }
 
+/// A posed vertex in every lane, and whether the path scatters from it (not a black back face).
+#[derive(Clone, Copy)]
+struct PoseLanes {
+    p: Lanes3,
+    p_error: Lanes3,
+    ng: Lanes3,
+    frame_s: Lanes3,
+    frame_t: Lanes3,
+    frame_n: Lanes3,
+    /// The direction back along the path, in the shading frame.
+    wo: Lanes3,
+    arrived: [bool; LANES],
+}
+
+impl PoseLanes {
+    const ZERO: PoseLanes = PoseLanes {
+        p: Lanes3::ZERO,
+        p_error: Lanes3::ZERO,
+        ng: Lanes3::ZERO,
+        frame_s: Lanes3::ZERO,
+        frame_t: Lanes3::ZERO,
+        frame_n: Lanes3::ZERO,
+        wo: Lanes3::ZERO,
+        arrived: [false; LANES],
+    };
+}
+
 /// The Lambertian vertices of one stage, one lane each.
 pub struct DiffuseLanes {
     isa: Isa,
@@ -61,13 +89,24 @@ pub struct DiffuseLanes {
     key: [u64; LANES],
     depth: [u32; LANES],
     time: [f64; LANES],
-    p: Lanes3,
+    /// Whether the lane came posed (`push`) rather than as a hit to pose (`push_hit`).
+    posed: [bool; LANES],
+    // A hit to pose: the ray's direction, the barycentrics and the world triangle's corner,
+    // edges, error constant and front face.
+    ray_d: Lanes3,
+    b1: [f32; LANES],
+    b2: [f32; LANES],
+    tri_p0: Lanes3,
+    tri_e1: Lanes3,
+    tri_e2: Lanes3,
+    tri_error: Lanes3,
+    tri_face: Lanes3,
+    two_sided: [bool; LANES],
+    /// The vertices of the lanes that came posed.
+    given: PoseLanes,
+    /// Every lane's vertex, once posed (`arrive`).
+    pose: PoseLanes,
     offset: [Offset; LANES],
-    frame_s: Lanes3,
-    frame_t: Lanes3,
-    frame_n: Lanes3,
-    ng: Lanes3,
-    wo: Lanes3,
     albedo: Lanes3,
     /// Throughput: before scattering, then after it.
     beta: Lanes3,
@@ -114,13 +153,19 @@ impl DiffuseLanes {
             key: [0; LANES],
             depth: [0; LANES],
             time: [0.0; LANES],
-            p: Lanes3::ZERO,
+            posed: [false; LANES],
+            ray_d: Lanes3::ZERO,
+            b1: [0.0; LANES],
+            b2: [0.0; LANES],
+            tri_p0: Lanes3::ZERO,
+            tri_e1: Lanes3::ZERO,
+            tri_e2: Lanes3::ZERO,
+            tri_error: Lanes3::ZERO,
+            tri_face: Lanes3::ZERO,
+            two_sided: [false; LANES],
+            given: PoseLanes::ZERO,
+            pose: PoseLanes::ZERO,
             offset: [Offset::new(Vec3::ZERO, Vec3::ZERO, Vec3::Z); LANES],
-            frame_s: Lanes3::ZERO,
-            frame_t: Lanes3::ZERO,
-            frame_n: Lanes3::ZERO,
-            ng: Lanes3::ZERO,
-            wo: Lanes3::ZERO,
             albedo: Lanes3::ZERO,
             beta: Lanes3::ZERO,
             eta_scale: [0.0; LANES],
@@ -176,26 +221,72 @@ impl DiffuseLanes {
         self.key[j] = key;
         self.depth[j] = path.depth;
         self.time[j] = path.time;
-        self.p.set(j, vertex.sp.p);
-        self.offset[j] = vertex.offset;
-        self.frame_s.set(j, vertex.sp.frame.s);
-        self.frame_t.set(j, vertex.sp.frame.t);
-        self.frame_n.set(j, vertex.sp.frame.n);
-        self.ng.set(j, vertex.sp.ng);
-        self.wo.set(j, vertex.wo_l);
+        self.posed[j] = true;
+        let given = &mut self.given;
+        given.arrived[j] = true;
+        given.p.set(j, vertex.sp.p);
+        given.p_error.set(j, vertex.sp.p_error);
+        given.frame_s.set(j, vertex.sp.frame.s);
+        given.frame_t.set(j, vertex.sp.frame.t);
+        given.frame_n.set(j, vertex.sp.frame.n);
+        given.ng.set(j, vertex.sp.ng);
+        given.wo.set(j, vertex.wo_l);
         self.albedo.set(j, lambert.albedo);
         self.beta.set(j, path.beta);
         self.eta_scale[j] = path.eta_scale;
+    }
+
+    /// Adds the hit of row lane `lane` on a plain Lambertian surface (`PlainSurfaces`), to be
+    /// posed in the lanes, if the path is one the lanes can take from its hit (not inside a
+    /// solid, next-event estimation on); returns whether it did. A path at its last vertex ends
+    /// there, as on a surface that does not emit nothing more happens to it.
+    #[inline(always)]
+    pub fn take_hit(&mut self, lane: usize, path: &PathState, key: u64, hit: &Hit, plain: &PlainSurfaces, pt: &PathTracer) -> bool {
+        let Some((surface, triangles)) = plain.get(hit.instance) else { return false };
+        if path.medium.is_some() || !pt.nee {
+            return false;
+        }
+        if path.depth + 1 >= pt.max_depth {
+            return true;
+        }
+        let tri = &triangles[hit.prim as usize];
+        let j = self.len;
+        self.len += 1;
+        self.lane[j] = lane;
+        self.key[j] = key;
+        self.depth[j] = path.depth;
+        self.time[j] = path.time;
+        self.posed[j] = false;
+        self.ray_d.set(j, path.ray.d);
+        (self.b1[j], self.b2[j]) = (hit.b1, hit.b2);
+        self.tri_p0.set(j, tri.p0.truncate());
+        self.tri_e1.set(j, tri.e1.truncate());
+        self.tri_e2.set(j, tri.e2.truncate());
+        self.tri_error.set(j, Vec3::new(tri.p0.w, tri.e1.w, tri.e2.w));
+        self.tri_face.set(j, tri.face.truncate());
+        self.two_sided[j] = surface.two_sided;
+        self.albedo.set(j, surface.albedo);
+        self.beta.set(j, path.beta);
+        self.eta_scale[j] = path.eta_scale;
+        true
     }
 
     /// Scatters every vertex added: next-event estimation (with `pt.nee`, which the caller
     /// checks), the cosine-weighted continuation and roulette. `apply` then hands each lane's
     /// result to its path.
     pub fn scatter(&mut self, pt: &PathTracer, scene: &Scene) {
+        self.run::<ARRIVE>(pt);
+        self.take_given();
         self.run::<DRAW_NUMBERS>(pt);
         let accel = &scene.accel;
         for j in 0..self.len {
-            let chosen = scene.lights.choose(accel, &scene.textures, scene.environment.as_ref(), self.p.get(j), self.time[j], self.u_select[j], self.u_light[j]);
+            self.offset[j] = Offset::new(self.pose.p.get(j), self.pose.p_error.get(j), self.pose.ng.get(j));
+            if !self.pose.arrived[j] {
+                self.on_area[j] = false;
+                self.light[j] = None;
+                continue;
+            }
+            let chosen = scene.lights.choose(accel, &scene.textures, scene.environment.as_ref(), self.pose.p.get(j), self.time[j], self.u_select[j], self.u_light[j]);
             self.on_area[j] = matches!(chosen, Chosen::Area { .. });
             self.light[j] = None;
             match chosen {
@@ -246,8 +337,62 @@ impl DiffuseLanes {
     #[inline(always)]
     fn stage<const STAGE: u8>(&mut self, pt: &PathTracer) {
         match STAGE {
+            ARRIVE => self.arrive(),
             DRAW_NUMBERS => self.draw_numbers(),
             _ => self.lambert_arithmetic(pt),
+        }
+    }
+
+    /// `PathTracer::arrive` for the hits to pose: the point on its world triangle
+    /// (`WorldTriangle::point`), the flat shading frame (`Accel::pose`), the frame turned to the
+    /// path's side, and the direction back along the path in it.
+    #[inline(always)]
+    fn arrive(&mut self) {
+        for j in 0..LANES {
+            let (p0, e1, e2) = (self.tri_p0.get(j), self.tri_e1.get(j), self.tri_e2.get(j));
+            let (w1, w2) = (e1 * self.b1[j], e2 * self.b2[j]);
+            let p = p0 + (w1 + w2);
+            let p_error = (p0.abs() + w1.abs() + w2.abs()) * gamma(3) + self.tri_error.get(j);
+            let ng = self.tri_face.get(j);
+            let frame = Frame::from_normal(ng);
+            let wo = -self.ray_d.get(j).normalize();
+            // `face_path_side`: a back face is black unless two-sided, where t, n and ng turn.
+            let front = wo.dot(ng) > 0.0;
+            let (t, n, ng) = if front { (frame.t, frame.n, ng) } else { (-frame.t, -frame.n, -ng) };
+            let frame = Frame { s: frame.s, t, n };
+            let wo_l = frame.to_local(wo);
+            let arrived = (front | self.two_sided[j]) & (wo_l.z != 0.0);
+            let pose = &mut self.pose;
+            pose.p.set(j, p);
+            pose.p_error.set(j, p_error);
+            pose.ng.set(j, ng);
+            pose.frame_s.set(j, frame.s);
+            pose.frame_t.set(j, frame.t);
+            pose.frame_n.set(j, frame.n);
+            pose.wo.set(j, wo_l);
+            pose.arrived[j] = arrived;
+        }
+    }
+
+    /// Lanes that came posed take their given vertex (after `arrive`, which poses every lane:
+    /// choosing there would make its loop branch).
+    fn take_given(&mut self) {
+        for j in 0..self.len {
+            if self.posed[j] {
+                let (given, pose) = (&self.given, &mut self.pose);
+                for (to, from) in [
+                    (&mut pose.p, &given.p),
+                    (&mut pose.p_error, &given.p_error),
+                    (&mut pose.ng, &given.ng),
+                    (&mut pose.frame_s, &given.frame_s),
+                    (&mut pose.frame_t, &given.frame_t),
+                    (&mut pose.frame_n, &given.frame_n),
+                    (&mut pose.wo, &given.wo),
+                ] {
+                    to.set(j, from.get(j));
+                }
+                pose.arrived[j] = given.arrived[j];
+            }
         }
     }
 
@@ -275,7 +420,7 @@ impl DiffuseLanes {
         for j in 0..LANES {
             let (frame, ng, wo, bsdf) = self.surface(j);
             // An area point is seen from the vertex here (`AreaLight::sample`'s second half).
-            let seen = seen_from(self.area_p.get(j), self.area_ng.get(j), self.light_radiance.get(j), self.area_two_sided[j], self.area_pdf[j], self.p.get(j));
+            let seen = seen_from(self.area_p.get(j), self.area_ng.get(j), self.light_radiance.get(j), self.area_two_sided[j], self.area_pdf[j], self.pose.p.get(j));
             let area_pdf = if seen.valid { seen.pdf * self.select_pmf[j] } else { 0.0 };
             let on_area = self.on_area[j];
             let wi = if on_area { seen.wi } else { self.light_wi.get(j) };
@@ -310,14 +455,17 @@ impl DiffuseLanes {
     /// Lane `j`'s shading frame, geometric normal, direction back along the path (local) and BSDF.
     #[inline(always)]
     fn surface(&self, j: usize) -> (Frame, Vec3, Vec3, Lambert) {
-        let frame = Frame { s: self.frame_s.get(j), t: self.frame_t.get(j), n: self.frame_n.get(j) };
-        (frame, self.ng.get(j), self.wo.get(j), Lambert { albedo: self.albedo.get(j) })
+        let frame = Frame { s: self.pose.frame_s.get(j), t: self.pose.frame_t.get(j), n: self.pose.frame_n.get(j) };
+        (frame, self.pose.ng.get(j), self.pose.wo.get(j), Lambert { albedo: self.albedo.get(j) })
     }
 
     /// Hands entry `j`'s result to its path: the light connection to test, and the next ray.
     /// Returns whether the path goes on.
     #[inline(always)]
     pub fn apply(&self, j: usize, path: &mut PathState, connection: &mut Option<Connection>) -> bool {
+        if !self.pose.arrived[j] {
+            return false;
+        }
         if self.connects[j] {
             let shadow = match &self.light[j] {
                 _ if self.on_area[j] => Some(self.offset[j].segment_to_surface(&self.area_offset[j], self.time[j])),
@@ -334,10 +482,46 @@ impl DiffuseLanes {
         path.beta = self.beta.get(j);
         path.prev_delta = false;
         path.prev_pdf = self.bsdf_pdf[j];
-        path.prev_p = self.p.get(j);
+        path.prev_p = self.pose.p.get(j);
         path.ray = self.offset[j].ray(self.direction.get(j), self.time[j]);
         path.depth += 1;
         true
+    }
+}
+
+/// The instances whose hits the lanes pose themselves: untextured, non-emitting Lambertian
+/// surfaces posed by interpolating world triangles alone (`Accel::plain_world_triangles`).
+pub struct PlainSurfaces<'s> {
+    by_instance: Vec<Option<(PlainSurface, &'s [WorldTriangle])>>,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct PlainSurface {
+    albedo: Rgb,
+    two_sided: bool,
+}
+
+impl<'s> PlainSurfaces<'s> {
+    pub fn of(scene: &'s Scene) -> PlainSurfaces<'s> {
+        let accel = &scene.accel;
+        let by_instance = (0..accel.instances.len())
+            .map(|i| {
+                let material = accel.instances[i].material;
+                let desc = &scene.materials[material];
+                match (scene.uniform_bsdf(material as u32), accel.plain_world_triangles(i)) {
+                    (Some(SurfaceBsdf::Lambert(l)), Some(triangles)) if !desc.is_emissive() => {
+                        Some((PlainSurface { albedo: l.albedo, two_sided: desc.is_two_sided() }, triangles))
+                    }
+                    _ => None,
+                }
+            })
+            .collect();
+        PlainSurfaces { by_instance }
+    }
+
+    #[inline(always)]
+    fn get(&self, instance: u32) -> Option<&(PlainSurface, &'s [WorldTriangle])> {
+        self.by_instance[instance as usize].as_ref()
     }
 }
 
@@ -377,30 +561,37 @@ mod tests {
     use crate::rng::{IndependentSampler, Sampler, StreamKey};
     use crate::scene::gltf_import::load_gltf;
 
-    /// Every lane scatters bit for bit what `PathTracer::scatter` gives its vertex (the next ray,
-    /// throughput, pdf, whether the path goes on, the light connection), on every vector set this
-    /// machine has: Lambertian vertices at all depths (roulette included) of the Cornell box and
-    /// of the demo's moving scene, with area lights only and with point, spot and environment
-    /// lights added (the lights sampled whole).
+    /// Every lane gives bit for bit what `PathTracer::arrive` and `PathTracer::scatter` give
+    /// its path (the next ray, throughput, pdf, whether the path goes on, the light connection),
+    /// on every vector set this machine has, for hits the lanes pose themselves and for vertices
+    /// that came posed: Lambertian vertices at all depths (roulette included) of the Cornell box,
+    /// the demo's moving scene and the chess scene (moving, smooth-shaded pieces), with area
+    /// lights only, with point, spot and environment lights added (sampled whole), and with
+    /// two-sided surfaces seen from behind.
     #[test]
-    fn lanes_scatter_what_the_scalar_vertex_scatters() {
+    fn lanes_give_what_the_scalar_vertex_gives() {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../");
-        let with_other_lights = |mut desc: crate::scene::SceneDesc| {
-            desc.punctual_lights = load_gltf(&format!("{dir}tests/data/gltf/lights.gltf")).unwrap().punctual_lights;
-            desc.environment = Some(Environment::Constant(Rgb::new(0.3, 0.4, 0.5)));
-            desc
-        };
-        let scenes = [
-            load_gltf(&format!("{dir}scenes/cornell_static.gltf")).unwrap(),
-            load_gltf(&format!("{dir}scenes/cornell.gltf")).unwrap(),
-            with_other_lights(load_gltf(&format!("{dir}scenes/cornell_static.gltf")).unwrap()),
-        ];
+        let load = |file: &str| load_gltf(&format!("{dir}{file}")).unwrap();
+        let mut with_other_lights = load("scenes/cornell_static.gltf");
+        with_other_lights.punctual_lights = load("tests/data/gltf/lights.gltf").punctual_lights;
+        with_other_lights.environment = Some(Environment::Constant(Rgb::new(0.3, 0.4, 0.5)));
+        // Seen from behind: every surface but the light turned around (winding reversed) and
+        // two-sided, so paths meet back faces and turn their frames.
+        let mut turned = load("scenes/cornell_static.gltf");
+        for inst in &turned.instances {
+            if !turned.materials[inst.material].is_emissive() {
+                turned.materials[inst.material].double_sided = true;
+                turned.meshes[inst.mesh].indices.iter_mut().for_each(|t| t.swap(1, 2));
+            }
+        }
+        let scenes = [load("scenes/cornell_static.gltf"), load("scenes/cornell.gltf"), load("scenes/chess.gltf"), with_other_lights, turned];
         for (s, desc) in scenes.into_iter().enumerate() {
             let scene = Scene::build(desc, None).unwrap();
             let camera = scene.camera.with_resolution(64, 64);
             let pt = PathTracer::default();
-            for isa in Isa::available() {
-                let (mut compared, mut deep, mut connected, mut whole) = (0, 0, 0, 0);
+            for (isa, pose_hits) in Isa::available().into_iter().flat_map(|isa| [(isa, true), (isa, false)]) {
+                let plain = if pose_hits { PlainSurfaces::of(&scene) } else { PlainSurfaces { by_instance: vec![None; scene.accel.instances.len()] } };
+                let (mut hits, mut given, mut deep, mut connected, mut whole) = (0, 0, 0, 0, 0);
                 let mut next_sample = 0u64;
                 let mut camera_path = || {
                     next_sample += 1;
@@ -415,29 +606,38 @@ mod tests {
                     let mut goes_on = [false; LANES];
                     for (i, (path, sampler)) in paths.iter_mut().enumerate() {
                         let hit = scene.accel.intersect(&path.ray);
-                        let Some(vertex) = pt.arrive(&scene, path, hit, None) else { continue };
-                        match &*vertex.bsdf {
-                            SurfaceBsdf::Lambert(lambert) => {
-                                let (mut scalar_path, mut scalar_sampler, mut scalar_connection) = (*path, *sampler, None);
-                                let scalar_goes_on = pt.scatter(&scene, &mut scalar_path, vertex.clone(), &mut scalar_sampler, &mut scalar_connection, None);
-                                lanes.push(i, path, sampler.key(), &vertex, lambert);
-                                expected.push((scalar_path, scalar_connection, scalar_goes_on));
+                        let (mut scalar_path, mut scalar_sampler, mut scalar_connection) = (*path, *sampler, None);
+                        let scalar_goes_on = pt.bounce(&scene, &mut scalar_path, hit, &mut scalar_sampler, &mut scalar_connection, None);
+                        let before = lanes.len();
+                        if hit.is_some_and(|h| lanes.take_hit(i, path, sampler.key(), &h, &plain, &pt)) {
+                            if lanes.len() == before {
+                                // The path's last vertex: nothing more happens to it.
+                                assert!(!scalar_goes_on && scalar_connection.is_none() && scalar_path.l == path.l, "scene {s}: a last vertex");
+                                continue;
                             }
-                            _ => goes_on[i] = pt.scatter(&scene, path, vertex, sampler, &mut None, None),
+                            hits += 1;
+                        } else {
+                            let Some(vertex) = pt.arrive(&scene, path, hit, None) else { continue };
+                            let SurfaceBsdf::Lambert(lambert) = &*vertex.bsdf else {
+                                goes_on[i] = pt.scatter(&scene, path, vertex, sampler, &mut None, None);
+                                continue;
+                            };
+                            lanes.push(i, path, sampler.key(), &vertex, lambert);
+                            given += 1;
                         }
+                        expected.push((scalar_path, scalar_connection, scalar_goes_on));
                     }
                     lanes.scatter(&pt, &scene);
                     for (j, (scalar_path, scalar_connection, scalar_goes_on)) in expected.into_iter().enumerate() {
                         let i = lanes.lane(j);
                         let (depth, mut connection) = (paths[i].0.depth, None);
                         goes_on[i] = lanes.apply(j, &mut paths[i].0, &mut connection);
-                        let at = format!("scene {s}, {isa:?}, depth {depth}");
+                        let at = format!("scene {s}, {isa:?}, posing hits {pose_hits}, depth {depth}");
                         assert_eq!(goes_on[i], scalar_goes_on, "{at}: goes on");
                         assert_eq!(format!("{connection:?}"), format!("{scalar_connection:?}"), "{at}: light connection");
                         if goes_on[i] {
                             assert_eq!(format!("{:?}", paths[i].0), format!("{scalar_path:?}"), "{at}: path");
                         }
-                        compared += 1;
                         deep += (depth + 1 >= pt.rr_depth) as usize;
                         connected += connection.is_some() as usize;
                         whole += lanes.light[j].is_some() as usize;
@@ -448,9 +648,11 @@ mod tests {
                         }
                     }
                 }
-                // Not a vacuous comparison: many vertices, roulette depths, connections made.
-                assert!(compared > 1000 && deep > 50 && connected > 500, "scene {s}, {isa:?}: {compared} vertices, {deep} deep, {connected} connected");
-                assert_eq!(whole > 100, s == 2, "scene {s}, {isa:?}: {whole} whole light samples");
+                // Not a vacuous comparison: both routes, roulette depths, connections made.
+                let at = format!("scene {s}, {isa:?}, posing hits {pose_hits}");
+                assert!(hits + given > 1000 && deep > 50 && connected > 500, "{at}: {hits} + {given} vertices, {deep} deep, {connected} connected");
+                assert!(if pose_hits { hits > 500 } else { hits == 0 }, "{at}: {hits} hits posed in the lanes");
+                assert_eq!(whole > 100, s == 3, "{at}: {whole} whole light samples");
             }
         }
     }

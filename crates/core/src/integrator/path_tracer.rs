@@ -109,7 +109,7 @@ pub struct PathState {
     pub(super) prev_pdf: f32,
     pub(super) prev_p: Vec3,
     /// Extinction of the solid the ray travels in.
-    medium: Option<Rgb>,
+    pub(super) medium: Option<Rgb>,
     /// Vertices so far, the camera's not counted.
     pub(super) depth: u32,
     pub(super) time: f64,

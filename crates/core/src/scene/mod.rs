@@ -107,6 +107,11 @@ impl Scene {
             None => Cow::Owned(bsdf_at(&self.materials[material as usize], &self.textures, uv)),
         }
     }
+
+    /// The BSDF of an untextured material, the same at every point; `None` for textured ones.
+    pub fn uniform_bsdf(&self, material: u32) -> Option<&SurfaceBsdf> {
+        self.uniform_bsdfs[material as usize].as_ref()
+    }
 }
 
 /// What `pathsweep info` prints.
