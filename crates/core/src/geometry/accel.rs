@@ -140,10 +140,15 @@ impl Accel {
     /// The world triangles of an instance posed by interpolating them alone (flattened, flat
     /// shaded, without tangents), which vector lanes pose its hits on; `None` for the others.
     pub(crate) fn plain_world_triangles(&self, instance: usize) -> Option<&[WorldTriangle]> {
+        let flat = self.world[instance].normals.is_none() && self.meshes[self.instances[instance].mesh].tangents.is_none();
+        self.world_triangles(instance).filter(|_| flat)
+    }
+
+    /// The world triangles of a flattened instance (which points without a shading frame, as
+    /// on lights, are posed on); `None` for the others.
+    pub(crate) fn world_triangles(&self, instance: usize) -> Option<&[WorldTriangle]> {
         let world = &self.world[instance];
-        let mesh = &self.meshes[self.instances[instance].mesh];
-        let plain = self.fixed[instance].is_some() && !world.triangles.is_empty() && world.normals.is_none() && mesh.tangents.is_none();
-        plain.then_some(&world.triangles[..])
+        (self.fixed[instance].is_some() && !world.triangles.is_empty()).then_some(&world.triangles[..])
     }
 
     /// The placement of an instance that never moves.

@@ -16,4 +16,4 @@ pub use mesh::TriangleMesh;
 pub use offset::Offset;
 pub use ray::Ray;
 pub use surface::{GeometricPoint, SurfacePoint};
-pub(crate) use world_mesh::WorldTriangle;
+pub(crate) use world_mesh::{triangle_point, WorldTriangle};

@@ -77,6 +77,8 @@ impl WorldTriangle {
     /// times and p0 once, within γ3·(|p0| + |b1·e1| + |b2·e2|). The second is at most the
     /// corner displacement plus the edges' rounding away from the first, in the constant term,
     /// which also holds the ray test's uncertainty that every offset must clear.
+    ///
+    /// `triangle_point` is the same on loose vectors.
     #[inline(always)]
     pub fn point(&self, b1: f32, b2: f32) -> (Vec3A, Vec3A) {
         let (p0, e1, e2) = (Vec3A::from_vec4(self.p0), Vec3A::from_vec4(self.e1), Vec3A::from_vec4(self.e2));
@@ -85,4 +87,13 @@ impl WorldTriangle {
         let constant = Vec3A::new(self.p0.w, self.e1.w, self.e2.w);
         (p, (p0.abs() + w1.abs() + w2.abs()) * gamma(3) + constant)
     }
+}
+
+/// `WorldTriangle::point` on the triangle's values as loose vectors (the corner, edges and error
+/// constant, as vector lanes hold them): the same operations, so the same bits.
+#[inline(always)]
+pub(crate) fn triangle_point(p0: Vec3, e1: Vec3, e2: Vec3, constant: Vec3, b1: f32, b2: f32) -> (Vec3, Vec3) {
+    let (w1, w2) = (e1 * b1, e2 * b2);
+    let p = p0 + (w1 + w2);
+    (p, (p0.abs() + w1.abs() + w2.abs()) * gamma(3) + constant)
 }

@@ -14,11 +14,11 @@
 use super::path_tracer::{consistent_side, Connection, PathState, Vertex};
 use super::PathTracer;
 use crate::geometry::isa::Isa;
-use crate::geometry::{Hit, Offset, WorldTriangle};
+use crate::geometry::{triangle_point, Hit, Offset, WorldTriangle};
 use crate::light::area::seen_from;
 use crate::light::{Chosen, LightSample};
 use crate::material::{Bsdf, Lambert, SurfaceBsdf, TransportMode};
-use crate::math::{gamma, is_black, max_component, Frame, Rgb, Vec2, Vec3};
+use crate::math::{is_black, max_component, Frame, Rgb, Vec2, Vec3};
 use crate::rng::{dims, uniform_at};
 use crate::sampling::{cosine_hemisphere, cosine_hemisphere_pdf, power_heuristic};
 use crate::scene::Scene;
@@ -117,12 +117,27 @@ pub struct DiffuseLanes {
     u_dir0: [f32; LANES],
     u_dir1: [f32; LANES],
     u_roulette: [f32; LANES],
-    // The light point found for each lane: on an area light (seen from the vertex in the lane
-    // loop), or a whole sample of another light (radiance and pdf zero where there is none).
+    // The light point found for each lane: on a light triangle to pose (`Chosen::OnTriangle`),
+    // a posed area point (`Chosen::Area`), both seen from the vertex in the lane loop, or a
+    // whole sample of another light (radiance and pdf zero where there is none).
+    on_triangle: [bool; LANES],
+    light_tri_p0: Lanes3,
+    light_tri_e1: Lanes3,
+    light_tri_e2: Lanes3,
+    light_tri_error: Lanes3,
+    light_tri_area2: [f32; LANES],
+    light_b1: [f32; LANES],
+    light_b2: [f32; LANES],
+    light_tri_pmf: [f32; LANES],
+    /// Area density of every area point (triangle or posed).
+    light_pdf_area: [f32; LANES],
+    /// The posed point on a light triangle (for the shadow ray's far end).
+    light_p: Lanes3,
+    light_p_error: Lanes3,
     on_area: [bool; LANES],
     area_p: Lanes3,
-    area_ng: Lanes3,
-    area_two_sided: [bool; LANES],
+    light_ng: Lanes3,
+    light_two_sided: [bool; LANES],
     area_pdf: [f32; LANES],
     select_pmf: [f32; LANES],
     area_offset: [Offset; LANES],
@@ -131,7 +146,10 @@ pub struct DiffuseLanes {
     light_radiance: Lanes3,
     light_pdf: [f32; LANES],
     light_delta: [bool; LANES],
-    // What the arithmetic gives.
+    // What the arithmetic gives: the light point as the vertex sees it, the connection.
+    seen_wi: Lanes3,
+    seen_radiance: Lanes3,
+    seen_pdf: [f32; LANES],
     contribution: Lanes3,
     connects: [bool; LANES],
     direction: Lanes3,
@@ -174,10 +192,22 @@ impl DiffuseLanes {
             u_dir0: [0.0; LANES],
             u_dir1: [0.0; LANES],
             u_roulette: [0.0; LANES],
+            on_triangle: [false; LANES],
+            light_tri_p0: Lanes3::ZERO,
+            light_tri_e1: Lanes3::ZERO,
+            light_tri_e2: Lanes3::ZERO,
+            light_tri_error: Lanes3::ZERO,
+            light_tri_area2: [0.0; LANES],
+            light_b1: [0.0; LANES],
+            light_b2: [0.0; LANES],
+            light_tri_pmf: [0.0; LANES],
+            light_pdf_area: [0.0; LANES],
+            light_p: Lanes3::ZERO,
+            light_p_error: Lanes3::ZERO,
             on_area: [false; LANES],
             area_p: Lanes3::ZERO,
-            area_ng: Lanes3::ZERO,
-            area_two_sided: [false; LANES],
+            light_ng: Lanes3::ZERO,
+            light_two_sided: [false; LANES],
             area_pdf: [0.0; LANES],
             select_pmf: [0.0; LANES],
             area_offset: [Offset::new(Vec3::ZERO, Vec3::ZERO, Vec3::Z); LANES],
@@ -186,6 +216,9 @@ impl DiffuseLanes {
             light_radiance: Lanes3::ZERO,
             light_pdf: [0.0; LANES],
             light_delta: [false; LANES],
+            seen_wi: Lanes3::ZERO,
+            seen_radiance: Lanes3::ZERO,
+            seen_pdf: [0.0; LANES],
             contribution: Lanes3::ZERO,
             connects: [false; LANES],
             direction: Lanes3::ZERO,
@@ -281,19 +314,33 @@ impl DiffuseLanes {
         let accel = &scene.accel;
         for j in 0..self.len {
             self.offset[j] = Offset::new(self.pose.p.get(j), self.pose.p_error.get(j), self.pose.ng.get(j));
+            self.on_triangle[j] = false;
+            self.on_area[j] = false;
+            self.light[j] = None;
             if !self.pose.arrived[j] {
-                self.on_area[j] = false;
-                self.light[j] = None;
                 continue;
             }
-            let chosen = scene.lights.choose(accel, &scene.textures, scene.environment.as_ref(), self.pose.p.get(j), self.time[j], self.u_select[j], self.u_light[j]);
-            self.on_area[j] = matches!(chosen, Chosen::Area { .. });
-            self.light[j] = None;
-            match chosen {
+            match scene.lights.choose(accel, &scene.textures, scene.environment.as_ref(), self.pose.p.get(j), self.time[j], self.u_select[j], self.u_light[j]) {
+                Chosen::OnTriangle { triangle, b1, b2, tri_pmf, pmf, radiance, two_sided } => {
+                    self.on_triangle[j] = true;
+                    self.light_tri_p0.set(j, triangle.p0.truncate());
+                    self.light_tri_e1.set(j, triangle.e1.truncate());
+                    self.light_tri_e2.set(j, triangle.e2.truncate());
+                    self.light_tri_error.set(j, Vec3::new(triangle.p0.w, triangle.e1.w, triangle.e2.w));
+                    self.light_ng.set(j, triangle.face.truncate());
+                    self.light_tri_area2[j] = triangle.face.w;
+                    (self.light_b1[j], self.light_b2[j]) = (b1, b2);
+                    self.light_tri_pmf[j] = tri_pmf;
+                    self.select_pmf[j] = pmf;
+                    self.light_radiance.set(j, radiance);
+                    self.light_two_sided[j] = two_sided;
+                    self.light_delta[j] = false;
+                }
                 Chosen::Area { point, pmf } => {
+                    self.on_area[j] = true;
                     self.area_p.set(j, point.sp.p);
-                    self.area_ng.set(j, point.sp.ng);
-                    self.area_two_sided[j] = point.two_sided;
+                    self.light_ng.set(j, point.sp.ng);
+                    self.light_two_sided[j] = point.two_sided;
                     self.area_pdf[j] = point.pdf_area;
                     self.select_pmf[j] = pmf;
                     self.area_offset[j] = point.sp.offset();
@@ -349,10 +396,7 @@ impl DiffuseLanes {
     #[inline(always)]
     fn arrive(&mut self) {
         for j in 0..LANES {
-            let (p0, e1, e2) = (self.tri_p0.get(j), self.tri_e1.get(j), self.tri_e2.get(j));
-            let (w1, w2) = (e1 * self.b1[j], e2 * self.b2[j]);
-            let p = p0 + (w1 + w2);
-            let p_error = (p0.abs() + w1.abs() + w2.abs()) * gamma(3) + self.tri_error.get(j);
+            let (p, p_error) = triangle_point(self.tri_p0.get(j), self.tri_e1.get(j), self.tri_e2.get(j), self.tri_error.get(j), self.b1[j], self.b2[j]);
             let ng = self.tri_face.get(j);
             let frame = Frame::from_normal(ng);
             let wo = -self.ray_d.get(j).normalize();
@@ -416,16 +460,40 @@ impl DiffuseLanes {
     #[inline(always)]
     fn lambert_arithmetic(&mut self, pt: &PathTracer) {
         const MODE: TransportMode = TransportMode::Radiance;
+        // Points on light triangles, posed as `Accel::pose_geometric` poses them, with the
+        // density `AreaLight::choose` gives them (where the triangle has an area: tested above).
+        for j in 0..LANES {
+            let (p, p_error) = triangle_point(
+                self.light_tri_p0.get(j),
+                self.light_tri_e1.get(j),
+                self.light_tri_e2.get(j),
+                self.light_tri_error.get(j),
+                self.light_b1[j],
+                self.light_b2[j],
+            );
+            let on_triangle = self.on_triangle[j];
+            // Posed area points (`Chosen::Area`) are taken as they came.
+            self.light_p.set(j, if on_triangle { p } else { self.area_p.get(j) });
+            self.light_p_error.set(j, p_error);
+            let pdf_area = self.light_tri_pmf[j] / (0.5 * self.light_tri_area2[j]);
+            self.light_pdf_area[j] = if on_triangle { pdf_area } else { self.area_pdf[j] };
+        }
+        // Area points seen from the vertex (`AreaLight::sample`'s second half); other lights'
+        // samples as they came.
+        for j in 0..LANES {
+            let on_triangle = self.on_triangle[j];
+            let seen = seen_from(self.light_p.get(j), self.light_ng.get(j), self.light_radiance.get(j), self.light_two_sided[j], self.light_pdf_area[j], self.pose.p.get(j));
+            let valid = seen.valid & (!on_triangle | (self.light_tri_area2[j] > 0.0));
+            let area_pdf = if valid { seen.pdf * self.select_pmf[j] } else { 0.0 };
+            let on_area = self.on_area[j] | on_triangle;
+            self.seen_wi.set(j, if on_area { seen.wi } else { self.light_wi.get(j) });
+            self.seen_radiance.set(j, if on_area { seen.radiance } else { self.light_radiance.get(j) });
+            self.seen_pdf[j] = if on_area { area_pdf } else { self.light_pdf[j] };
+        }
         // The light connection: BSDF value, MIS weight and contribution.
         for j in 0..LANES {
             let (frame, ng, wo, bsdf) = self.surface(j);
-            // An area point is seen from the vertex here (`AreaLight::sample`'s second half).
-            let seen = seen_from(self.area_p.get(j), self.area_ng.get(j), self.light_radiance.get(j), self.area_two_sided[j], self.area_pdf[j], self.pose.p.get(j));
-            let area_pdf = if seen.valid { seen.pdf * self.select_pmf[j] } else { 0.0 };
-            let on_area = self.on_area[j];
-            let wi = if on_area { seen.wi } else { self.light_wi.get(j) };
-            let radiance = if on_area { seen.radiance } else { self.light_radiance.get(j) };
-            let pdf = if on_area { area_pdf } else { self.light_pdf[j] };
+            let (wi, radiance, pdf) = (self.seen_wi.get(j), self.seen_radiance.get(j), self.seen_pdf[j]);
             let wi_l = frame.to_local(wi);
             let f = bsdf.eval(wo, wi_l, MODE) * wi_l.z.abs();
             let mis = power_heuristic(pdf, bsdf.pdf(wo, wi_l, MODE));
@@ -468,6 +536,10 @@ impl DiffuseLanes {
         }
         if self.connects[j] {
             let shadow = match &self.light[j] {
+                _ if self.on_triangle[j] => {
+                    let far = Offset::new(self.light_p.get(j), self.light_p_error.get(j), self.light_ng.get(j));
+                    Some(self.offset[j].segment_to_surface(&far, self.time[j]))
+                }
                 _ if self.on_area[j] => Some(self.offset[j].segment_to_surface(&self.area_offset[j], self.time[j])),
                 Some(ls) => Some(shadow_ray(&self.offset[j], ls, self.time[j])),
                 None => None,
@@ -557,7 +629,9 @@ mod tests {
     use super::*;
     use crate::geometry::isa::Isa;
     use crate::light::environment::Environment;
-    use crate::material::SurfaceBsdf;
+    use crate::material::texture::Wrap;
+    use crate::material::{SurfaceBsdf, Texture, TextureRef};
+    use crate::math::Vec4;
     use crate::rng::{IndependentSampler, Sampler, StreamKey};
     use crate::scene::gltf_import::load_gltf;
 
@@ -566,8 +640,9 @@ mod tests {
     /// on every vector set this machine has, for hits the lanes pose themselves and for vertices
     /// that came posed: Lambertian vertices at all depths (roulette included) of the Cornell box,
     /// the demo's moving scene and the chess scene (moving, smooth-shaded pieces), with area
-    /// lights only, with point, spot and environment lights added (sampled whole), and with
-    /// two-sided surfaces seen from behind.
+    /// lights only (points on their triangles, or posed where the light is textured), with
+    /// point, spot and environment lights added (sampled whole), and with two-sided surfaces
+    /// seen from behind.
     #[test]
     fn lanes_give_what_the_scalar_vertex_gives() {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../");
@@ -584,14 +659,27 @@ mod tests {
                 turned.meshes[inst.mesh].indices.iter_mut().for_each(|t| t.swap(1, 2));
             }
         }
-        let scenes = [load("scenes/cornell_static.gltf"), load("scenes/cornell.gltf"), load("scenes/chess.gltf"), with_other_lights, turned];
+        // A light with an emissive texture: its points are posed by `AreaLight::choose`.
+        let mut textured = load("scenes/cornell_static.gltf");
+        textured.textures.push(Texture {
+            name: "ramp".into(),
+            width: 2,
+            height: 2,
+            texels: vec![Vec4::new(1.0, 0.5, 0.25, 1.0), Vec4::ONE, Vec4::splat(0.5), Vec4::new(0.2, 0.9, 0.4, 1.0)],
+            wrap_s: Wrap::Repeat,
+            wrap_t: Wrap::Repeat,
+        });
+        for m in textured.materials.iter_mut().filter(|m| m.is_emissive()) {
+            m.emissive_texture = Some(TextureRef { texture: textured.textures.len() - 1, tex_coord: 0 });
+        }
+        let scenes = [load("scenes/cornell_static.gltf"), load("scenes/cornell.gltf"), load("scenes/chess.gltf"), with_other_lights, turned, textured];
         for (s, desc) in scenes.into_iter().enumerate() {
             let scene = Scene::build(desc, None).unwrap();
             let camera = scene.camera.with_resolution(64, 64);
             let pt = PathTracer::default();
             for (isa, pose_hits) in Isa::available().into_iter().flat_map(|isa| [(isa, true), (isa, false)]) {
                 let plain = if pose_hits { PlainSurfaces::of(&scene) } else { PlainSurfaces { by_instance: vec![None; scene.accel.instances.len()] } };
-                let (mut hits, mut given, mut deep, mut connected, mut whole) = (0, 0, 0, 0, 0);
+                let (mut hits, mut given, mut deep, mut connected, mut whole, mut posed_points) = (0, 0, 0, 0, 0, 0);
                 let mut next_sample = 0u64;
                 let mut camera_path = || {
                     next_sample += 1;
@@ -641,6 +729,7 @@ mod tests {
                         deep += (depth + 1 >= pt.rr_depth) as usize;
                         connected += connection.is_some() as usize;
                         whole += lanes.light[j].is_some() as usize;
+                        posed_points += lanes.on_area[j] as usize;
                     }
                     for (i, path) in paths.iter_mut().enumerate() {
                         if !goes_on[i] {
@@ -653,6 +742,7 @@ mod tests {
                 assert!(hits + given > 1000 && deep > 50 && connected > 500, "{at}: {hits} + {given} vertices, {deep} deep, {connected} connected");
                 assert!(if pose_hits { hits > 500 } else { hits == 0 }, "{at}: {hits} hits posed in the lanes");
                 assert_eq!(whole > 100, s == 3, "{at}: {whole} whole light samples");
+                assert_eq!(posed_points > 100, s == 5, "{at}: {posed_points} points posed on a light");
             }
         }
     }

@@ -68,15 +68,22 @@ impl AreaLight {
         Some(LightSample { radiance: seen.radiance, wi: seen.wi, dist: seen.dist, pdf: seen.pdf, delta: false, surface: Some(point.sp), p: point.sp.p, light: 0 })
     }
 
-    /// The first half of `sample`: a point by area, with what it emits towards its front.
+    /// A triangle by area (and its probability) and uniform barycentrics on it.
     #[inline]
-    pub fn choose(&self, accel: &Accel, textures: &[Texture], time: f64, u: Vec2) -> Option<AreaPoint> {
+    pub fn choose_triangle(&self, u: Vec2) -> Option<(u32, f32, f32, f32)> {
         if self.triangles.is_empty() {
             return None;
         }
         let (tri, pmf, ux) = self.triangles.sample(u.x);
         let (b1, b2) = uniform_triangle(Vec2::new(ux, u.y));
-        let sp = accel.pose_geometric(self.instance, tri as u32, b1, b2, time);
+        Some((tri as u32, pmf, b1, b2))
+    }
+
+    /// The first half of `sample`: a point by area, with what it emits towards its front.
+    #[inline]
+    pub fn choose(&self, accel: &Accel, textures: &[Texture], time: f64, u: Vec2) -> Option<AreaPoint> {
+        let (tri, pmf, b1, b2) = self.choose_triangle(u)?;
+        let sp = accel.pose_geometric(self.instance, tri, b1, b2, time);
         if sp.triangle_area <= 0.0 {
             return None;
         }

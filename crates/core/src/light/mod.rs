@@ -8,7 +8,7 @@ pub mod area;
 pub mod environment;
 pub mod punctual;
 
-use crate::geometry::{Accel, GeometricPoint};
+use crate::geometry::{Accel, GeometricPoint, WorldTriangle};
 use crate::math::{luminance, Rgb, Vec2, Vec3};
 use crate::sampling::Distribution1D;
 use area::{AreaLight, AreaPoint};
@@ -55,8 +55,12 @@ pub struct LightSample {
 
 /// What `LightSampler::choose` found.
 #[derive(Clone, Copy, Debug)]
-pub enum Chosen {
+pub(crate) enum Chosen<'a> {
     Nothing,
+    /// A point at barycentrics (b1, b2) of a world triangle of an untextured area light that
+    /// never moves, to be posed there (`WorldTriangle`'s `point` and `face`) and given area
+    /// density `tri_pmf` / area, on a light picked with probability `pmf`.
+    OnTriangle { triangle: &'a WorldTriangle, b1: f32, b2: f32, tri_pmf: f32, pmf: f32, radiance: Rgb, two_sided: bool },
     /// A point on an area light picked with selection probability `pmf`.
     Area { point: AreaPoint, pmf: f32 },
     /// A whole sample of another light.
@@ -130,21 +134,33 @@ impl LightSampler {
     /// the point is seen from `p` by `AreaPoint::seen_from` (with the pdf times `pmf`), so that
     /// many vertices can do that second half together. Other lights are sampled whole.
     #[inline]
-    pub fn choose(
+    pub(crate) fn choose<'a>(
         &self,
-        accel: &Accel,
+        accel: &'a Accel,
         textures: &[crate::material::Texture],
         env: Option<&Environment>,
         p: Vec3,
         time: f64,
         u_select: f32,
         u: Vec2,
-    ) -> Chosen {
+    ) -> Chosen<'a> {
         if self.select.is_empty() {
             return Chosen::Nothing;
         }
         let (i, pmf, _) = self.select.sample(u_select);
         if let Light::Area(a) = &self.lights[i] {
+            // An untextured light that never moves: its point is left to pose on the triangle.
+            if let (None, Some(triangles)) = (a.texture, accel.world_triangles(a.instance as usize)) {
+                return a.choose_triangle(u).map_or(Chosen::Nothing, |(tri, tri_pmf, b1, b2)| Chosen::OnTriangle {
+                    triangle: &triangles[tri as usize],
+                    b1,
+                    b2,
+                    tri_pmf,
+                    pmf,
+                    radiance: a.radiance,
+                    two_sided: a.two_sided,
+                });
+            }
             return a.choose(accel, textures, time, u).map_or(Chosen::Nothing, |point| Chosen::Area { point, pmf });
         }
         self.sample(accel, textures, env, p, time, u_select, u).map_or(Chosen::Nothing, Chosen::Whole)
