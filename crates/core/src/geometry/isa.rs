@@ -1,5 +1,5 @@
 //! The vector instruction set that ray queries and the path tracer's lane loops run on, chosen
-//! once per structure when it is built.
+//! once per structure (a BVH, a set of lanes) when it is made.
 //!
 //! Every choice runs the same IEEE operations in the same order (Rust never contracts a multiply
 //! and an add into an FMA, and the AVX2 node test uses the instructions that the portable one

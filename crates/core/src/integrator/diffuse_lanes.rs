@@ -1,17 +1,24 @@
-//! Scattering many Lambertian vertices at once.
+//! Many Lambertian vertices at once.
 //!
-//! The row renderer gathers the paths of a stage that stand on plain Lambertian surfaces (the
-//! walls of most interiors) into arrays, one value per path, and runs the arithmetic of their
-//! second half-vertex (random numbers, the light connection's BSDF value and MIS weight, the
-//! cosine-weighted direction and Russian roulette) as loops over those arrays without branches,
-//! which the compiler turns into 8- or 16-wide vector code. What depends on the scene's data
-//! (choosing a light point, building rays) is still done path by path.
+//! The row renderer gathers the paths of a stage that stand on untextured Lambertian surfaces
+//! (the walls of most interiors) into arrays, one value per path, and runs their vertices as
+//! loops over those arrays without branches, which the compiler turns into 16-wide (AVX-512) or
+//! 8-wide (AVX2) vector code, chosen at run time: posing hits on the world triangles of static,
+//! flat-shaded surfaces, the turn to the path's side, the random numbers, posing the light point
+//! on a static light's triangle and seeing it from the vertex, the BSDF value and MIS weight of
+//! the connection, the cosine-weighted direction and Russian roulette. What reads the scene by
+//! index (choosing the light and its triangle, gathering triangles, building rays) is done path
+//! by path around those loops. Lambertian vertices the lanes cannot pose (moving or smooth
+//! surfaces) come posed by `PathTracer::arrive`; every other vertex runs the scalar path tracer.
 //!
-//! Every lane computes exactly what `PathTracer::scatter` computes for its path: the loops call
-//! the same functions, whose operations and their order are the same in vector registers, so the
-//! images are bit for bit those of the scalar vertex (a test holds the two to that).
+//! Every lane computes exactly what `PathTracer::arrive` and `PathTracer::scatter` compute for
+//! its path: the loops call the same functions (or, for posing, the same operations), whose
+//! results are the same in vector registers, so the images are bit for bit those of the scalar
+//! vertex (a test holds the two to that on every vector set the machine has). Loops run over
+//! all `LANES` lanes, used or not: a fixed count lets the compiler see that the arrays do not
+//! overlap, and choosing values rather than storing conditionally keeps them branch-free.
 
-use super::path_tracer::{consistent_side, Connection, PathState, Vertex};
+use super::path_tracer::{consistent_side, shadow_ray, Connection, PathState, Vertex};
 use super::PathTracer;
 use crate::geometry::isa::Isa;
 use crate::geometry::{triangle_point, Hit, Offset, WorldTriangle};
@@ -89,7 +96,7 @@ pub struct DiffuseLanes {
     key: [u64; LANES],
     depth: [u32; LANES],
     time: [f64; LANES],
-    /// Whether the lane came posed (`push`) rather than as a hit to pose (`push_hit`).
+    /// Whether the lane came posed (`push`) rather than as a hit to pose (`take_hit`).
     posed: [bool; LANES],
     // A hit to pose: the ray's direction, the barycentrics and the world triangle's corner,
     // edges, error constant and front face.
@@ -304,13 +311,20 @@ impl DiffuseLanes {
         true
     }
 
-    /// Scatters every vertex added: next-event estimation (with `pt.nee`, which the caller
-    /// checks), the cosine-weighted continuation and roulette. `apply` then hands each lane's
-    /// result to its path.
+    /// Runs every vertex added: posing the hits to pose, then next-event estimation (with
+    /// `pt.nee`, which the adders check), the cosine-weighted continuation and roulette.
+    /// `apply` then hands each lane's result to its path.
     pub fn scatter(&mut self, pt: &PathTracer, scene: &Scene) {
         self.run::<ARRIVE>(pt);
         self.take_given();
         self.run::<DRAW_NUMBERS>(pt);
+        self.choose_lights(scene);
+        self.run::<LAMBERT_ARITHMETIC>(pt);
+    }
+
+    /// Each lane's light and its point (`LightSampler::choose`), path by path: the choice reads
+    /// the scene by index.
+    fn choose_lights(&mut self, scene: &Scene) {
         let accel = &scene.accel;
         for j in 0..self.len {
             self.offset[j] = Offset::new(self.pose.p.get(j), self.pose.p_error.get(j), self.pose.ng.get(j));
@@ -361,7 +375,6 @@ impl DiffuseLanes {
                 }
             }
         }
-        self.run::<LAMBERT_ARITHMETIC>(pt);
     }
 
     /// Runs lane loop `STAGE` compiled for the widest vector set this machine has.
@@ -454,9 +467,7 @@ impl DiffuseLanes {
         }
     }
 
-    /// `scatter`'s arithmetic for a Lambertian BSDF. Every value is computed in every lane, the
-    /// unused ones too, and then chosen: loops without branches, over a fixed number of lanes
-    /// (which lets the compiler see that the arrays do not overlap), vectorize.
+    /// `scatter`'s arithmetic for a Lambertian BSDF.
     #[inline(always)]
     fn lambert_arithmetic(&mut self, pt: &PathTracer) {
         const MODE: TransportMode = TransportMode::Radiance;
@@ -594,20 +605,6 @@ impl<'s> PlainSurfaces<'s> {
     #[inline(always)]
     fn get(&self, instance: u32) -> Option<&(PlainSurface, &'s [WorldTriangle])> {
         self.by_instance[instance as usize].as_ref()
-    }
-}
-
-/// The shadow ray from a vertex's offset origin to a light sample.
-#[inline(always)]
-pub(super) fn shadow_ray(offset: &Offset, ls: &LightSample, time: f64) -> crate::geometry::Ray {
-    match &ls.surface {
-        Some(lsp) => offset.segment_to_surface(&lsp.offset(), time),
-        None if ls.delta => offset.segment_to(ls.p, time),
-        None => {
-            let mut r = offset.ray(ls.wi, time);
-            r.t_max = f32::INFINITY;
-            r
-        }
     }
 }
 

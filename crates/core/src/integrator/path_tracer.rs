@@ -5,9 +5,8 @@
 //! max_depth 2 adds direct lighting. Russian roulette starts after `rr_depth` interactions with
 //! q = min(max(β)·η², 0.95), as Mitsuba does.
 
-use super::diffuse_lanes::shadow_ray;
 use crate::geometry::{GeometricPoint, Hit, Offset, Ray, SurfacePoint};
-use crate::light::Light;
+use crate::light::{Light, LightSample};
 use crate::material::{Bsdf, MaterialDesc, SurfaceBsdf, TransportMode};
 use crate::math::{is_black, max_component, Rgb, Vec2, Vec3};
 use crate::path::{PathRecord, PathVertex, SurfaceAddress, VertexKind};
@@ -62,6 +61,20 @@ fn face_path_side(sp: &mut SurfacePoint, wo: Vec3, two_sided: bool, transmissive
 #[inline]
 pub fn consistent_side(w_world: Vec3, ng: Vec3, w_local_z: f32) -> bool {
     w_world.dot(ng) * w_local_z > 0.0
+}
+
+/// The shadow ray from a vertex's offset origin to a light sample.
+#[inline(always)]
+pub(super) fn shadow_ray(offset: &Offset, ls: &LightSample, time: f64) -> Ray {
+    match &ls.surface {
+        Some(lsp) => offset.segment_to_surface(&lsp.offset(), time),
+        None if ls.delta => offset.segment_to(ls.p, time),
+        None => {
+            let mut r = offset.ray(ls.wi, time);
+            r.t_max = f32::INFINITY;
+            r
+        }
+    }
 }
 
 fn surface_vertex(sp: &SurfacePoint) -> PathVertex {

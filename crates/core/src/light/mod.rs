@@ -130,9 +130,10 @@ impl LightSampler {
         Some(s)
     }
 
-    /// `sample` in two halves for area lights: the light and its point are chosen here, and
-    /// the point is seen from `p` by `AreaPoint::seen_from` (with the pdf times `pmf`), so that
-    /// many vertices can do that second half together. Other lights are sampled whole.
+    /// `sample` in two halves for area lights, so that many vertices can do the second half
+    /// together: the light and its point are chosen here (for a static, untextured light only
+    /// the triangle and barycentrics, which the caller poses), and the caller sees the point
+    /// from `p` with `area::seen_from` (the pdf times `pmf`). Other lights are sampled whole.
     #[inline]
     pub(crate) fn choose<'a>(
         &self,
