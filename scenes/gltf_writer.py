@@ -251,13 +251,15 @@ def lathe(profile, segments: int = 24, crease_deg: float = 40.0) -> Geometry:
     The outside (front) is to the right of the profile's direction of travel in the (r, y)
     half-plane, i.e. away from the axis for a profile going up at r > 0. Points with r = 0 close
     the surface on the axis (a triangle fan). Vertex normals are smooth around the axis and
-    across profile points whose turn is below ``crease_deg``; sharper corners stay creased.
+    across profile points whose turn is at most ``crease_deg``; sharper corners stay creased.
     """
     prof = np.asarray(profile, np.float64)
     seg_dir = prof[1:] - prof[:-1]
     seg_n = np.column_stack([seg_dir[:, 1], -seg_dir[:, 0]])
     seg_n /= np.linalg.norm(seg_n, axis=1, keepdims=True)
-    cos_crease = math.cos(math.radians(crease_deg))
+    # A turn of exactly crease_deg (the 40-degree steps of a 4-segment arc) must not be decided by
+    # the last bit of np.linalg.norm, which differs between CPUs' vector paths: it is smooth.
+    cos_crease = math.cos(math.radians(crease_deg)) - 1e-9
     ang = 2.0 * np.pi * np.arange(segments) / segments
     cos_a, sin_a = np.cos(ang), np.sin(ang)
     positions, normals, indices = [], [], []
