@@ -203,14 +203,12 @@ fn trace_rays<'py>(
     threads: usize,
 ) -> PyResult<(Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>)> {
     let rays = RayArrays::new(&origins, &directions, &[f32::INFINITY], time)?;
-    let mut hits = vec![None; rays.len()];
+    let n = rays.len();
+    let (mut t, mut instance, mut prim) = (vec![0.0f32; n], vec![0i64; n], vec![0i64; n]);
     py.allow_threads(|| {
         let guard = scene.inner.read().unwrap();
-        with_threads(threads, || queries::closest_hits(&guard, |i| rays.ray(i), &mut hits))
+        with_threads(threads, || queries::closest_hit_columns(&guard, |i| rays.ray(i), &mut t, &mut instance, &mut prim))
     });
-    let t = hits.iter().map(|h| h.map_or(f32::INFINITY, |h| h.t)).collect();
-    let instance = hits.iter().map(|h| h.map_or(-1, |h| h.instance as i64)).collect();
-    let prim = hits.iter().map(|h| h.map_or(-1, |h| h.prim as i64)).collect();
     Ok((PyArray1::from_vec(py, t), PyArray1::from_vec(py, instance), PyArray1::from_vec(py, prim)))
 }
 
