@@ -6,9 +6,9 @@
 //! 8-wide (AVX2) vector code, chosen at run time: posing hits on the world triangles of static,
 //! flat-shaded surfaces, the turn to the path's side, the random numbers, posing the light point
 //! on a static light's triangle and seeing it from the vertex, the BSDF value and MIS weight of
-//! the connection, the cosine-weighted direction and Russian roulette. What reads the scene by
-//! index (choosing the light and its triangle, gathering triangles, building rays) is done path
-//! by path around those loops. Lambertian vertices the lanes cannot pose (moving or smooth
+//! the connection, the cosine-weighted direction, Russian roulette, and the origins of the
+//! continuation and shadow rays. What reads the scene by index (choosing the light and its
+//! triangle, gathering triangles) is done path by path around those loops. Lambertian vertices the lanes cannot pose (moving or smooth
 //! surfaces) come posed by `PathTracer::arrive`; every other vertex runs the scalar path tracer.
 //!
 //! Every lane computes exactly what `PathTracer::arrive` and `PathTracer::scatter` compute for
@@ -21,7 +21,7 @@
 use super::path_tracer::{consistent_side, shadow_ray, Connection, PathState, Vertex};
 use super::PathTracer;
 use crate::geometry::isa::Isa;
-use crate::geometry::{triangle_point, Hit, Offset, WorldTriangle};
+use crate::geometry::{triangle_point, Hit, Offset, Ray, WorldTriangle};
 use crate::light::area::seen_from;
 use crate::light::{Chosen, LightSample};
 use crate::material::{Bsdf, Lambert, SurfaceBsdf, TransportMode};
@@ -160,6 +160,12 @@ pub struct DiffuseLanes {
     contribution: Lanes3,
     connects: [bool; LANES],
     direction: Lanes3,
+    /// Where the continuation ray leaves from, and the shadow ray to a point on a light
+    /// triangle (`Offset::ray`, `Offset::segment_to_surface`).
+    next_o: Lanes3,
+    shadow_o: Lanes3,
+    shadow_d: Lanes3,
+    shadow_t_max: [f32; LANES],
     bsdf_pdf: [f32; LANES],
     goes_on: [bool; LANES],
 }
@@ -229,6 +235,10 @@ impl DiffuseLanes {
             contribution: Lanes3::ZERO,
             connects: [false; LANES],
             direction: Lanes3::ZERO,
+            next_o: Lanes3::ZERO,
+            shadow_o: Lanes3::ZERO,
+            shadow_d: Lanes3::ZERO,
+            shadow_t_max: [0.0; LANES],
             bsdf_pdf: [0.0; LANES],
             goes_on: [false; LANES],
         })
@@ -327,7 +337,6 @@ impl DiffuseLanes {
     fn choose_lights(&mut self, scene: &Scene) {
         let accel = &scene.accel;
         for j in 0..self.len {
-            self.offset[j] = Offset::new(self.pose.p.get(j), self.pose.p_error.get(j), self.pose.ng.get(j));
             self.on_triangle[j] = false;
             self.on_area[j] = false;
             self.light[j] = None;
@@ -529,6 +538,17 @@ impl DiffuseLanes {
             self.direction.set(j, dir);
             self.bsdf_pdf[j] = bsdf_pdf;
         }
+        // The rays leaving the vertex (their time is the path's, added in `apply`).
+        for j in 0..LANES {
+            let offset = Offset::new(self.pose.p.get(j), self.pose.p_error.get(j), self.pose.ng.get(j));
+            self.offset[j] = offset;
+            self.next_o.set(j, offset.origin(self.direction.get(j)));
+            let far = Offset::new(self.light_p.get(j), self.light_p_error.get(j), self.light_ng.get(j));
+            let shadow = offset.segment_to_surface(&far, 0.0);
+            self.shadow_o.set(j, shadow.o);
+            self.shadow_d.set(j, shadow.d);
+            self.shadow_t_max[j] = shadow.t_max;
+        }
     }
 
     /// Lane `j`'s shading frame, geometric normal, direction back along the path (local) and BSDF.
@@ -547,10 +567,7 @@ impl DiffuseLanes {
         }
         if self.connects[j] {
             let shadow = match &self.light[j] {
-                _ if self.on_triangle[j] => {
-                    let far = Offset::new(self.light_p.get(j), self.light_p_error.get(j), self.light_ng.get(j));
-                    Some(self.offset[j].segment_to_surface(&far, self.time[j]))
-                }
+                _ if self.on_triangle[j] => Some(Ray::segment(self.shadow_o.get(j), self.shadow_d.get(j), self.shadow_t_max[j], self.time[j])),
                 _ if self.on_area[j] => Some(self.offset[j].segment_to_surface(&self.area_offset[j], self.time[j])),
                 Some(ls) => Some(shadow_ray(&self.offset[j], ls, self.time[j])),
                 None => None,
@@ -566,7 +583,7 @@ impl DiffuseLanes {
         path.prev_delta = false;
         path.prev_pdf = self.bsdf_pdf[j];
         path.prev_p = self.pose.p.get(j);
-        path.ray = self.offset[j].ray(self.direction.get(j), self.time[j]);
+        path.ray = Ray::new(self.next_o.get(j), self.direction.get(j), self.time[j]);
         path.depth += 1;
         true
     }
