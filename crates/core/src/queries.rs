@@ -9,9 +9,9 @@ use rayon::prelude::*;
 const CHUNK: usize = 4096;
 
 /// The closest hit of ray `ray(i)` at its time, as columns filled in the parallel pass (as
-/// arrays for other languages want them: converting a list of hits afterwards, on one thread,
-/// took a third of the time on two cores): the hit distance, infinite where nothing is hit, and
-/// the instance and primitive, −1 there. Runs on the current rayon pool; every answer depends
+/// arrays for other languages want them; converting a list of hits afterwards, on one thread,
+/// capped the scaling on two cores): the hit distance, infinite where nothing is hit, and the
+/// instance and primitive, −1 there. Runs on the current rayon pool; every answer depends
 /// on its ray only.
 pub fn closest_hit_columns(scene: &Scene, ray: impl Fn(usize) -> Ray + Sync, t: &mut [f32], instance: &mut [i64], prim: &mut [i64]) {
     assert!(t.len() == instance.len() && t.len() == prim.len(), "closest_hit_columns: columns of different lengths");

@@ -8,8 +8,9 @@
 //! on a static light's triangle and seeing it from the vertex, the BSDF value and MIS weight of
 //! the connection, the cosine-weighted direction, Russian roulette, and the origins of the
 //! continuation and shadow rays. What reads the scene by index (choosing the light and its
-//! triangle, gathering triangles) is done path by path around those loops. Lambertian vertices the lanes cannot pose (moving or smooth
-//! surfaces) come posed by `PathTracer::arrive`; every other vertex runs the scalar path tracer.
+//! triangle, gathering triangles) is done path by path around those loops. Lambertian vertices
+//! the lanes cannot pose (moving or smooth surfaces) come posed by `PathTracer::arrive`; every
+//! other vertex runs the scalar path tracer.
 //!
 //! Every lane computes exactly what `PathTracer::arrive` and `PathTracer::scatter` compute for
 //! its path: the loops call the same functions (or, for posing, the same operations), whose
