@@ -13,6 +13,10 @@ pub struct Offset {
     d: f32,
 }
 
+/// Where shadow segments stop, in units of the segment: just short of the far end, so the target
+/// surface itself is not counted as a blocker.
+pub const SEGMENT_END: f32 = 1.0 - 1e-4;
+
 impl Offset {
     /// Origins leave `p` along the geometric normal `ng`, to the side the ray goes, by the error
     /// box's extent along the normal (pbrt-v4's offset). Symmetric: the same rule is used at both
@@ -48,8 +52,7 @@ impl Offset {
     #[inline]
     pub fn segment_to(&self, target: Vec3, time: f64) -> Ray {
         let o = self.origin(target - self.p);
-        // Stop just short of the far end so the target surface itself is not counted as a blocker.
-        Ray::segment(o, target - o, 1.0 - 1e-4, time)
+        Ray::segment(o, target - o, SEGMENT_END, time)
     }
 
     /// A shadow ray segment to another surface point, offset at both ends.
@@ -57,6 +60,6 @@ impl Offset {
     pub fn segment_to_surface(&self, other: &Offset, time: f64) -> Ray {
         let o = self.origin(other.p - self.p);
         let t = other.origin(o - other.p);
-        Ray::segment(o, t - o, 1.0 - 1e-4, time)
+        Ray::segment(o, t - o, SEGMENT_END, time)
     }
 }

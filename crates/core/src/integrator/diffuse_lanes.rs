@@ -22,6 +22,7 @@
 use super::path_tracer::{consistent_side, shadow_ray, Connection, PathState, Vertex};
 use super::PathTracer;
 use crate::geometry::isa::Isa;
+use crate::geometry::offset::SEGMENT_END;
 use crate::geometry::{triangle_point, Hit, Offset, Ray, WorldTriangle};
 use crate::light::area::seen_from;
 use crate::light::{Chosen, LightSample};
@@ -166,7 +167,6 @@ pub struct DiffuseLanes {
     next_o: Lanes3,
     shadow_o: Lanes3,
     shadow_d: Lanes3,
-    shadow_t_max: [f32; LANES],
     bsdf_pdf: [f32; LANES],
     goes_on: [bool; LANES],
 }
@@ -239,7 +239,6 @@ impl DiffuseLanes {
             next_o: Lanes3::ZERO,
             shadow_o: Lanes3::ZERO,
             shadow_d: Lanes3::ZERO,
-            shadow_t_max: [0.0; LANES],
             bsdf_pdf: [0.0; LANES],
             goes_on: [false; LANES],
         })
@@ -548,7 +547,6 @@ impl DiffuseLanes {
             let shadow = offset.segment_to_surface(&far, 0.0);
             self.shadow_o.set(j, shadow.o);
             self.shadow_d.set(j, shadow.d);
-            self.shadow_t_max[j] = shadow.t_max;
         }
     }
 
@@ -568,7 +566,7 @@ impl DiffuseLanes {
         }
         if self.connects[j] {
             let shadow = match &self.light[j] {
-                _ if self.on_triangle[j] => Some(Ray::segment(self.shadow_o.get(j), self.shadow_d.get(j), self.shadow_t_max[j], self.time[j])),
+                _ if self.on_triangle[j] => Some(Ray::segment(self.shadow_o.get(j), self.shadow_d.get(j), SEGMENT_END, self.time[j])),
                 _ if self.on_area[j] => Some(self.offset[j].segment_to_surface(&self.area_offset[j], self.time[j])),
                 Some(ls) => Some(shadow_ray(&self.offset[j], ls, self.time[j])),
                 None => None,
