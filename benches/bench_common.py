@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import platform
 import subprocess
 import sys
 from pathlib import Path
@@ -64,3 +65,27 @@ def text_table(rows: list[tuple[str, ...]]) -> str:
     lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)) for row in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
+
+
+def machine() -> dict:
+    """The CPU model, its logical cores and the widest vector set it has: the render
+    benchmark's answer depends on these (Dr.Jit shades 16 lanes with AVX-512, 8 with AVX2)."""
+    model, flags = platform.processor() or platform.machine(), set()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            key, _, value = line.partition(":")
+            if key.strip() == "model name":
+                model = value.strip()
+            elif key.strip() in ("flags", "Features"):
+                flags = set(value.split())
+                break  # the first processor describes them all
+    except OSError:
+        pass
+    widest = (("avx512f", "AVX-512"), ("avx2", "AVX2"), ("sse4_2", "SSE4.2"), ("asimd", "NEON"))
+    vectors = next((name for flag, name in widest if flag in flags), "?")
+    return {"cpu": model, "logical_cores": os.cpu_count(), "vectors": vectors}
+
+
+def machine_line() -> str:
+    m = machine()
+    return f"machine: {m['cpu']}, {m['logical_cores']} logical cores, {m['vectors']}"

@@ -31,7 +31,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_common import REPO_ROOT, import_pathsweep, run_worker, start_mitsuba, text_table
+from bench_common import REPO_ROOT, import_pathsweep, machine, machine_line, run_worker, start_mitsuba, text_table
 
 SCENE_FILE = REPO_ROOT / "scenes" / "cornell_static.gltf"
 
@@ -183,6 +183,7 @@ def main(argv: list[str] | None = None) -> None:
         f"{args.threads} threads, median of {args.repeats} timed renders after one warm-up",
         flush=True,
     )
+    print(machine_line(), flush=True)
     raw, results, notes = [], [], []
     for variant in ("scalar_rgb", "llvm_ad_rgb"):
         try:
@@ -213,7 +214,7 @@ def main(argv: list[str] | None = None) -> None:
     for note in notes:
         print(f"note: {note}")
     if args.json:
-        Path(args.json).write_text(json.dumps({"settings": vars(args), "results": raw, "notes": notes}, indent=2))
+        Path(args.json).write_text(json.dumps({"settings": vars(args), "machine": machine(), "results": raw, "notes": notes}, indent=2))
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from bench_common import REPO_ROOT, import_pathsweep, run_worker, start_mitsuba, text_table
+from bench_common import REPO_ROOT, import_pathsweep, machine, machine_line, run_worker, start_mitsuba, text_table
 
 SCENE_FILE = REPO_ROOT / "scenes" / "cornell_static.gltf"
 
@@ -203,6 +203,7 @@ def main(argv: list[str] | None = None) -> None:
         f"Ray queries on the static Cornell box: {args.rays} incoherent rays, best of {args.repeats} after a warm-up",
         flush=True,
     )
+    print(machine_line(), flush=True)
     results, notes = [], []
     with tempfile.TemporaryDirectory(prefix="pathsweep-bench-rays-") as tmp:
         out = Path(tmp)
@@ -224,7 +225,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.json:
         Path(args.json).write_text(
             json.dumps(
-                {"settings": {k: str(v) for k, v in vars(args).items()}, "results": results, "notes": notes}, indent=2
+                {"settings": {k: str(v) for k, v in vars(args).items()}, "machine": machine(), "results": results, "notes": notes}, indent=2
             )
         )
 
