@@ -130,18 +130,19 @@ fn parent_rotation_and_child_translation_compose_per_node() {
 }
 
 #[test]
-fn mirrored_instances_flip_the_front_face() {
+fn mirrored_instances_keep_the_front_face_of_their_normals() {
     let d = load("hierarchy.gltf");
     // One triangle (0,0,0), (1,0,0), (0,1,0): counter-clockwise seen from +Z, NORMAL +Z, shared
-    // by three nodes: plain, scale (-1,1,1), and a matrix diag(1,-1,1).
+    // by three nodes: plain, scale (-1,1,1), and a matrix diag(1,-1,1). A mirrored node's
+    // triangle is clockwise seen from +Z, which glTF makes its front (a negative determinant
+    // turns the front-face winding to clockwise): the front stays +Z, where NORMAL points.
     assert_eq!(d.meshes.len(), 1, "one mesh per (mesh, primitive), however many nodes use it");
     let accel = Accel::new(d.meshes.clone(), d.instances.clone());
     let idx = |name: &str| d.instances.iter().position(|i| i.name == name).unwrap() as u32;
-    for (name, ng_z) in [("plain", 1.0), ("mirrored", -1.0), ("mirrored_matrix", -1.0)] {
+    for name in ["plain", "mirrored", "mirrored_matrix"] {
         let sp = accel.pose(idx(name), 0, 0.25, 0.25, 0.0);
-        assert_vec(sp.ng, Vec3::new(0.0, 0.0, ng_z), &format!("{name} ng"));
-        // The shading normal (from NORMAL through the inverse transpose) is turned to ng's side.
-        assert!(sp.frame.n.dot(sp.ng) > 0.999, "{name}: {:?}", sp.frame.n);
+        assert_vec(sp.ng, Vec3::Z, &format!("{name} ng"));
+        assert_vec(sp.frame.n, Vec3::Z, &format!("{name} shading normal"));
     }
     let sp = accel.pose(idx("mirrored"), 0, 0.25, 0.25, 0.0);
     assert_vec(sp.p, Vec3::new(-0.25, 0.25, 0.0), "mirrored point");

@@ -13,6 +13,9 @@ pub struct Placement {
     pub abs_translation: Vec3A,
     /// Inverse transpose of the linear part: carries normals to world space.
     pub normal_matrix: Mat3A,
+    /// Whether the linear part has a negative determinant (a mirroring): glTF then turns the
+    /// winding that marks front faces from counter-clockwise to clockwise.
+    pub mirrors: bool,
 }
 
 impl Placement {
@@ -25,6 +28,7 @@ impl Placement {
             abs_linear: Mat3A::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs()),
             abs_translation: object_to_world.translation.abs(),
             normal_matrix: world_to_object.matrix3.transpose(),
+            mirrors: m.determinant() < 0.0,
         }
     }
 }

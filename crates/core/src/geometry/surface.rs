@@ -9,7 +9,7 @@ use super::mesh::TriangleMesh;
 use super::placement::{self, Placement};
 use super::offset::Offset;
 use super::ray::Ray;
-use crate::math::{gamma, Affine3A, Frame, Vec2, Vec3, Vec3A, Vec4};
+use crate::math::{gamma, Frame, Vec2, Vec3, Vec3A, Vec4};
 
 #[derive(Clone, Copy, Debug)]
 pub struct SurfacePoint {
@@ -17,8 +17,9 @@ pub struct SurfacePoint {
     /// Absolute error bound on each coordinate of `p`, widened by the ray-triangle test's own
     /// uncertainty near the surface: what a ray leaving `p` must clear.
     pub p_error: Vec3,
-    /// Geometric normal of the front face (counter-clockwise winding seen from the front, in
-    /// world space; a mirroring transform flips it).
+    /// Geometric normal of the front face in world space: the face whose corners wind
+    /// counter-clockwise seen from the front in object space, which stays the front under a
+    /// mirroring transform (glTF: its winding turns clockwise).
     pub ng: Vec3,
     /// Shading frame; `frame.n` is the interpolated normal, turned to the side of `ng`.
     pub frame: Frame,
@@ -133,12 +134,16 @@ impl Accel {
     }
 }
 
-/// A triangle's world front-face normal (xyz) and doubled area (w) under `o2w`.
+/// A triangle's world front-face normal (xyz) and doubled area (w) as placed by `pl`.
 #[inline]
-pub(crate) fn world_face(o2w: &Affine3A, [p0, p1, p2]: [Vec3A; 3]) -> Vec4 {
-    // Transformed edges already carry any mirroring, so the cross product is the world front face.
+pub(crate) fn world_face(pl: &Placement, [p0, p1, p2]: [Vec3A; 3]) -> Vec4 {
+    let o2w = &pl.object_to_world;
     let c = o2w.transform_vector3a(p1 - p0).cross(o2w.transform_vector3a(p2 - p0));
     let area2 = c.length();
+    // A mirroring turns the transformed edges' winding, and with it their cross product, to the
+    // inside; glTF keeps the front where the normal matrix carries the object-space front, so
+    // a mirrored closed mesh still shows its front faces outside.
+    let c = if pl.mirrors { -c } else { c };
     let ng = if area2 > 0.0 { c / area2 } else { Vec3A::Z };
     ng.extend(area2)
 }
@@ -171,7 +176,7 @@ fn pose_on_mesh<T: Posed>(mesh: &TriangleMesh, pl: &Placement, at: Address) -> T
     // |M|·e + (|M|·|p| + |t|)·γ3, with the two products folded into one.
     let p_error = pl.abs_linear * (err_obj + p_obj.abs() * gamma(3)) + pl.abs_translation * gamma(3);
     let ns = mesh.normals.as_deref().filter(|_| T::SHADING).map(|n| pl.normal_matrix * interpolate(n, mesh.indices[at.prim as usize], at.b1, at.b2));
-    shade::<T>(mesh, pl, p, p_error, world_face(o2w, [p0, p1, p2]), ns, at)
+    shade::<T>(mesh, pl, p, p_error, world_face(pl, [p0, p1, p2]), ns, at)
 }
 
 /// The vertex values `v` at barycentrics (b1, b2) of the triangle with vertices `idx`.
@@ -254,7 +259,7 @@ mod tests {
     use super::*;
     use crate::animation::Motion;
     use crate::geometry::accel::Instance;
-    use crate::math::Quat;
+    use crate::math::{Affine3A, Quat};
     use glam::DVec3;
     use crate::rng::SequentialRng;
 
@@ -293,6 +298,56 @@ mod tests {
 
     fn within(p: Vec3, centre: DVec3, box_: Vec3) -> bool {
         (p.as_dvec3() - centre).abs().cmple(box_.as_dvec3()).all()
+    }
+
+    /// glTF turns the front-face winding to clockwise under a mirroring transform, so the posed
+    /// front face of a mirrored mesh is where the normal matrix carries the object-space front,
+    /// on both posing routes (flattened static, and moving through the object-space mesh): a
+    /// mirrored closed mesh keeps its front faces outside. Unmirrored ones are checked alike.
+    #[test]
+    fn mirrored_instances_keep_their_front_faces() {
+        use crate::animation::{NodeGraph, NodeMotion, Track, Interpolation};
+        let mut rng = SequentialRng::new(11);
+        let mut positions = Vec::new();
+        for _ in 0..50 {
+            let c = v(&mut rng) * 4.0;
+            positions.extend([c + v(&mut rng), c + v(&mut rng), c + v(&mut rng)]);
+        }
+        let indices: Vec<[u32; 3]> = (0..50).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
+        let mesh = TriangleMesh::new("soup", positions, indices);
+        let (mut mirrored, mut kept) = (0, 0);
+        for scale in [Vec3::new(-1.0, 1.0, 1.0), Vec3::new(2.0, -0.5, -3.0), Vec3::new(-1.0, -2.0, -1.5), Vec3::new(1.5, 1.0, 0.5)] {
+            let place = Affine3A::from_scale_rotation_translation(scale, Quat::from_euler(glam::EulerRot::XYZ, 0.4, 1.2, -0.3), Vec3::new(1.0, -2.0, 3.0));
+            let mut moving = NodeMotion::fixed("moving", place);
+            let track = |a: Vec3, b: Vec3| Track { interpolation: Interpolation::Linear, times: vec![0.0, 1.0], values: vec![a, b] };
+            moving.translation = Some(track(Vec3::new(1.0, -2.0, 3.0), Vec3::new(2.0, -2.0, 3.0)));
+            moving.scale = Some(track(scale, scale * 1.5));
+            let mut graph = NodeGraph::default();
+            let leaf = graph.add(moving, None);
+            let instances = vec![
+                Instance { name: "fixed".into(), mesh: 0, material: 0, motion: Motion::fixed(place) },
+                Instance { name: "moving".into(), mesh: 0, material: 0, motion: Motion::from_graph(&graph, leaf) },
+            ];
+            let accel = Accel::new(vec![mesh.clone()], instances);
+            assert_eq!(accel.world_mesh(0).triangles.len(), 50, "the fixed instance is flattened");
+            assert!(accel.fixed(1).is_none(), "the moving instance poses through its mesh");
+            for (instance, time) in [(0u32, 0.0f64), (1, 0.0), (1, 0.7)] {
+                let o2w = accel.instances[instance as usize].motion.at(time);
+                let normal_matrix = o2w.matrix3.inverse().transpose();
+                for prim in 0..50u32 {
+                    let [p0, p1, p2] = mesh.vertices(prim as usize);
+                    let front = Vec3::from(normal_matrix * Vec3A::from((p1 - p0).cross(p2 - p0))).normalize();
+                    let ng = accel.pose(instance, prim, 0.3, 0.3, time).ng;
+                    assert!(ng.dot(front) > 0.999, "scale {scale:?}, instance {instance} at {time}: front {front:?}, posed {ng:?}");
+                    if o2w.matrix3.determinant() < 0.0 {
+                        mirrored += 1;
+                    } else {
+                        kept += 1;
+                    }
+                }
+            }
+        }
+        assert!(mirrored >= 300 && kept >= 150, "{mirrored} mirrored and {kept} kept triangles checked");
     }
 
     /// Flattened static instances pose on precomputed world triangles; instances that move pose

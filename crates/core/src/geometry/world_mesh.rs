@@ -64,7 +64,7 @@ impl WorldTriangle {
             p0: q0.extend(c.x),
             e1: e1.extend(c.y),
             e2: e2.extend(c.z),
-            face: world_face(&pl.object_to_world, corners.map(Vec3A::from)),
+            face: world_face(pl, corners.map(Vec3A::from)),
         }
     }
 
