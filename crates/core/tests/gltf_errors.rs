@@ -34,6 +34,12 @@ fn malformed_json() {
 }
 
 #[test]
+fn required_compression_that_cannot_be_decoded() {
+    // (Required but used by no element, as in modes.gltf, it is only a warning.)
+    fails("bad_draco_required.gltf", "meshes[0].primitives[0]", "KHR_draco_mesh_compression is not supported, and the file requires it");
+}
+
+#[test]
 fn missing_file() {
     let path = format!("{DATA}/no_such_file.gltf");
     let e = load_gltf(&path).unwrap_err();

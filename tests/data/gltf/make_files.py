@@ -434,6 +434,45 @@ def sparse_quantized():
     write("sparse_quantized.gltf", d)
 
 
+# --- optional_properties.gltf: what the spec leaves optional and the `gltf` crate's types do not.
+def optional_properties():
+    b = Buf()
+    pos = b.vec3(TRI)
+    idx = b.indices([0, 1, 2])
+    # TEXCOORD_0 with no bufferView (and not sparse): all zeros (spec 3.6.2.3).
+    b.accessors.append({"componentType": 5126, "count": 3, "type": "VEC2"})
+    uv_zeros = len(b.accessors) - 1
+    times = b.scalars([0.0, 1.0])
+    moves = b.vec3([(0, 0, 0), (2, 0, 0)])
+    other = b.vec3([(0, 0, 0), (0, 5, 0)])
+    pointer = {
+        "sampler": 0,
+        "target": {"path": "pointer", "extensions": {"KHR_animation_pointer": {"pointer": "/nodes/0/translation"}}},
+    }
+    d = doc(
+        b,
+        scene=0,
+        # Scene 1 has no `nodes` (optional: a scene may be empty).
+        scenes=[{"nodes": [0, 1]}, {"name": "empty"}],
+        nodes=[{"name": "still", "mesh": 0}, {"name": "moving", "mesh": 0}],
+        meshes=[{"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv_zeros}, "indices": idx}]}],
+        animations=[
+            {
+                "samplers": [{"input": times, "output": moves}, {"input": times, "output": other}],
+                # Channel 0 names no node (KHR_animation_pointer): ignored. Channel 2 animates what
+                # channel 1 does: ignored with a warning that must name the file's indices.
+                "channels": [
+                    pointer,
+                    {"sampler": 0, "target": {"node": 1, "path": "translation"}},
+                    {"sampler": 1, "target": {"node": 1, "path": "translation"}},
+                ],
+            }
+        ],
+        extensionsUsed=["KHR_animation_pointer"],
+    )
+    write("optional_properties.gltf", d)
+
+
 # --- bad inputs: each must give an error naming the element, never a panic.
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
@@ -495,6 +534,14 @@ def bad():
     # A node with two parents.
     d = doc(None, nodes=[{"children": [2]}, {"children": [2]}, {}], scenes=[{"nodes": [0, 1]}])
     write("bad_two_parents.gltf", d)
+    # Draco-compressed meshes, required: nothing here can decode them.
+    b = Buf()
+    d = doc(b, nodes=[{"mesh": 0}], meshes=[{"primitives": [{"attributes": {"POSITION": 0}}]}])
+    d["accessors"] = [{"componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}]
+    draco = {"bufferView": 0, "attributes": {"POSITION": 0}}
+    d["meshes"][0]["primitives"][0]["extensions"] = {"KHR_draco_mesh_compression": draco}
+    d["extensionsUsed"] = d["extensionsRequired"] = ["KHR_draco_mesh_compression"]
+    write("bad_draco_required.gltf", d)
 
 
 if __name__ == "__main__":
@@ -505,4 +552,5 @@ if __name__ == "__main__":
     external()
     glb()
     sparse_quantized()
+    optional_properties()
     bad()

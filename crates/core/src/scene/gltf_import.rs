@@ -19,6 +19,11 @@
 //! - **Animation**: every translation/rotation/scale channel of every animation, all on one clock
 //!   starting at 0 s; the duration is the latest key time of any channel. Key times must be
 //!   finite, non-negative and non-decreasing, values finite.
+//! - **Optional properties** the `gltf` crate's types would refuse are accepted as the spec
+//!   reads them: a scene without `nodes` is empty, an accessor without a buffer view is zeros,
+//!   and a channel whose target names no node (KHR_animation_pointer) is ignored with a warning.
+//! - **Extensions**: an unknown required extension is a warning, except compression that an
+//!   element uses (Draco, meshopt): that data cannot be read, which is an error.
 //!
 //! Nothing in a file can make this panic: the document and every accessor are checked before
 //! they are read, and as a last resort a panic is caught (silently) and turned into an error.
@@ -100,12 +105,16 @@ pub fn load_gltf(path: &str) -> SceneResult<SceneDesc> {
 
 fn load(path: &str) -> SceneResult<SceneDesc> {
     let (json_bytes, bin) = data::read_container(path)?;
-    let (root, raw) = data::parse_json(path, &json_bytes)?;
+    let (root, raw, leniency) = data::parse_json(path, &json_bytes)?;
     drop(json_bytes);
+    data::required_compression(path, &raw, &root.extensions_required)?;
     data::validate(path, &root)?;
     let dir: PathBuf = Path::new(path).parent().map(Path::to_path_buf).unwrap_or_default();
     let buffers = data::load_buffers(path, &dir, &root, bin)?;
-    let ctx = data::Ctx { file: path.to_string(), dir, root, raw, buffers, warnings: RefCell::new(Vec::new()) };
+    let ctx = data::Ctx { file: path.to_string(), dir, root, raw, leniency, buffers, warnings: RefCell::new(Vec::new()) };
+    for (element, message) in &ctx.leniency.warnings {
+        ctx.warn(element, message);
+    }
 
     for ext in &ctx.root.extensions_required {
         if !data::KNOWN_EXTENSIONS.contains(&ext.as_str()) {

@@ -111,7 +111,7 @@ pub(super) fn load_animations(ctx: &Ctx) -> SceneResult<Animations> {
     for (ai, anim) in ctx.root.animations.iter().enumerate() {
         let anim_name = anim.name.clone().unwrap_or_else(|| format!("animation {ai}"));
         for (ci, ch) in anim.channels.iter().enumerate() {
-            let cel = format!("animations[{ai}].channels[{ci}]");
+            let cel = format!("animations[{ai}].channels[{}]", ctx.leniency.channel(ai, ci));
             let si = ch.sampler.value();
             let el = format!("animations[{ai}].samplers[{si}]");
             let sampler = anim.samplers.get(si).ok_or_else(|| ctx.err(&cel, format!("samplers[{si}] does not exist")))?;

@@ -15,6 +15,37 @@ use gltf::json::validation::{Checked, Validate};
 
 use crate::error::{SceneError, SceneResult};
 
+/// Compression extensions: an element that uses one cannot be read here. Where the file requires
+/// the extension, such elements may have no uncompressed fallback, so that is an error; other
+/// unknown required extensions are a warning.
+const COMPRESSION: &[(&str, &str)] = &[
+    ("KHR_draco_mesh_compression", "a Draco-compressed mesh"),
+    ("EXT_meshopt_compression", "a meshopt-compressed buffer view"),
+    ("KHR_meshopt_compression", "a meshopt-compressed buffer view"),
+];
+
+/// The first element compressed with an extension the file requires, as an error.
+pub(super) fn required_compression(file: &str, raw: &json::Value, required: &[String]) -> SceneResult<()> {
+    let required: Vec<&(&str, &str)> = COMPRESSION.iter().filter(|(ext, _)| required.iter().any(|r| r == ext)).collect();
+    if required.is_empty() {
+        return Ok(());
+    }
+    let list = |v: Option<&json::Value>, key: &str| v.and_then(|v| v.get(key)).and_then(|l| l.as_array()).cloned().unwrap_or_default();
+    let mut elements: Vec<(String, json::Value)> = Vec::new();
+    for (mi, mesh) in list(Some(raw), "meshes").iter().enumerate() {
+        for (pi, prim) in list(Some(mesh), "primitives").into_iter().enumerate() {
+            elements.push((format!("meshes[{mi}].primitives[{pi}]"), prim));
+        }
+    }
+    elements.extend(list(Some(raw), "bufferViews").into_iter().enumerate().map(|(i, v)| (format!("bufferViews[{i}]"), v)));
+    for (ext, what) in required {
+        if let Some((element, _)) = elements.iter().find(|(_, v)| v.get("extensions").and_then(|e| e.get(*ext)).is_some()) {
+            return Err(SceneError::new(file, element, format!("{ext} is not supported, and the file requires it: {what} cannot be read")));
+        }
+    }
+    Ok(())
+}
+
 /// Extensions this importer reads (for `extensionsRequired`).
 pub(super) const KNOWN_EXTENSIONS: &[&str] = &[
     "KHR_lights_punctual",
@@ -36,6 +67,8 @@ pub(super) struct Ctx {
     pub root: json::Root,
     /// The raw JSON, for extensions the typed document does not keep.
     pub raw: json::Value,
+    /// What the typed document left out of the raw one.
+    pub leniency: Leniency,
     pub buffers: Vec<Vec<u8>>,
     pub warnings: RefCell<Vec<String>>,
 }
@@ -122,7 +155,7 @@ pub(super) fn read_container(file: &str) -> SceneResult<(Vec<u8>, Option<Vec<u8>
 }
 
 /// Parses the JSON twice: as the typed document, and as a plain value for extension lookups.
-pub(super) fn parse_json(file: &str, bytes: &[u8]) -> SceneResult<(json::Root, json::Value)> {
+pub(super) fn parse_json(file: &str, bytes: &[u8]) -> SceneResult<(json::Root, json::Value, Leniency)> {
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     let raw: json::Value = json::deserialize::from_slice(bytes).map_err(|e| SceneError::new(file, "", format!("invalid JSON: {e}")))?;
     if !raw.is_object() {
@@ -133,8 +166,77 @@ pub(super) fn parse_json(file: &str, bytes: &[u8]) -> SceneResult<(json::Root, j
             return Err(SceneError::new(file, "asset.version", format!("glTF version {v} is not supported (only 2.x)")));
         }
     }
-    let root: json::Root = json::deserialize::from_slice(bytes).map_err(|e| SceneError::new(file, "", format!("invalid glTF: {e}")))?;
-    Ok((root, raw))
+    let (lenient, leniency) = lenient_copy(&raw);
+    // Parsed from the bytes where nothing was changed, for errors with a line and column.
+    let root: Result<json::Root, _> = match lenient {
+        Some(doc) => json::deserialize::from_value(doc),
+        None => json::deserialize::from_slice(bytes),
+    };
+    let root = root.map_err(|e| SceneError::new(file, "", format!("invalid glTF: {e}")))?;
+    Ok((root, raw, leniency))
+}
+
+/// What the typed document was spared of a valid file: properties the spec makes optional that
+/// the `gltf` crate's types require.
+#[derive(Default)]
+pub(super) struct Leniency {
+    /// (element, message) for each thing left out.
+    pub warnings: Vec<(String, String)>,
+    /// Per animation, the file's index of each channel kept, where some were left out.
+    pub channel_index: Vec<Option<Vec<usize>>>,
+}
+
+impl Leniency {
+    /// The file's index of kept channel `ci` of animation `ai`.
+    pub fn channel(&self, ai: usize, ci: usize) -> usize {
+        match self.channel_index.get(ai) {
+            Some(Some(kept)) => kept.get(ci).copied().unwrap_or(ci),
+            _ => ci,
+        }
+    }
+}
+
+/// A copy of the document the typed one can hold, or `None` where it can hold it as it is:
+/// a scene without `nodes` gets an empty list (spec: optional), and an animation channel whose
+/// target has no `node` (spec: then an extension, such as KHR_animation_pointer, names what it
+/// animates) is left out with a warning.
+fn lenient_copy(raw: &json::Value) -> (Option<json::Value>, Leniency) {
+    fn list<'a>(v: Option<&'a json::Value>, key: &str) -> &'a [json::Value] {
+        v.and_then(|v| v.get(key)).and_then(|l| l.as_array()).map_or(&[], |l| l.as_slice())
+    }
+    let targetless = |channel: &json::Value| channel.get("target").is_some_and(|t| t.is_object() && t.get("node").is_none());
+    let animations = list(Some(raw), "animations");
+    let any_targetless = animations.iter().any(|a| list(Some(a), "channels").iter().any(targetless));
+    let empty_scenes: Vec<usize> =
+        list(Some(raw), "scenes").iter().enumerate().filter(|(_, s)| s.is_object() && s.get("nodes").is_none()).map(|(i, _)| i).collect();
+    let mut leniency = Leniency::default();
+    if empty_scenes.is_empty() && !any_targetless {
+        return (None, leniency);
+    }
+    let mut doc = raw.clone();
+    for i in empty_scenes {
+        doc["scenes"][i]["nodes"] = json::Value::Array(Vec::new());
+    }
+    for (ai, animation) in animations.iter().enumerate().filter(|_| any_targetless) {
+        let channels = list(Some(animation), "channels");
+        let (mut kept, mut index) = (Vec::new(), Vec::new());
+        for (ci, channel) in channels.iter().enumerate() {
+            if targetless(channel) {
+                let path = channel["target"].get("path").and_then(|p| p.as_str());
+                let by = if path == Some("pointer") { " (KHR_animation_pointer is not supported)" } else { "" };
+                leniency.warnings.push((format!("animations[{ai}].channels[{ci}]"), format!("its target names no node{by}; the channel is ignored")));
+            } else {
+                kept.push(channel.clone());
+                index.push(ci);
+            }
+        }
+        let dropped = index.len() < channels.len();
+        if dropped {
+            doc["animations"][ai]["channels"] = json::Value::Array(kept);
+        }
+        leniency.channel_index.push(dropped.then_some(index));
+    }
+    (Some(doc), leniency)
 }
 
 /// Checks the document's references and enumerations.
@@ -178,6 +280,9 @@ pub(super) fn validate(file: &str, root: &json::Root) -> SceneResult<()> {
             // material importer ignores it with a warning. The `gltf` crate reports it unless its
             // `allow_empty_texture` feature is on.
             E::Missing if empty_texture_sources.contains(&path) => continue,
+            // An accessor without a buffer view is all zeros (spec 3.6.2.3), which the reader
+            // gives; the `gltf` crate wants one unless the accessor is sparse.
+            E::Missing if path.starts_with("accessors[") && path.ends_with("].bufferView") => continue,
             E::IndexOutOfBounds => "refers to an element that does not exist",
             E::Invalid => "invalid value",
             E::Missing => "a required property is missing",
