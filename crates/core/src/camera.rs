@@ -51,6 +51,7 @@ impl Camera {
     }
 
     /// The primary ray through a film position at time t (unit direction).
+    #[inline]
     pub fn generate_ray(&self, film: Vec2, time: f64) -> Ray {
         let m = self.motion.at(time);
         let d = m.transform_vector3(self.local_direction(film)).normalize();

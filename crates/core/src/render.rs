@@ -239,12 +239,13 @@ mod tests {
     /// The pixel sums `render_frame` gives by tracing a row's paths together are bit for bit the
     /// sums of tracing each sample to its end, in sample order: for the glass, diffuse and
     /// emissive surfaces of the static Cornell box and the moving sphere and camera of the demo
-    /// scene (shutter open), with and without NEE, and for a pass that starts mid-way.
+    /// scene (shutter open), with and without NEE, for a pass that starts mid-way, and for
+    /// Lambertian surfaces tinted by vertex colours (which the vector lanes must leave alone).
     #[test]
     fn rows_in_flight_sum_what_single_paths_sum() {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/");
         for (file, frame, shutter, nee, spp_start, max_depth) in
-            [("cornell_static.gltf", 0, 0.0, true, 0, 8), ("cornell.gltf", 31, 0.5, true, 3, 6), ("cornell.gltf", 7, 0.0, false, 0, 5)]
+            [("cornell_static.gltf", 0, 0.0, true, 0, 8), ("cornell.gltf", 31, 0.5, true, 3, 6), ("cornell.gltf", 7, 0.0, false, 0, 5), ("../tests/data/gltf/vertex_colors.gltf", 0, 0.0, true, 0, 4)]
         {
             let scene = Scene::build(load_gltf(&format!("{dir}{file}")).unwrap(), None).unwrap();
             // Wider than PATHS_IN_FLIGHT, so lanes move on to later pixels and leave at the end.

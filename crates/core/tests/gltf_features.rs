@@ -166,6 +166,34 @@ fn properties_the_spec_leaves_optional() {
 }
 
 #[test]
+fn vertex_colours_tint_the_base_colour() {
+    use pathsweep_core::material::SurfaceBsdf;
+    use pathsweep_core::scene::Scene;
+    let d = load("vertex_colors.gltf");
+    // COLOR_0 as float RGBA (alpha dropped) and as normalized unsigned bytes (51/255 = 0.2, ...).
+    let want = [
+        [Vec3::X, Vec3::Y, Vec3::Z, Vec3::ONE],
+        [Vec3::X, Vec3::Y, Vec3::Z, Vec3::new(0.2, 0.4, 1.0)],
+    ];
+    for (mesh, want) in d.meshes.iter().zip(want) {
+        let got = mesh.colors.as_deref().unwrap_or_else(|| panic!("{}: no colours", mesh.name));
+        for (g, w) in got.iter().zip(want) {
+            assert_vec(*g, w, &format!("{} colour", mesh.name));
+        }
+    }
+    assert_eq!(count_warnings(&d, "COLOR_0"), 0, "{:?}", d.warnings);
+    // The Lambertian albedo at a point is the base colour 0.5 times the interpolated colour:
+    // triangle 0 has vertices 0, 2, 1, so (b1, b2) = (0.25, 0.5) weighs them 0.25, 0.25, 0.5.
+    let scene = Scene::build(d, None).unwrap();
+    let i = scene.accel.instances.iter().position(|i| i.name == "ubyte_rgb").unwrap() as u32;
+    let sp = scene.accel.pose(i, 0, 0.25, 0.5, 0.0);
+    match &*scene.bsdf_at(&sp) {
+        SurfaceBsdf::Lambert(l) => assert_vec(l.albedo, Vec3::new(0.125, 0.25, 0.125), "albedo"),
+        other => panic!("not Lambertian: {other:?}"),
+    }
+}
+
+#[test]
 fn strips_fans_and_lists_become_triangles_and_lines_are_skipped() {
     let d = load("modes.gltf");
     // Two nodes use the mesh; each of its three triangle primitives is one TriangleMesh.

@@ -473,6 +473,42 @@ def optional_properties():
     write("optional_properties.gltf", d)
 
 
+# --- vertex_colors.gltf: COLOR_0 as float RGBA and as normalized unsigned-byte RGB, on a
+# Lambertian floor (specularFactor 0, base colour 0.5) lit by a point light, seen by a camera.
+def vertex_colors():
+    b = Buf()
+    quad = [(-1.0, 0.0, -1.0), (1.0, 0.0, -1.0), (1.0, 0.0, 1.0), (-1.0, 0.0, 1.0)]
+    pos = b.vec3(quad)
+    idx = b.indices([0, 2, 1, 0, 3, 2])  # counter-clockwise seen from +Y
+    rgba = b.vec4([(1.0, 0.0, 0.0, 1.0), (0.0, 1.0, 0.0, 0.5), (0.0, 0.0, 1.0, 1.0), (1.0, 1.0, 1.0, 1.0)])
+    ubytes = [(255, 0, 0), (0, 255, 0), (0, 0, 255), (51, 102, 255)]
+    view = b.view(b"".join(struct.pack("<3Bx", *c) for c in ubytes), stride=4)
+    b.accessors.append({"bufferView": view, "componentType": 5121, "count": 4, "type": "VEC3", "normalized": True})
+    rgb_ubyte = len(b.accessors) - 1
+    floor = {"baseColorFactor": [0.5, 0.5, 0.5, 1.0], "roughnessFactor": 1.0, "metallicFactor": 0.0}
+    d = doc(
+        b,
+        scenes=[{"nodes": [0, 1, 2, 3]}],
+        nodes=[
+            {"name": "float_rgba", "mesh": 0, "translation": [-1.1, 0, 0]},
+            {"name": "ubyte_rgb", "mesh": 1, "translation": [1.1, 0, 0]},
+            {"name": "light", "translation": [0, 2, 0], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"name": "camera", "camera": 0, "translation": [0, 4, 0], "rotation": q_axis((1, 0, 0), -90)},
+        ],
+        meshes=[
+            {"primitives": [{"attributes": {"POSITION": pos, "COLOR_0": rgba}, "indices": idx, "material": 0}]},
+            {"primitives": [{"attributes": {"POSITION": pos, "COLOR_0": rgb_ubyte}, "indices": idx, "material": 0}]},
+        ],
+        materials=[
+            {"name": "floor", "pbrMetallicRoughness": floor, "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}}}
+        ],
+        cameras=[{"type": "perspective", "perspective": {"yfov": 1.2, "znear": 0.01, "aspectRatio": 1.0}}],
+        extensionsUsed=["KHR_lights_punctual", "KHR_materials_specular"],
+        extensions={"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 10.0}]}},
+    )
+    write("vertex_colors.gltf", d)
+
+
 # --- bad inputs: each must give an error naming the element, never a panic.
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
@@ -553,4 +589,5 @@ if __name__ == "__main__":
     glb()
     sparse_quantized()
     optional_properties()
+    vertex_colors()
     bad()

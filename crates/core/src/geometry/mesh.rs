@@ -16,6 +16,8 @@ pub struct TriangleMesh {
     pub uvs: Option<Vec<Vec2>>,
     /// Per-vertex tangents (xyz) with handedness (w), for normal maps.
     pub tangents: Option<Vec<glam::Vec4>>,
+    /// Per-vertex colours (COLOR_0, linear RGB), multiplying the material's base colour.
+    pub colors: Option<Vec<Vec3>>,
     pub indices: Vec<[u32; 3]>,
     pub bvh: PackedBvh,
 }
@@ -47,6 +49,14 @@ impl TriangleMesh {
     pub fn vertices(&self, prim: usize) -> [Vec3; 3] {
         let [a, b, c] = self.indices[prim];
         [self.positions[a as usize], self.positions[b as usize], self.positions[c as usize]]
+    }
+
+    /// The vertex colour at barycentrics (b1, b2) of triangle `prim`, where the mesh has them.
+    #[inline]
+    pub fn color_at(&self, prim: u32, b1: f32, b2: f32) -> Option<Vec3> {
+        let colors = self.colors.as_deref()?;
+        let [i0, i1, i2] = self.indices[prim as usize].map(|i| colors[i as usize]);
+        Some(i0 * (1.0 - b1 - b2) + i1 * b1 + i2 * b2)
     }
 
     pub fn triangle_bounds(&self, prim: usize) -> Aabb {

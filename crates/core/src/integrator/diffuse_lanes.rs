@@ -9,8 +9,8 @@
 //! the connection, the cosine-weighted direction, Russian roulette, and the origins of the
 //! continuation and shadow rays. What reads the scene by index (choosing the light and its
 //! triangle, gathering triangles) is done path by path around those loops. Lambertian vertices
-//! the lanes cannot pose (moving or smooth surfaces) come posed by `PathTracer::arrive`; every
-//! other vertex runs the scalar path tracer.
+//! the lanes cannot pose (moving, smooth or vertex-coloured surfaces) come posed by
+//! `PathTracer::arrive`; every other vertex runs the scalar path tracer.
 //!
 //! Every lane computes exactly what `PathTracer::arrive` and `PathTracer::scatter` compute for
 //! its path: the loops call the same functions (or, for posing, the same operations), whose
@@ -607,8 +607,9 @@ impl<'s> PlainSurfaces<'s> {
             .map(|i| {
                 let material = accel.instances[i].material;
                 let desc = &scene.materials[material];
+                let tinted = accel.meshes[accel.instances[i].mesh].colors.is_some();
                 match (scene.uniform_bsdf(material as u32), accel.plain_world_triangles(i)) {
-                    (Some(SurfaceBsdf::Lambert(l)), Some(triangles)) if !desc.is_emissive() => {
+                    (Some(SurfaceBsdf::Lambert(l)), Some(triangles)) if !desc.is_emissive() && !tinted => {
                         Some((PlainSurface { albedo: l.albedo, two_sided: desc.is_two_sided() }, triangles))
                     }
                     _ => None,

@@ -314,7 +314,7 @@ impl PathTracer {
         if !face_path_side(&mut sp, wo, mat.is_two_sided(), mat.transmission > 0.0) {
             return None;
         }
-        let bsdf = scene.bsdf_at(sp.material, sp.uv);
+        let bsdf = scene.bsdf_at(&sp);
         let wo_l = sp.frame.to_local(wo);
         if wo_l.z == 0.0 {
             return None;

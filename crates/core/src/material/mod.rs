@@ -216,11 +216,13 @@ pub struct PointParams {
 
 /// Evaluates baseColorTexture (RGB multiplies baseColorFactor) and metallicRoughnessTexture
 /// (G multiplies roughnessFactor, B metallicFactor). Missing or malformed textures are ignored.
-pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> PointParams {
+pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: Rgb) -> PointParams {
     let mut base = desc.base_color;
     if let Some(t) = lookup(textures, &desc.base_color_texture, uv) {
         base *= Vec3::new(t.x, t.y, t.z);
     }
+    // A vertex colour multiplies the base colour as the texture does (glTF COLOR_0).
+    let base = base * tint;
     let base = Vec3::new(base.x.max(0.0), base.y.max(0.0), base.z.max(0.0));
     let base = if base.is_finite() { base } else { Rgb::ONE };
     let mut metallic = clamp01(desc.metallic);
@@ -247,7 +249,12 @@ pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> Poin
 /// * otherwise the glTF metallic-roughness BRDF ([`MetallicRoughness`]), or exactly [`Lambert`]
 ///   when specularFactor is 0 and metallic is 0.
 pub fn bsdf_at(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> SurfaceBsdf {
-    let p = point_params(desc, textures, uv);
+    bsdf_tinted(desc, textures, uv, Rgb::ONE)
+}
+
+/// [`bsdf_at`] with the base colour multiplied by `tint` (the mesh's vertex colour there).
+pub fn bsdf_tinted(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: Rgb) -> SurfaceBsdf {
+    let p = point_params(desc, textures, uv, tint);
     let s = clamp01(desc.specular);
     let spec_color = if desc.specular_color.is_finite() { desc.specular_color.max(Rgb::ZERO) } else { Rgb::ONE };
     let opaque = MetallicRoughness::new(p.base_color, p.metallic, p.roughness, s, spec_color, opaque_ior(desc.ior));

@@ -76,6 +76,7 @@ impl Scene {
         };
         Ok(Scene {
             uniform_bsdfs: materials.iter().map(uniform_bsdf).collect(),
+            vertex_colors: accel.meshes.iter().any(|m| m.colors.is_some()),
             source,
             accel,
             materials,

@@ -8,8 +8,9 @@
 //!   nodes keep their TRS and get their animation channels; matrix nodes are fixed).
 //! - **Meshes**: one [`TriangleMesh`] per (mesh, primitive), shared by every node that uses it.
 //!   Triangle lists, strips and fans are read; points and lines are skipped with a warning.
-//!   NORMAL (normalised), TEXCOORD_0 and TANGENT are kept. Skinned meshes are rendered in their
-//!   rest pose with the node's transform; morph targets render the base mesh.
+//!   NORMAL (normalised), TEXCOORD_0, TANGENT and COLOR_0 (RGB, multiplying the base colour;
+//!   alpha is dropped) are kept. Skinned meshes are rendered in their rest pose with the node's
+//!   transform; morph targets render the base mesh.
 //! - **Cameras**: perspective cameras in node order (the first is the default); orthographic
 //!   cameras are skipped with a warning.
 //! - **Materials**: glTF material i is `materials[i]`; primitives without a material use the glTF

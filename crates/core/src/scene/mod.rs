@@ -8,12 +8,12 @@ pub mod gltf_import;
 
 use crate::animation::Motion;
 use crate::geometry::accel::Instance;
-use crate::geometry::{Accel, TriangleMesh};
+use crate::geometry::{Accel, SurfacePoint, TriangleMesh};
 use crate::light::environment::Environment;
 use crate::light::LightSampler;
-use crate::material::{bsdf_at, MaterialDesc, SurfaceBsdf, Texture};
+use crate::material::{bsdf_tinted, MaterialDesc, SurfaceBsdf, Texture};
 use crate::camera::Camera;
-use crate::math::{Rgb, Vec2};
+use crate::math::Rgb;
 use std::borrow::Cow;
 
 /// A perspective camera as the file describes it.
@@ -95,16 +95,30 @@ pub struct Scene {
     pub warnings: Vec<String>,
     /// `material::uniform_bsdf` of each material (parallel to `materials`).
     uniform_bsdfs: Vec<Option<SurfaceBsdf>>,
+    /// Whether any mesh has vertex colours (else no hit needs to look for them).
+    vertex_colors: bool,
 }
 
 impl Scene {
-    /// The BSDF of `material` at texture coordinate `uv`; borrowed for untextured materials, so
-    /// the 64-byte enum is not copied at every hit.
+    /// The BSDF of the surface at `sp`: its material at the point's texture coordinate, tinted
+    /// by the mesh's vertex colour there; borrowed for untextured materials on meshes without
+    /// vertex colours, so the 64-byte enum is not copied at every hit.
     #[inline]
-    pub fn bsdf_at(&self, material: u32, uv: Vec2) -> Cow<'_, SurfaceBsdf> {
-        match &self.uniform_bsdfs[material as usize] {
-            Some(b) => Cow::Borrowed(b),
-            None => Cow::Owned(bsdf_at(&self.materials[material as usize], &self.textures, uv)),
+    pub fn bsdf_at(&self, sp: &SurfacePoint) -> Cow<'_, SurfaceBsdf> {
+        match &self.uniform_bsdfs[sp.material as usize] {
+            Some(b) if !self.vertex_colors => Cow::Borrowed(b),
+            _ => self.varying_bsdf_at(sp),
+        }
+    }
+
+    /// `bsdf_at` where textures or vertex colours may vary it. Out of line: inlined, its
+    /// evaluation made the path loop's callers give up inlining more often used code.
+    #[inline(never)]
+    fn varying_bsdf_at(&self, sp: &SurfacePoint) -> Cow<'_, SurfaceBsdf> {
+        let mesh = &self.accel.meshes[self.accel.instances[sp.instance as usize].mesh];
+        match (&self.uniform_bsdfs[sp.material as usize], mesh.color_at(sp.prim, sp.b1, sp.b2)) {
+            (Some(b), None) => Cow::Borrowed(b),
+            (_, tint) => Cow::Owned(bsdf_tinted(&self.materials[sp.material as usize], &self.textures, sp.uv, tint.unwrap_or(Rgb::ONE))),
         }
     }
 

@@ -143,12 +143,13 @@ fn mode_name(m: Mode) -> &'static str {
     }
 }
 
-/// Reads an optional per-vertex attribute with `n` elements.
-fn attribute(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, sem: Semantic, ty: Type, n: usize) -> SceneResult<Option<Vec<f32>>> {
+/// Reads an optional per-vertex attribute with `n` elements of one of `types` (as floats, the
+/// components of each element in a row).
+fn attribute(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, sem: Semantic, types: &[Type], n: usize) -> SceneResult<Option<Vec<f32>>> {
     let label = sem.to_string();
     let Some(acc) = prim.attributes.get(&Checked::Valid(sem)) else { return Ok(None) };
     let acc = acc.value();
-    let d = read_floats(ctx, acc, &[ty], true, &format!("{label} of {el}"))?;
+    let d = read_floats(ctx, acc, types, true, &format!("{label} of {el}"))?;
     if d.count != n {
         return Err(ctx.err(el, format!("{label} (accessors[{acc}]) has {} elements, but POSITION has {n}", d.count)));
     }
@@ -178,12 +179,17 @@ fn build_primitive(ctx: &Ctx, mi: usize, pi: usize) -> SceneResult<Option<Triang
     }
     let n = d.count;
     let positions: Vec<Vec3> = d.data.chunks_exact(3).map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)).collect();
-    let normals = attribute(ctx, &el, prim, Semantic::Normals, Type::Vec3, n)?
+    let normals = attribute(ctx, &el, prim, Semantic::Normals, &[Type::Vec3], n)?
         .map(|v| v.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2]).normalize_or_zero()).collect::<Vec<_>>());
-    let uvs = attribute(ctx, &el, prim, Semantic::TexCoords(0), Type::Vec2, n)?
+    let uvs = attribute(ctx, &el, prim, Semantic::TexCoords(0), &[Type::Vec2], n)?
         .map(|v| v.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])).collect::<Vec<_>>());
-    let tangents = attribute(ctx, &el, prim, Semantic::Tangents, Type::Vec4, n)?
+    let tangents = attribute(ctx, &el, prim, Semantic::Tangents, &[Type::Vec4], n)?
         .map(|v| v.chunks_exact(4).map(|c| Vec4::new(c[0], c[1], c[2], c[3])).collect::<Vec<_>>());
+    // RGB or RGBA; alpha (coverage) is not rendered.
+    let colors = attribute(ctx, &el, prim, Semantic::Colors(0), &[Type::Vec3, Type::Vec4], n)?.map(|v| {
+        let width = v.len() / n.max(1);
+        v.chunks_exact(width.max(1)).map(|c| Vec3::new(c[0], c[1], c[2])).collect::<Vec<_>>()
+    });
 
     let indices: Vec<u32> = match prim.indices {
         Some(ia) => {
@@ -236,6 +242,7 @@ fn build_primitive(ctx: &Ctx, mi: usize, pi: usize) -> SceneResult<Option<Triang
     tm.normals = normals;
     tm.uvs = uvs;
     tm.tangents = tangents;
+    tm.colors = colors;
     Ok(Some(tm))
 }
 
