@@ -267,7 +267,16 @@ def test_info(run_cli, fake_core, make_scene):
                 "keys": 3,
                 "start": 0.0,
                 "end": 2.0,
-            }
+            },
+            {
+                "animation": "Move",
+                "node": "node 2",  # an unnamed node, as the importer names it
+                "path": "rotation",
+                "interpolation": "STEP",
+                "keys": 2,
+                "start": 0.0,
+                "end": 1.0,
+            },
         ],
         warnings=["node 'Rig': skinning ignored", "texture 2: missing image"],
     )
@@ -286,6 +295,7 @@ def test_info(run_cli, fake_core, make_scene):
         "Glass: dielectric (transmission 1, ior 1.5)",
         "point Bulb: 100 W/sr",
         "Move: node Sphere translation, LINEAR, 3 keys, 0.000..2.000 s",
+        "Move: node 2 rotation, STEP, 2 keys, 0.000..1.000 s",
         "2.000 s",
     ):
         assert text in out, text

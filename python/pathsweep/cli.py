@@ -13,6 +13,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 import resource
 import sys
 import time
@@ -276,8 +277,11 @@ def format_info(path: str, info: dict) -> str:
     channels = info.get("channels", [])
     lines.append(f"animation channels ({len(channels)}):")
     for ch in channels:
+        node = str(ch.get("node"))
+        # Unnamed nodes come named "node N" already.
+        node = node if re.fullmatch(r"node \d+", node) else f"node {node}"
         lines.append(
-            f"    {ch.get('animation')!s}: node {ch.get('node')!s} {ch.get('path')!s}, {ch.get('interpolation')!s}, "
+            f"    {ch.get('animation')!s}: {node} {ch.get('path')!s}, {ch.get('interpolation')!s}, "
             f"{int(ch.get('keys', 0))} keys, {float(ch.get('start', 0.0)):.3f}..{float(ch.get('end', 0.0)):.3f} s"
         )
     return "\n".join(lines)

@@ -194,6 +194,20 @@ fn vertex_colours_tint_the_base_colour() {
 }
 
 #[test]
+fn a_scene_without_a_camera_is_framed_as_it_stands_at_time_zero() {
+    use pathsweep_core::geometry::Ray;
+    use pathsweep_core::scene::Scene;
+    // A triangle 10 µm wide, which moves 1 m away over 1 s: framing its bounds at t = 0 (not over
+    // the animation, and with no absolute floor on the size) makes it fill a good part of the frame.
+    let scene = Scene::build(load("framing.gltf"), None).unwrap();
+    assert_eq!(scene.warnings.iter().filter(|w| w.contains("no perspective camera")).count(), 1, "{:?}", scene.warnings);
+    let camera = scene.camera.with_resolution(32, 32);
+    let rays: Vec<Ray> = (0..32 * 32).map(|i| camera.generate_ray(pathsweep_core::glam::Vec2::new((i % 32) as f32 + 0.5, (i / 32) as f32 + 0.5), 0.0)).collect();
+    let hits = rays.iter().filter(|r| scene.accel.intersect(r).is_some()).count();
+    assert!(hits > 32 * 32 / 10, "the triangle covers {hits} of 1024 pixel centres");
+}
+
+#[test]
 fn strips_fans_and_lists_become_triangles_and_lines_are_skipped() {
     let d = load("modes.gltf");
     // Two nodes use the mesh; each of its three triangle primitives is one TriangleMesh.

@@ -170,6 +170,10 @@ fn cameras_sample() {
     assert_eq!(d.instances.len(), 1);
     assert_eq!(d.meshes[0].triangle_count(), 2);
     assert!(d.meshes[0].normals.is_none());
+    // Asking for a camera that is not there names the ones there are, and why some are not.
+    let e = pathsweep_core::scene::Scene::build(d, Some("ortho")).err().expect("no camera \"ortho\"");
+    assert_eq!(e.element, "camera \"ortho\"");
+    assert_eq!(e.message, "no such perspective camera (the file has: camera 0; orthographic ones are not supported)");
 }
 
 #[test]

@@ -509,6 +509,15 @@ def vertex_colors():
     write("vertex_colors.gltf", d)
 
 
+# --- framing.gltf: no camera; a triangle 10 micrometres wide that moves a metre away over 1 s.
+def framing():
+    d = translated_triangle([0.0, 1.0], [(0, 0, 0), (1e5, 0, 0)])
+    d["nodes"] = [{"children": [1], "scale": [1e-5, 1e-5, 1e-5]}, {"mesh": 0}]
+    d["animations"][0]["channels"][0]["target"]["node"] = 1
+    d["scenes"] = [{"nodes": [0]}]
+    write("framing.gltf", d)
+
+
 # --- bad inputs: each must give an error naming the element, never a panic.
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
@@ -590,4 +599,5 @@ if __name__ == "__main__":
     sparse_quantized()
     optional_properties()
     vertex_colors()
+    framing()
     bad()

@@ -10,7 +10,7 @@ use crate::light::environment::Environment;
 use crate::light::punctual::PunctualLight;
 use crate::light::{Light, LightSampler};
 use crate::material::uniform_bsdf;
-use crate::math::{luminance, Affine3A, Rgb, Vec3};
+use crate::math::{luminance, Aabb, Affine3A, Rgb, Vec3};
 use crate::scene::PunctualKind;
 
 /// Default film size until the renderer sets the resolution.
@@ -39,7 +39,10 @@ impl Scene {
             Some(name) => {
                 let c = cameras.iter().find(|c| c.name == name).ok_or_else(|| {
                     let known: Vec<&str> = cameras.iter().map(|c| c.name.as_str()).collect();
-                    SceneError::new(&source, format!("camera \"{name}\""), format!("no such camera (the file has: {})", if known.is_empty() { "none".into() } else { known.join(", ") }))
+                    let known = if known.is_empty() { "none".into() } else { known.join(", ") };
+                    // The importer skips the cameras it cannot render, with a warning each.
+                    let skipped = if warnings.iter().any(|w| w.contains("orthographic cameras are not supported")) { "; orthographic ones are not supported" } else { "" };
+                    SceneError::new(&source, format!("camera \"{name}\""), format!("no such perspective camera (the file has: {known}{skipped})"))
                 })?;
                 (c.motion.clone(), c.yfov, c.name.clone())
             }
@@ -167,13 +170,15 @@ fn build_lights(
 
 /// A camera at +Z looking at the centre of the bounds, far enough to see all of it.
 fn framing_camera(accel: &Accel) -> (Affine3A, f32) {
-    let b = accel.world_bounds();
+    let b = accel.instances.iter().fold(Aabb::EMPTY, |b, i| b.union(&accel.meshes[i.mesh].bounds().transformed(&i.motion.at(0.0))));
     let yfov = 0.8f32;
     if b.is_empty() {
         return (Affine3A::from_translation(Vec3::new(0.0, 0.0, 5.0)), yfov);
     }
     let c = b.center();
-    let r = 0.5 * b.extent().length().max(1e-3);
+    // Relative to the scene's size, however small; a single point gets a unit radius.
+    let r: f32 = 0.5 * b.extent().length();
+    let r = if r > 0.0 && r.is_finite() { r } else { 1.0 };
     let dist = r / (0.5 * yfov).sin();
     (Affine3A::from_translation(c + Vec3::new(0.0, 0.0, dist)), yfov)
 }
