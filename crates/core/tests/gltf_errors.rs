@@ -107,6 +107,23 @@ fn truncated_glb() {
     fails("bad_truncated.glb", "", "not a valid .glb file");
 }
 
+#[test]
+fn glb_without_its_magic_is_not_read_as_json() {
+    let dir = std::env::temp_dir().join(format!("pathsweep-gltf-magic-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut bytes = std::fs::read(format!("{DATA}/triangle.glb")).unwrap();
+    bytes[..4].copy_from_slice(b"GLTF");
+    let path = dir.join("bad_magic.glb");
+    std::fs::write(&path, &bytes).unwrap();
+    let e = load_gltf(path.to_str().unwrap()).err().expect("a .glb with a bad magic loads");
+    assert_eq!(e.message, "not a valid .glb file: it does not start with the magic bytes \"glTF\"", "{e}");
+    // A .glb-named file holding JSON is still read as JSON.
+    let json_path = dir.join("json_inside.glb");
+    std::fs::write(&json_path, r#"{"asset":{"version":"2.0"}}"#).unwrap();
+    assert!(load_gltf(json_path.to_str().unwrap()).is_ok());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// Generated bad documents (written to a temporary folder) for cases that need no binary data.
 #[test]
 fn generated_bad_documents_fail_cleanly() {

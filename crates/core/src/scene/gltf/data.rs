@@ -114,6 +114,12 @@ pub(super) fn io_message(e: &std::io::Error) -> String {
 pub(super) fn read_container(file: &str) -> SceneResult<(Vec<u8>, Option<Vec<u8>>)> {
     let bytes = std::fs::read(file).map_err(|e| SceneError::new(file, "", format!("cannot read the file: {}", io_message(&e))))?;
     if !bytes.starts_with(b"glTF") {
+        // A .glb whose header is damaged would otherwise be read, and refused, as JSON.
+        let glb_name = Path::new(file).extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+        let json_like = bytes.iter().find(|b| !b.is_ascii_whitespace()).is_some_and(|&b| b == b'{' || b == 0xEF);
+        if glb_name && !json_like {
+            return Err(SceneError::new(file, "", "not a valid .glb file: it does not start with the magic bytes \"glTF\""));
+        }
         return Ok((bytes, None));
     }
     let bad = |m: String| SceneError::new(file, "", format!("not a valid .glb file: {m}"));
