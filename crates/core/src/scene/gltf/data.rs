@@ -30,20 +30,24 @@ pub(super) fn required_compression(file: &str, raw: &json::Value, required: &[St
     if required.is_empty() {
         return Ok(());
     }
-    let list = |v: Option<&json::Value>, key: &str| v.and_then(|v| v.get(key)).and_then(|l| l.as_array()).cloned().unwrap_or_default();
-    let mut elements: Vec<(String, json::Value)> = Vec::new();
-    for (mi, mesh) in list(Some(raw), "meshes").iter().enumerate() {
-        for (pi, prim) in list(Some(mesh), "primitives").into_iter().enumerate() {
+    let mut elements: Vec<(String, &json::Value)> = Vec::new();
+    for (mi, mesh) in json_list(raw, "meshes").iter().enumerate() {
+        for (pi, prim) in json_list(mesh, "primitives").iter().enumerate() {
             elements.push((format!("meshes[{mi}].primitives[{pi}]"), prim));
         }
     }
-    elements.extend(list(Some(raw), "bufferViews").into_iter().enumerate().map(|(i, v)| (format!("bufferViews[{i}]"), v)));
+    elements.extend(json_list(raw, "bufferViews").iter().enumerate().map(|(i, v)| (format!("bufferViews[{i}]"), v)));
     for (ext, what) in required {
         if let Some((element, _)) = elements.iter().find(|(_, v)| v.get("extensions").and_then(|e| e.get(*ext)).is_some()) {
             return Err(SceneError::new(file, element, format!("{ext} is not supported, and the file requires it: {what} cannot be read")));
         }
     }
     Ok(())
+}
+
+/// The array at `key` of a JSON object, or nothing (absent, or not an array).
+fn json_list<'a>(v: &'a json::Value, key: &str) -> &'a [json::Value] {
+    v.get(key).and_then(|l| l.as_array()).map_or(&[], |l| l.as_slice())
 }
 
 /// Extensions this importer reads (for `extensionsRequired`).
@@ -207,14 +211,11 @@ impl Leniency {
 /// target has no `node` (spec: then an extension, such as KHR_animation_pointer, names what it
 /// animates) is left out with a warning.
 fn lenient_copy(raw: &json::Value) -> (Option<json::Value>, Leniency) {
-    fn list<'a>(v: Option<&'a json::Value>, key: &str) -> &'a [json::Value] {
-        v.and_then(|v| v.get(key)).and_then(|l| l.as_array()).map_or(&[], |l| l.as_slice())
-    }
     let targetless = |channel: &json::Value| channel.get("target").is_some_and(|t| t.is_object() && t.get("node").is_none());
-    let animations = list(Some(raw), "animations");
-    let any_targetless = animations.iter().any(|a| list(Some(a), "channels").iter().any(targetless));
+    let animations = json_list(raw, "animations");
+    let any_targetless = animations.iter().any(|a| json_list(a, "channels").iter().any(targetless));
     let empty_scenes: Vec<usize> =
-        list(Some(raw), "scenes").iter().enumerate().filter(|(_, s)| s.is_object() && s.get("nodes").is_none()).map(|(i, _)| i).collect();
+        json_list(raw, "scenes").iter().enumerate().filter(|(_, s)| s.is_object() && s.get("nodes").is_none()).map(|(i, _)| i).collect();
     let mut leniency = Leniency::default();
     if empty_scenes.is_empty() && !any_targetless {
         return (None, leniency);
@@ -224,7 +225,7 @@ fn lenient_copy(raw: &json::Value) -> (Option<json::Value>, Leniency) {
         doc["scenes"][i]["nodes"] = json::Value::Array(Vec::new());
     }
     for (ai, animation) in animations.iter().enumerate().filter(|_| any_targetless) {
-        let channels = list(Some(animation), "channels");
+        let channels = json_list(animation, "channels");
         let (mut kept, mut index) = (Vec::new(), Vec::new());
         for (ci, channel) in channels.iter().enumerate() {
             if targetless(channel) {
