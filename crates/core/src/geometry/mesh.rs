@@ -1,5 +1,6 @@
 //! Triangle meshes in object space with their own BVH.
 
+use super::surface::interpolate;
 use super::tri4::PackedBvh;
 use crate::math::{Aabb, Vec2, Vec3};
 
@@ -55,8 +56,7 @@ impl TriangleMesh {
     #[inline]
     pub fn color_at(&self, prim: u32, b1: f32, b2: f32) -> Option<Vec3> {
         let colors = self.colors.as_deref()?;
-        let [i0, i1, i2] = self.indices[prim as usize].map(|i| colors[i as usize]);
-        Some(i0 * (1.0 - b1 - b2) + i1 * b1 + i2 * b2)
+        Some(interpolate(colors, self.indices[prim as usize], b1, b2).into())
     }
 
     pub fn triangle_bounds(&self, prim: usize) -> Aabb {

@@ -181,7 +181,7 @@ fn pose_on_mesh<T: Posed>(mesh: &TriangleMesh, pl: &Placement, at: Address) -> T
 
 /// The vertex values `v` at barycentrics (b1, b2) of the triangle with vertices `idx`.
 #[inline(always)]
-fn interpolate<T: Copy + Into<Vec3A>>(v: &[T], [i0, i1, i2]: [u32; 3], b1: f32, b2: f32) -> Vec3A {
+pub(crate) fn interpolate<T: Copy + Into<Vec3A>>(v: &[T], [i0, i1, i2]: [u32; 3], b1: f32, b2: f32) -> Vec3A {
     v[i0 as usize].into() * (1.0 - b1 - b2) + v[i1 as usize].into() * b1 + v[i2 as usize].into() * b2
 }
 

@@ -111,8 +111,8 @@ impl Scene {
         }
     }
 
-    /// `bsdf_at` where textures or vertex colours may vary it. Out of line: inlined, its
-    /// evaluation made the path loop's callers give up inlining more often used code.
+    /// `bsdf_at` where textures or vertex colours may vary it. Out of line, so that what is
+    /// inlined at every hit stays the common case: one load and a branch.
     #[inline(never)]
     fn varying_bsdf_at(&self, sp: &SurfacePoint) -> Cow<'_, SurfaceBsdf> {
         let mesh = &self.accel.meshes[self.accel.instances[sp.instance as usize].mesh];
