@@ -45,14 +45,16 @@ impl Frame {
         Frame { s, t, n }
     }
 
-    /// A frame whose `s` axis follows a tangent direction (Gram-Schmidt against `n`).
-    pub fn from_normal_tangent(n: Vec3, tangent: Vec3) -> Self {
+    /// A frame whose `s` axis follows a tangent direction (Gram-Schmidt against `n`) and whose
+    /// `t` axis is `n × s` times `handedness` (±1): glTF's bitangent, so a normal map's +Y is
+    /// `t`. With −1 the frame is left-handed, which isotropic BSDFs cannot tell apart.
+    pub fn from_normal_tangent(n: Vec3, tangent: Vec3, handedness: f32) -> Self {
         let s = tangent - n * n.dot(tangent);
         if s.length_squared() < 1e-12 {
             return Self::from_normal(n);
         }
         let s = s.normalize();
-        Frame { s, t: n.cross(s), n }
+        Frame { s, t: n.cross(s) * handedness, n }
     }
 
     #[inline]

@@ -518,6 +518,58 @@ def framing():
     write("framing.gltf", d)
 
 
+# --- normal_map.gltf: a 1x1 normal map tilting the normal 30 degrees towards the map's +Y, on a
+# Lambertian floor facing +Y whose texture v runs along +Z (so the map's +Y, up the image, is
+# world -Z): with TANGENT, with tangents left to MikkTSpace, both also mirrored (scale x -1),
+# and once without TEXCOORD_0 (the map cannot apply). A point light 45 degrees towards -Z from
+# the origin and a narrow camera looking straight down at it.
+NORMAL_TEXEL = (128, 191, 238)  # (0, sin 30, cos 30) * 0.5 + 0.5, in bytes
+
+
+def normal_map():
+    b = Buf()
+    quad = [(-1.0, 0.0, -1.0), (1.0, 0.0, -1.0), (1.0, 0.0, 1.0), (-1.0, 0.0, 1.0)]
+    pos = b.vec3(quad)
+    nrm = b.vec3([(0.0, 1.0, 0.0)] * 4)
+    uv = b.acc([((x + 1) / 2, (z + 1) / 2) for x, _, z in quad], "f", 5126, "VEC2", 2)
+    tangent = b.vec4([(1.0, 0.0, 0.0, 1.0)] * 4)
+    idx = b.indices([0, 2, 1, 0, 3, 2])  # counter-clockwise seen from +Y
+    png = png_bytes(1, 1, [[NORMAL_TEXEL]])
+    floor = {"baseColorFactor": [1.0, 1.0, 1.0, 1.0], "roughnessFactor": 1.0, "metallicFactor": 0.0}
+    d = doc(
+        b,
+        scenes=[{"nodes": list(range(7))}],
+        nodes=[
+            {"name": "authored", "mesh": 0, "translation": [-3, 0, 0]},
+            {"name": "generated", "mesh": 1},
+            {"name": "authored_mirrored", "mesh": 0, "translation": [3, 0, 0], "scale": [-1, 1, 1]},
+            {"name": "generated_mirrored", "mesh": 1, "translation": [6, 0, 0], "scale": [-1, 1, 1]},
+            {"name": "no_uv", "mesh": 2, "translation": [9, 0, 0]},
+            {"name": "light", "translation": [0, 4, -4], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"name": "camera", "camera": 0, "translation": [0, 1, 0], "rotation": q_axis((1, 0, 0), -90)},
+        ],
+        meshes=[
+            {"name": "authored", "primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv, "TANGENT": tangent}, "indices": idx, "material": 0}]},
+            {"name": "generated", "primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, "indices": idx, "material": 0}]},
+            {"name": "no_uv", "primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": idx, "material": 0}]},
+        ],
+        materials=[
+            {
+                "name": "bumpy",
+                "pbrMetallicRoughness": floor,
+                "normalTexture": {"index": 0},
+                "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}},
+            }
+        ],
+        textures=[{"source": 0}],
+        images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
+        cameras=[{"type": "perspective", "perspective": {"yfov": 0.05, "znear": 0.01, "aspectRatio": 1.0}}],
+        extensionsUsed=["KHR_lights_punctual", "KHR_materials_specular"],
+        extensions={"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 10.0}]}},
+    )
+    write("normal_map.gltf", d)
+
+
 # --- bad inputs: each must give an error naming the element, never a panic.
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
@@ -600,4 +652,5 @@ if __name__ == "__main__":
     optional_properties()
     vertex_colors()
     framing()
+    normal_map()
     bad()

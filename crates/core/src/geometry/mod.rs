@@ -8,6 +8,7 @@ pub mod offset;
 pub mod placement;
 pub mod ray;
 pub mod surface;
+pub mod tangents;
 pub mod tri4;
 mod world_mesh;
 

@@ -21,7 +21,10 @@ pub struct SurfacePoint {
     /// counter-clockwise seen from the front in object space, which stays the front under a
     /// mirroring transform (glTF: its winding turns clockwise).
     pub ng: Vec3,
-    /// Shading frame; `frame.n` is the interpolated normal, turned to the side of `ng`.
+    /// Shading frame; `frame.n` is the interpolated normal, turned to the side of `ng` (and
+    /// bent by the material's normal map where `Scene::pose` poses it). With mesh tangents
+    /// `frame.s` follows the tangent and `frame.t` is glTF's bitangent, which may make the
+    /// frame left-handed.
     pub frame: Frame,
     pub uv: Vec2,
     pub instance: u32,
@@ -62,15 +65,15 @@ impl GeometricPoint {
 /// normal and frame.
 trait Posed {
     const SHADING: bool;
-    /// `ns` is the unit shading normal, `tangent` the world tangent where the mesh has them
-    /// (neither is computed without `SHADING`).
-    fn assemble(g: GeometricPoint, time: f64, ns: Vec3A, tangent: Option<Vec3>) -> Self;
+    /// `ns` is the unit shading normal, `tangent` the world tangent and its handedness where
+    /// the mesh has them (neither is computed without `SHADING`).
+    fn assemble(g: GeometricPoint, time: f64, ns: Vec3A, tangent: Option<(Vec3, f32)>) -> Self;
 }
 
 impl Posed for GeometricPoint {
     const SHADING: bool = false;
     #[inline(always)]
-    fn assemble(g: GeometricPoint, _: f64, _: Vec3A, _: Option<Vec3>) -> Self {
+    fn assemble(g: GeometricPoint, _: f64, _: Vec3A, _: Option<(Vec3, f32)>) -> Self {
         g
     }
 }
@@ -78,11 +81,11 @@ impl Posed for GeometricPoint {
 impl Posed for SurfacePoint {
     const SHADING: bool = true;
     #[inline(always)]
-    fn assemble(g: GeometricPoint, time: f64, ns: Vec3A, tangent: Option<Vec3>) -> Self {
+    fn assemble(g: GeometricPoint, time: f64, ns: Vec3A, tangent: Option<(Vec3, f32)>) -> Self {
         let GeometricPoint { p, p_error, ng, uv, instance, prim, b1, b2, material, triangle_area } = g;
         let ns = Vec3::from(ns);
         let frame = match tangent {
-            Some(t) => Frame::from_normal_tangent(ns, t),
+            Some((t, handedness)) => Frame::from_normal_tangent(ns, t, handedness),
             None => Frame::from_normal(ns),
         };
         SurfacePoint { p, p_error, ng, frame, uv, instance, prim, b1, b2, time, material, triangle_area }
@@ -222,7 +225,10 @@ fn shade<T: Posed>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_error: Vec3A
     let tangent = mesh.tangents.as_deref().filter(|_| T::SHADING).map(|t| {
         let [i0, i1, i2] = corners();
         let tv = t[i0] * b0 + t[i1] * b1 + t[i2] * b2;
-        pl.object_to_world.transform_vector3(tv.truncate())
+        // The bitangent is an object-space direction too, so a mirroring turns it with the
+        // tangent, while the cross product of the transformed normal and tangent does not.
+        let handedness = if (tv.w < 0.0) != pl.mirrors { -1.0 } else { 1.0 };
+        (pl.object_to_world.transform_vector3(tv.truncate()), handedness)
     });
     let g = GeometricPoint { p: p.into(), p_error: p_error.into(), ng: ng.into(), uv, instance, prim, b1, b2, material, triangle_area: 0.5 * area2 };
     T::assemble(g, time, ns, tangent)

@@ -282,7 +282,7 @@ impl PathTracer {
             }
             return None;
         };
-        let mut sp = accel.pose_hit(&hit, path.time);
+        let mut sp = scene.pose_hit(&hit, path.time);
         if let Some(sigma) = path.medium {
             let d = hit.t * ray.d.length();
             path.beta *= Rgb::new((-sigma.x * d).exp(), (-sigma.y * d).exp(), (-sigma.z * d).exp());

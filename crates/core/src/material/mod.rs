@@ -10,6 +10,7 @@ pub mod lambert;
 pub mod metallic_roughness;
 pub mod microfacet;
 pub mod mixture;
+pub mod normal_map;
 pub mod texture;
 
 #[cfg(test)]
@@ -320,9 +321,6 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
             }
         }
     }
-    if desc.normal_texture.is_some() {
-        issues.push("normalTexture is not supported yet: shading uses the mesh's interpolated normals".to_string());
-    }
     if let Some(r) = &desc.emissive_texture {
         if r.tex_coord != 0 {
             issues.push(format!("emissiveTexture uses TEXCOORD_{}: only TEXCOORD_0 is supported, used instead", r.tex_coord));
@@ -339,6 +337,9 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
     }
     if desc.metallic_roughness_texture.is_some() {
         textured.push("metallicRoughness");
+    }
+    if desc.normal_texture.is_some() {
+        textured.push("normal");
     }
     let tex_note = if textured.is_empty() { String::new() } else { format!(" (textured: {})", textured.join(", ")) };
     let opaque_desc = || {

@@ -80,6 +80,7 @@ impl Scene {
         Ok(Scene {
             uniform_bsdfs: materials.iter().map(uniform_bsdf).collect(),
             vertex_colors: accel.meshes.iter().any(|m| m.colors.is_some()),
+            normal_maps: materials.iter().any(|m| m.normal_texture.is_some()) && accel.meshes.iter().any(|m| m.tangents.is_some()),
             source,
             accel,
             materials,

@@ -8,10 +8,10 @@ pub mod gltf_import;
 
 use crate::animation::Motion;
 use crate::geometry::accel::Instance;
-use crate::geometry::{Accel, SurfacePoint, TriangleMesh};
+use crate::geometry::{Accel, Hit, SurfacePoint, TriangleMesh};
 use crate::light::environment::Environment;
 use crate::light::LightSampler;
-use crate::material::{bsdf_tinted, MaterialDesc, SurfaceBsdf, Texture};
+use crate::material::{bsdf_tinted, normal_map, MaterialDesc, SurfaceBsdf, Texture};
 use crate::camera::Camera;
 use crate::math::Rgb;
 use std::borrow::Cow;
@@ -97,9 +97,42 @@ pub struct Scene {
     uniform_bsdfs: Vec<Option<SurfaceBsdf>>,
     /// Whether any mesh has vertex colours (else no hit needs to look for them).
     vertex_colors: bool,
+    /// Whether any normal-mapped material is on a mesh with tangents (else no hit bends its
+    /// shading frame).
+    normal_maps: bool,
 }
 
 impl Scene {
+    /// The surface at an address at time `time`: posed by the acceleration structure, its
+    /// shading frame bent by the material's normal map where the mesh has tangents (given or
+    /// generated on import). Every hit that is shaded is posed here, so re-posing the same
+    /// address at another time shades it the same way.
+    #[inline]
+    pub fn pose(&self, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> SurfacePoint {
+        let mut sp = self.accel.pose(instance, prim, b1, b2, time);
+        if self.normal_maps {
+            self.bend_normal(&mut sp);
+        }
+        sp
+    }
+
+    #[inline]
+    pub fn pose_hit(&self, hit: &Hit, time: f64) -> SurfacePoint {
+        self.pose(hit.instance, hit.prim, hit.b1, hit.b2, time)
+    }
+
+    /// Out of line: most scenes have no normal map, and a hit pays only the flag's test.
+    #[inline(never)]
+    fn bend_normal(&self, sp: &mut SurfacePoint) {
+        let desc = &self.materials[sp.material as usize];
+        let Some(map) = desc.normal_texture else { return };
+        if self.accel.meshes[self.accel.instances[sp.instance as usize].mesh].tangents.is_none() {
+            return;
+        }
+        let texel = self.textures[map.texture].lookup(sp.uv);
+        sp.frame = normal_map::bend(&sp.frame, sp.ng, texel, desc.normal_scale);
+    }
+
     /// The BSDF of the surface at `sp`: its material at the point's texture coordinate, tinted
     /// by the mesh's vertex colour there; borrowed for untextured materials on meshes without
     /// vertex colours, so the 64-byte enum is not copied at every hit.

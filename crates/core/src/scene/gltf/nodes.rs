@@ -18,7 +18,7 @@ use super::data::{first_non_finite, read_floats, read_indices, Ctx};
 use crate::animation::{Motion, NodeGraph, NodeId, NodeMotion};
 use crate::error::SceneResult;
 use crate::geometry::accel::Instance;
-use crate::geometry::TriangleMesh;
+use crate::geometry::{tangents, TriangleMesh};
 use crate::math::{Affine3A, Mat4, Quat, Rgb, Vec2, Vec3, Vec4};
 use crate::scene::{CameraDesc, PunctualKind, PunctualLightDesc};
 
@@ -159,6 +159,11 @@ fn attribute(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, sem: Semantic, t
     Ok(Some(d.data.iter().map(|&v| v as f32).collect()))
 }
 
+/// Whether glTF material `m` exists and has a normalTexture.
+fn has_normal_texture(ctx: &Ctx, m: usize) -> bool {
+    ctx.root.materials.get(m).is_some_and(|m| m.normal_texture.is_some())
+}
+
 /// One glTF primitive as a triangle mesh, or None (with a warning) when it has nothing to render.
 fn build_primitive(ctx: &Ctx, mi: usize, pi: usize) -> SceneResult<Option<TriangleMesh>> {
     let mesh = &ctx.root.meshes[mi];
@@ -243,6 +248,13 @@ fn build_primitive(ctx: &Ctx, mi: usize, pi: usize) -> SceneResult<Option<Triang
     tm.uvs = uvs;
     tm.tangents = tangents;
     tm.colors = colors;
+    let material = prim.material.map(|m| m.value());
+    if tm.tangents.is_none() && material.is_some_and(|m| has_normal_texture(ctx, m)) {
+        tm.tangents = tangents::generate(&tm);
+        if tm.tangents.is_none() {
+            ctx.warn(&el, format!("has no TEXCOORD_0, which the normalTexture of materials[{}] needs; the normal map is not applied here", material.unwrap_or(0)));
+        }
+    }
     Ok(Some(tm))
 }
 
