@@ -1,6 +1,6 @@
 //! Small math helpers on top of `glam`: RGB colour, orthonormal frames, float error bounds.
 
-pub use glam::{Affine3A, Mat3, Mat3A, Mat4, Quat, Vec2, Vec3, Vec3A, Vec4};
+pub use glam::{Affine2, Affine3A, Mat2, Mat3, Mat3A, Mat4, Quat, Vec2, Vec3, Vec3A, Vec4};
 
 /// Linear RGB (Rec.709 primaries). A plain `Vec3` so that arithmetic is free.
 pub type Rgb = Vec3;

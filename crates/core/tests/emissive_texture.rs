@@ -32,7 +32,7 @@ fn scene(floor: bool) -> Scene {
         metallic: 0.0,
         specular: 0.0,
         emission: Rgb::ONE,
-        emissive_texture: Some(TextureRef { texture: 0, tex_coord: 0 }),
+        emissive_texture: Some(TextureRef::new(0)),
         ..MaterialDesc::default()
     };
     let mut meshes = vec![wall];

@@ -311,11 +311,12 @@ fn external_buffer_and_texture_files() {
     assert_eq!(srgb.texels[3], Vec4::ONE);
     // Sampler: wrapS CLAMP_TO_EDGE, wrapT MIRRORED_REPEAT.
     assert_eq!((srgb.wrap_s, srgb.wrap_t), (Wrap::Clamp, Wrap::Mirror));
-    assert_eq!(count_warnings(&d, "KHR_texture_transform (on baseColorTexture) is not supported"), 1, "{:?}", d.warnings);
+    // KHR_texture_transform scale 2 on the base colour: uv 0.25 reads texel 0.5.
+    assert_eq!(base.transform.transform_point2(pathsweep_core::glam::Vec2::splat(0.25)), pathsweep_core::glam::Vec2::splat(0.5));
     // A texture without an image (materials[1]): ignored with a warning, never an error.
     assert_eq!(d.materials[1].base_color_texture, None);
     assert_eq!(count_warnings(&d, "textures[1]: texture has no image source"), 1, "{:?}", d.warnings);
-    assert_eq!(d.warnings.len(), 2, "{:?}", d.warnings);
+    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
 }
 
 #[test]
@@ -348,4 +349,42 @@ fn sparse_accessors_and_quantized_attributes() {
     assert_eq!(uv[2].to_array(), [0.0, 1.0]);
     // KHR_mesh_quantization is required and read: no warning.
     assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+}
+
+#[test]
+fn texture_transforms_offset_turn_and_scale_the_texture_coordinates() {
+    use pathsweep_core::glam::Vec2;
+    use pathsweep_core::material::{bsdf_at, SurfaceBsdf};
+    let d = load("texture_transform.gltf");
+    let albedo = |name: &str, u: f32, v: f32| {
+        let m = d.materials.iter().find(|m| m.name == name).unwrap_or_else(|| panic!("no material {name}"));
+        match bsdf_at(m, &d.textures, Vec2::new(u, v)) {
+            SurfaceBsdf::Lambert(l) => l.albedo,
+            other => panic!("{name}: not Lambertian: {other:?}"),
+        }
+    };
+    // The texels, top row first: red, green / blue, white; read at their centres.
+    let (red, green, blue, white) = (Vec3::X, Vec3::Y, Vec3::Z, Vec3::ONE);
+    let cases = [
+        // uv + (0.5, 0).
+        ("offset", (0.25, 0.25), green),
+        ("offset", (0.25, 0.75), white),
+        // (u, v) -> (v, 1 - u): the rows (cos, sin), (-sin, cos) at 90 degrees, then the offset.
+        ("quarter_turn", (0.25, 0.25), blue),
+        ("quarter_turn", (0.75, 0.25), red),
+        ("quarter_turn", (0.75, 0.75), green),
+        // uv / 2.
+        ("scale", (1.5, 0.5), green),
+        ("scale", (0.5, 1.5), blue),
+        ("bad_rotation", (0.75, 0.75), white),
+    ];
+    for (name, (u, v), want) in cases {
+        assert_vec(albedo(name, u, v), want, &format!("{name} at ({u}, {v})"));
+    }
+    // A malformed rotation leaves the texture as it is.
+    let bad = d.materials.iter().find(|m| m.name == "bad_rotation").unwrap();
+    assert_eq!(bad.normal_texture.map(|t| t.transform), Some(pathsweep_core::glam::Affine2::IDENTITY));
+    assert_eq!(count_warnings(&d, "TEXCOORD_1"), 1, "{:?}", d.warnings);
+    assert_eq!(count_warnings(&d, "rotation \"quarter\" is not a finite number"), 1, "{:?}", d.warnings);
+    assert_eq!(count_warnings(&d, "KHR_texture_transform"), 1, "only the malformed one is warned about: {:?}", d.warnings);
 }

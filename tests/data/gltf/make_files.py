@@ -570,6 +570,39 @@ def normal_map():
     write("normal_map.gltf", d)
 
 
+# --- texture_transform.gltf: KHR_texture_transform on a 2x2 texture (red, green / blue, white,
+# top row first) read at texel centres: an offset, a quarter turn, a scale, a texCoord override
+# and a malformed rotation (on a normalTexture). No geometry: the tests look the materials up directly.
+def texture_transform():
+    png = png_bytes(2, 2, [[(255, 0, 0), (0, 255, 0)], [(0, 0, 255), (255, 255, 255)]])
+
+    def material(name, transform):
+        info = {"index": 0, "extensions": {"KHR_texture_transform": transform}}
+        return {
+            "name": name,
+            "pbrMetallicRoughness": {"baseColorTexture": info, "metallicFactor": 0.0},
+            "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}},
+        }
+
+    d = doc(
+        None,
+        materials=[
+            material("offset", {"offset": [0.5, 0.0]}),
+            material("quarter_turn", {"offset": [0.0, 1.0], "rotation": math.pi / 2}),
+            material("scale", {"scale": [0.5, 0.5]}),
+            material("tex_coord", {"texCoord": 1}),
+            # The gltf crate's types refuse a malformed transform on the infos it types; the
+            # normalTexture's extensions are read here.
+            dict(material("bad_rotation", {}), normalTexture={"index": 0, "extensions": {"KHR_texture_transform": {"rotation": "quarter"}}}),
+        ],
+        textures=[{"source": 0, "sampler": 0}],
+        samplers=[{"wrapS": 33071, "wrapT": 33071}],
+        images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
+        extensionsUsed=["KHR_texture_transform", "KHR_materials_specular"],
+    )
+    write("texture_transform.gltf", d)
+
+
 # --- bad inputs: each must give an error naming the element, never a panic.
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
@@ -653,4 +686,5 @@ if __name__ == "__main__":
     vertex_colors()
     framing()
     normal_map()
+    texture_transform()
     bad()

@@ -684,7 +684,7 @@ mod tests {
             wrap_t: Wrap::Repeat,
         });
         for m in textured.materials.iter_mut().filter(|m| m.is_emissive()) {
-            m.emissive_texture = Some(TextureRef { texture: textured.textures.len() - 1, tex_coord: 0 });
+            m.emissive_texture = Some(TextureRef::new(textured.textures.len() - 1));
         }
         let scenes = [load("scenes/cornell_static.gltf"), load("scenes/cornell.gltf"), load("scenes/chess.gltf"), with_other_lights, turned, textured];
         for (s, desc) in scenes.into_iter().enumerate() {

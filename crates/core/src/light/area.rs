@@ -38,8 +38,8 @@ impl AreaLight {
         if !(self.two_sided || cos_w > 0.0) {
             return Rgb::ZERO;
         }
-        match self.texture.and_then(|t| textures.get(t.texture)) {
-            Some(tex) => self.radiance * tex.lookup(uv).truncate(),
+        match self.texture.and_then(|t| t.texel(textures, uv)) {
+            Some(texel) => self.radiance * texel.truncate(),
             None => self.radiance,
         }
     }

@@ -191,17 +191,7 @@ fn opaque_ior(ior: f32) -> f32 {
 }
 
 fn lookup(textures: &[Texture], r: &Option<TextureRef>, uv: Vec2) -> Option<crate::math::Vec4> {
-    let r = r.as_ref()?;
-    let t = textures.get(r.texture)?;
-    if t.width == 0 || t.height == 0 || t.texels.len() < (t.width as usize) * (t.height as usize) {
-        return None;
-    }
-    let v = t.lookup(uv);
-    if v.is_finite() {
-        Some(v)
-    } else {
-        None
-    }
+    r.as_ref()?.texel(textures, uv)
 }
 
 /// The material's parameters at one surface point, textures applied.

@@ -666,10 +666,10 @@ fn bsdf_at_maps_gltf_parameters() {
     let textures = vec![tex("base", Vec4::new(0.5, 0.25, 1.0, 1.0)), tex("mr", Vec4::new(0.0, 0.5, 0.2, 1.0))];
     let d = MaterialDesc {
         base_color: Rgb::new(0.8, 0.8, 0.5),
-        base_color_texture: Some(TextureRef { texture: 0, tex_coord: 0 }),
+        base_color_texture: Some(TextureRef::new(0)),
         metallic: 1.0,
         roughness: 0.8,
-        metallic_roughness_texture: Some(TextureRef { texture: 1, tex_coord: 0 }),
+        metallic_roughness_texture: Some(TextureRef::new(1)),
         ..Default::default()
     };
     match bsdf_at(&d, &textures, Vec2::new(0.3, 0.7)) {
@@ -682,12 +682,12 @@ fn bsdf_at_maps_gltf_parameters() {
     }
     assert!(mapping_description(&d).0.ends_with("(textured: baseColor, metallicRoughness)"));
     // A missing texture is ignored, not a panic.
-    let d2 = MaterialDesc { base_color_texture: Some(TextureRef { texture: 7, tex_coord: 1 }), ..d.clone() };
+    let d2 = MaterialDesc { base_color_texture: Some(TextureRef { tex_coord: 1, ..TextureRef::new(7) }), ..d.clone() };
     let _ = bsdf_at(&d2, &textures, Vec2::ZERO);
     assert!(mapping_description(&d2).1.iter().any(|s| s.contains("TEXCOORD_1")));
     // A rough material stays rough where the roughness texel is 0.
     let zero_r = vec![tex("mr0", Vec4::new(0.0, 0.0, 1.0, 1.0))];
-    let d3 = MaterialDesc { roughness: 0.5, metallic_roughness_texture: Some(TextureRef { texture: 0, tex_coord: 0 }), ..Default::default() };
+    let d3 = MaterialDesc { roughness: 0.5, metallic_roughness_texture: Some(TextureRef::new(0)), ..Default::default() };
     assert!(matches!(bsdf_at(&d3, &zero_r, Vec2::ZERO), SurfaceBsdf::MetallicRoughness(m) if m.alpha == microfacet::MIN_ALPHA));
 
     // Transmission with volume → solid dielectric; tint = baseColor.

@@ -1,6 +1,6 @@
 //! Image textures: linear RGBA float texels, bilinear lookup with glTF wrap modes.
 
-use crate::math::{Vec2, Vec4};
+use crate::math::{Affine2, Mat2, Vec2, Vec4};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Wrap {
@@ -20,11 +20,44 @@ pub struct Texture {
     pub wrap_t: Wrap,
 }
 
-/// A texture reference from a material: which texture and which UV set.
+/// A texture reference from a material: which texture, which UV set, and the affine map from
+/// the mesh's texture coordinates to the texture's (glTF KHR_texture_transform; identity
+/// without it).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TextureRef {
     pub texture: usize,
     pub tex_coord: u32,
+    pub transform: Affine2,
+}
+
+impl TextureRef {
+    /// Texture `texture` through TEXCOORD_0, untransformed.
+    pub fn new(texture: usize) -> Self {
+        TextureRef { texture, tex_coord: 0, transform: Affine2::IDENTITY }
+    }
+
+    /// KHR_texture_transform's map: uv' = T(offset) · R(rotation) · S(scale) · uv, where R has
+    /// the rows (cos, sin) and (−sin, cos): counter-clockwise on the image, whose v runs down.
+    /// (The extension's GLSL lists R's entries in that order; read as GLSL's column-major
+    /// constructor they would turn it the other way, which Khronos's TextureTransformTest
+    /// sample marks as wrong.)
+    pub fn uv_transform(offset: Vec2, rotation: f32, scale: Vec2) -> Affine2 {
+        let (sin, cos) = rotation.sin_cos();
+        let rotate = Mat2::from_cols(Vec2::new(cos, -sin), Vec2::new(sin, cos));
+        Affine2::from_mat2_translation(rotate * Mat2::from_diagonal(scale), offset)
+    }
+
+    /// The texel at the mesh's texture coordinate `uv`; `None` where the texture is missing or
+    /// empty, or the texel is not finite, so that the material falls back to its factors.
+    #[inline]
+    pub fn texel(&self, textures: &[Texture], uv: Vec2) -> Option<Vec4> {
+        let t = textures.get(self.texture)?;
+        if t.width == 0 || t.height == 0 || t.texels.len() < (t.width as usize) * (t.height as usize) {
+            return None;
+        }
+        let v = t.lookup(self.transform.transform_point2(uv));
+        v.is_finite().then_some(v)
+    }
 }
 
 fn wrap(i: i64, n: u32, mode: Wrap) -> usize {

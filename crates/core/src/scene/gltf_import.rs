@@ -15,8 +15,9 @@
 //!   cameras are skipped with a warning.
 //! - **Materials**: glTF material i is `materials[i]`; primitives without a material use the glTF
 //!   default material, appended after the file's materials. Textures: baseColor,
-//!   metallicRoughness, emissive and normal, through TEXCOORD_0. A primitive whose material has
-//!   a normalTexture but no TANGENT gets MikkTSpace tangents (`geometry::tangents`).
+//!   metallicRoughness, emissive and normal, through TEXCOORD_0 and each one's
+//!   KHR_texture_transform. A primitive whose material has a normalTexture but no TANGENT gets
+//!   MikkTSpace tangents (`geometry::tangents`).
 //! - **Lights**: KHR_lights_punctual point and spot lights on nodes (colour × intensity, candela
 //!   1:1 as W/sr); directional lights are skipped with a warning.
 //! - **Animation**: every translation/rotation/scale channel of every animation, all on one clock

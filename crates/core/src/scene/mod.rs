@@ -129,8 +129,9 @@ impl Scene {
         if self.accel.meshes[self.accel.instances[sp.instance as usize].mesh].tangents.is_none() {
             return;
         }
-        let texel = self.textures[map.texture].lookup(sp.uv);
-        sp.frame = normal_map::bend(&sp.frame, sp.ng, texel, desc.normal_scale);
+        if let Some(texel) = map.texel(&self.textures, sp.uv) {
+            sp.frame = normal_map::bend(&sp.frame, sp.ng, texel, desc.normal_scale);
+        }
     }
 
     /// The BSDF of the surface at `sp`: its material at the point's texture coordinate, tinted

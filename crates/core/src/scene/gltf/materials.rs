@@ -13,7 +13,7 @@ use super::data::{read_uri, view_bytes, Ctx};
 use crate::error::SceneResult;
 use crate::material::texture::Wrap;
 use crate::material::{MaterialDesc, Texture, TextureRef};
-use crate::math::{Rgb, Vec4};
+use crate::math::{Affine2, Rgb, Vec2, Vec4};
 
 /// Material extensions that are mapped (everything else on a material gets a warning).
 const MATERIAL_EXTENSIONS: &[&str] = &[
@@ -53,17 +53,24 @@ impl Textures {
     }
 
     /// The decoded texture for a material's texture reference, or None (with a warning) when it
-    /// cannot be used. `mel` names the material, `slot` the texture slot.
-    fn get(&mut self, ctx: &Ctx, mel: &str, slot: &str, tex: usize, tex_coord: u32, srgb: bool) -> Option<TextureRef> {
+    /// cannot be used. `mel` names the material, `slot` the texture slot; `info` is the slot's
+    /// texture info as the file has it, for its KHR_texture_transform.
+    #[allow(clippy::too_many_arguments)]
+    fn get(&mut self, ctx: &Ctx, mel: &str, slot: &str, info: Option<&json::Value>, tex: usize, tex_coord: u32, srgb: bool) -> Option<TextureRef> {
+        let (transform, tex_coord_override) = texture_transform(ctx, mel, slot, info);
+        let tex_coord = tex_coord_override.unwrap_or(tex_coord);
         if tex_coord != 0 {
             ctx.warn(mel, format!("{slot} uses TEXCOORD_{tex_coord}; only TEXCOORD_0 is read, so it is used instead"));
         }
-        if let Some(&cached) = self.cache.get(&(tex, srgb)) {
-            return cached.map(|texture| TextureRef { texture, tex_coord: 0 });
-        }
-        let result = self.decode(ctx, mel, slot, tex, srgb);
-        self.cache.insert((tex, srgb), result);
-        result.map(|texture| TextureRef { texture, tex_coord: 0 })
+        let texture = match self.cache.get(&(tex, srgb)) {
+            Some(&cached) => cached,
+            None => {
+                let decoded = self.decode(ctx, mel, slot, tex, srgb);
+                self.cache.insert((tex, srgb), decoded);
+                decoded
+            }
+        };
+        texture.map(|texture| TextureRef { transform, ..TextureRef::new(texture) })
     }
 
     fn decode(&mut self, ctx: &Ctx, mel: &str, slot: &str, tex: usize, srgb: bool) -> Option<usize> {
@@ -152,6 +159,37 @@ impl Textures {
     }
 }
 
+/// KHR_texture_transform on a texture info (`info`, as the file has it): the map from the
+/// mesh's texture coordinates to the texture's, and the texCoord it sets instead of the info's.
+/// A property of the wrong type or not finite leaves the texture untransformed, with a warning.
+fn texture_transform(ctx: &Ctx, mel: &str, slot: &str, info: Option<&json::Value>) -> (Affine2, Option<u32>) {
+    let Some(t) = info.and_then(|i| i.get("extensions")).and_then(|e| e.get("KHR_texture_transform")) else {
+        return (Affine2::IDENTITY, None);
+    };
+    let number = |v: &json::Value| v.as_f64().map(|x| x as f32).filter(|x| x.is_finite());
+    let pair = |key: &str, default: Vec2| -> Result<Vec2, String> {
+        match t.get(key) {
+            None => Ok(default),
+            Some(v) => match v.as_array().map(|a| a.iter().map(number).collect::<Option<Vec<f32>>>()) {
+                Some(Some(a)) if a.len() == 2 => Ok(Vec2::new(a[0], a[1])),
+                _ => Err(format!("{key} {v} is not two finite numbers")),
+            },
+        }
+    };
+    let rotation = match t.get("rotation") {
+        None => Ok(0.0),
+        Some(v) => number(v).ok_or_else(|| format!("rotation {v} is not a finite number")),
+    };
+    let tex_coord = t.get("texCoord").and_then(|v| v.as_u64()).map(|v| v.min(u32::MAX as u64) as u32);
+    match (pair("offset", Vec2::ZERO), rotation, pair("scale", Vec2::ONE)) {
+        (Ok(offset), Ok(rotation), Ok(scale)) => (TextureRef::uv_transform(offset, rotation, scale), tex_coord),
+        (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => {
+            ctx.warn(mel, format!("KHR_texture_transform on {slot}: {e}; the texture is used untransformed"));
+            (Affine2::IDENTITY, tex_coord)
+        }
+    }
+}
+
 fn finite_factor(ctx: &Ctx, mel: &str, what: &str, v: f32, lo: f32, hi: f32, default: f32) -> f32 {
     if !v.is_finite() {
         ctx.warn(mel, format!("{what} {v} is not finite; using {default}"));
@@ -210,12 +248,15 @@ fn unsupported_extensions(ctx: &Ctx, i: usize, mel: &str) {
         if slot.is_empty() {
             continue;
         }
-        let what = if name == "KHR_texture_transform" { "the texture is used untransformed" } else { "it is ignored" };
-        ctx.warn(mel, format!("{name} (on {slot}) is not supported; {what}"));
+        // Applied wherever a texture is read (and moot where it is not).
+        if name == "KHR_texture_transform" {
+            continue;
+        }
+        ctx.warn(mel, format!("{name} (on {slot}) is not supported; it is ignored"));
     }
 }
 
-fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Material) -> MaterialDesc {
+fn load_material<'a>(ctx: &'a Ctx, textures: &mut Textures, i: usize, m: &json::Material) -> MaterialDesc {
     let name = m.name.clone().unwrap_or_else(|| format!("material {i}"));
     let mel = match &m.name {
         Some(n) => format!("materials[{i}] (\"{n}\")"),
@@ -224,23 +265,26 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
     let mel = mel.as_str();
     let mut d = MaterialDesc { name, ..MaterialDesc::default() };
     let pbr = &m.pbr_metallic_roughness;
+    let raw = ctx.raw_at("materials", i);
+    let raw_pbr = raw.and_then(|r| r.get("pbrMetallicRoughness"));
+    let info = |parent: Option<&'a json::Value>, slot: &str| parent.and_then(|p| p.get(slot));
     let bc = pbr.base_color_factor.0;
     d.base_color = finite_rgb(ctx, mel, "baseColorFactor", [bc[0], bc[1], bc[2]], 1.0, 1.0);
     let alpha = bc[3];
     d.metallic = finite_factor(ctx, mel, "metallicFactor", pbr.metallic_factor.0, 0.0, 1.0, 1.0);
     d.roughness = finite_factor(ctx, mel, "roughnessFactor", pbr.roughness_factor.0, 0.0, 1.0, 1.0);
     if let Some(t) = &pbr.base_color_texture {
-        d.base_color_texture = textures.get(ctx, mel, "baseColorTexture", t.index.value(), t.tex_coord, true);
+        d.base_color_texture = textures.get(ctx, mel, "baseColorTexture", info(raw_pbr, "baseColorTexture"), t.index.value(), t.tex_coord, true);
     }
     if let Some(t) = &pbr.metallic_roughness_texture {
-        d.metallic_roughness_texture = textures.get(ctx, mel, "metallicRoughnessTexture", t.index.value(), t.tex_coord, false);
+        d.metallic_roughness_texture = textures.get(ctx, mel, "metallicRoughnessTexture", info(raw_pbr, "metallicRoughnessTexture"), t.index.value(), t.tex_coord, false);
     }
     if let Some(t) = &m.normal_texture {
-        d.normal_texture = textures.get(ctx, mel, "normalTexture", t.index.value(), t.tex_coord, false);
+        d.normal_texture = textures.get(ctx, mel, "normalTexture", info(raw, "normalTexture"), t.index.value(), t.tex_coord, false);
         d.normal_scale = if t.scale.is_finite() { t.scale } else { 1.0 };
     }
     if let Some(t) = &m.emissive_texture {
-        d.emissive_texture = textures.get(ctx, mel, "emissiveTexture", t.index.value(), t.tex_coord, true);
+        d.emissive_texture = textures.get(ctx, mel, "emissiveTexture", info(raw, "emissiveTexture"), t.index.value(), t.tex_coord, true);
     }
     let blend = m.alpha_mode == Checked::Valid(AlphaMode::Blend);
     if (blend || m.alpha_mode == Checked::Valid(AlphaMode::Mask)) && (alpha < 1.0 || pbr.base_color_texture.is_some()) {
