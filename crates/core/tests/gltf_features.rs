@@ -267,7 +267,7 @@ fn material_extensions_map_one_to_one() {
 #[test]
 fn punctual_lights_on_nodes() {
     let d = load("lights.gltf");
-    assert_eq!(d.punctual_lights.len(), 2);
+    assert_eq!(d.punctual_lights.len(), 3);
     let spot = &d.punctual_lights[0];
     assert_eq!(spot.name, "spot");
     // colour (1, 0.5, 0.25) × intensity 8 candela = W/sr 1:1.
@@ -284,8 +284,13 @@ fn punctual_lights_on_nodes() {
     assert_vec(bulb.intensity, Vec3::splat(3.0), "point intensity");
     assert_vec(bulb.motion.at(0.0).transform_point3(Vec3::ZERO), Vec3::new(0.0, 4.0, 0.0), "point position");
     assert_eq!(count_warnings(&d, "lights[0]: range is ignored (physically based inverse-square falloff)"), 1, "{:?}", d.warnings);
-    assert_eq!(count_warnings(&d, "lights[2]: directional lights are not supported"), 1, "{:?}", d.warnings);
-    assert_eq!(d.warnings.len(), 2, "{:?}", d.warnings);
+    // The sun: irradiance 2 W/m² (lux 1:1), down its node's −Z, which a −90° turn about X
+    // points straight down.
+    let sun = &d.punctual_lights[2];
+    assert!(matches!(sun.kind, PunctualKind::Directional));
+    assert_vec(sun.intensity, Vec3::splat(2.0), "sun irradiance");
+    assert_vec(sun.motion.at(0.0).transform_vector3(-Vec3::Z), -Vec3::Y, "sun direction");
+    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
 }
 
 #[test]

@@ -257,7 +257,7 @@ def modes():
 
 
 # --- lights.gltf: a spot light (range 10) on a rotated, translated node, a point light, a
-# directional light.
+# directional light turned to shine straight down.
 def lights():
     d = doc(
         None,
@@ -265,7 +265,7 @@ def lights():
         nodes=[
             {"name": "spot node", "translation": [1, 2, 3], "extensions": {"KHR_lights_punctual": {"light": 0}}},
             {"name": "bulb node", "translation": [0, 4, 0], "extensions": {"KHR_lights_punctual": {"light": 1}}},
-            {"name": "sun node", "extensions": {"KHR_lights_punctual": {"light": 2}}},
+            {"name": "sun node", "rotation": q_axis((1, 0, 0), -90), "extensions": {"KHR_lights_punctual": {"light": 2}}},
         ],
         extensionsUsed=["KHR_lights_punctual"],
         extensions={

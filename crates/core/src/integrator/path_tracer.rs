@@ -68,7 +68,8 @@ pub fn consistent_side(w_world: Vec3, ng: Vec3, w_local_z: f32) -> bool {
 pub(super) fn shadow_ray(offset: &Offset, ls: &LightSample, time: f64) -> Ray {
     match &ls.surface {
         Some(lsp) => offset.segment_to_surface(&lsp.offset(), time),
-        None if ls.delta => offset.segment_to(ls.p, time),
+        // A point or spot light; directional lights, like the environment, are at infinity.
+        None if ls.delta && ls.dist.is_finite() => offset.segment_to(ls.p, time),
         None => {
             let mut r = offset.ray(ls.wi, time);
             r.t_max = f32::INFINITY;

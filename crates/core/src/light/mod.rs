@@ -1,5 +1,5 @@
 //! Lights and light selection. Area lights are emissive mesh instances; point and spot lights are
-//! delta positions; the environment is a direction.
+//! delta positions, directional lights a delta direction; the environment is every direction.
 //!
 //! Densities are kept in area measure (selection probability × 1/area at the query's time) and
 //! converted to solid angle in one place, [`area_to_solid_angle`].
@@ -13,7 +13,7 @@ use crate::math::{luminance, Rgb, Vec2, Vec3};
 use crate::sampling::Distribution1D;
 use area::{AreaLight, AreaPoint};
 use environment::Environment;
-use punctual::PunctualLight;
+use punctual::{DirectionalLight, PunctualLight};
 
 /// Converts an area density at a light point to a solid-angle density seen from a point at
 /// distance `dist` (|cos θ| at the light).
@@ -31,6 +31,7 @@ pub fn area_to_solid_angle(pdf_area: f32, dist: f32, abs_cos_light: f32) -> f32 
 pub enum Light {
     Area(AreaLight),
     Punctual(PunctualLight),
+    Directional(DirectionalLight),
     Environment,
 }
 
@@ -48,7 +49,8 @@ pub struct LightSample {
     pub delta: bool,
     /// The light surface point, for the shadow ray's far-end offset.
     pub surface: Option<GeometricPoint>,
-    /// The world position for delta lights, far away for the environment.
+    /// The world position for point and spot lights, far away for directions (the environment
+    /// and directional lights, whose `dist` is not the distance to it).
     pub p: Vec3,
     pub light: u32,
 }
@@ -122,6 +124,7 @@ impl LightSampler {
         let mut s = match &self.lights[i] {
             Light::Area(a) => a.sample(accel, textures, p, time, u)?,
             Light::Punctual(l) => l.sample(p, time)?,
+            Light::Directional(l) => l.sample(p, time)?,
             Light::Environment => env?.sample(p, u)?,
         };
         s.light = i as u32;

@@ -1,5 +1,7 @@
-//! KHR_lights_punctual point and spot lights (delta positions).
+//! KHR_lights_punctual point and spot lights (delta positions) and directional lights (a delta
+//! direction).
 
+use super::environment::ENVIRONMENT_DISTANCE;
 use super::LightSample;
 use crate::animation::Motion;
 use crate::math::{Rgb, Vec3};
@@ -54,5 +56,31 @@ impl PunctualLight {
             None => 4.0 * std::f32::consts::PI,
             Some((co, ci)) => 2.0 * std::f32::consts::PI * (1.0 - 0.5 * (co + ci)),
         }
+    }
+}
+
+/// A KHR_lights_punctual directional light: parallel light down its node's local −Z, with
+/// `irradiance` (W/m², lux 1:1) on a surface facing it.
+#[derive(Clone, Debug)]
+pub struct DirectionalLight {
+    pub name: String,
+    pub irradiance: Rgb,
+    pub motion: Motion,
+}
+
+impl DirectionalLight {
+    /// The unit direction the light travels in at `time`.
+    pub fn direction(&self, time: f64) -> Vec3 {
+        self.motion.at(time).transform_vector3(-Vec3::Z).normalize_or_zero()
+    }
+
+    /// From any point the light arrives from one direction: the shadow ray runs to infinity
+    /// (`dist` infinite), the far point is only for path records.
+    pub fn sample(&self, p: Vec3, time: f64) -> Option<LightSample> {
+        let wi = -self.direction(time);
+        if wi == Vec3::ZERO {
+            return None;
+        }
+        Some(LightSample { radiance: self.irradiance, wi, dist: f32::INFINITY, pdf: 1.0, delta: true, surface: None, p: p + wi * ENVIRONMENT_DISTANCE, light: 0 })
     }
 }

@@ -7,7 +7,7 @@ use crate::error::{SceneError, SceneResult};
 use crate::geometry::Accel;
 use crate::light::area::AreaLight;
 use crate::light::environment::Environment;
-use crate::light::punctual::PunctualLight;
+use crate::light::punctual::{DirectionalLight, PunctualLight};
 use crate::light::{Light, LightSampler};
 use crate::material::uniform_bsdf;
 use crate::math::{luminance, Aabb, Affine3A, Rgb, Vec3};
@@ -137,10 +137,19 @@ fn build_lights(
         ));
         lights.push(Light::Area(a));
     }
+    let b = accel.world_bounds();
+    let scene_radius = if b.is_empty() { 1.0 } else { 0.5 * b.extent().length() };
     for l in punctual {
         let cone = match l.kind {
             PunctualKind::Point => None,
             PunctualKind::Spot { inner_cone, outer_cone } => Some((outer_cone.cos(), inner_cone.cos())),
+            PunctualKind::Directional => {
+                // Power through a disc of the scene's radius facing the light.
+                powers.push(LightSampler::power_of(l.intensity, std::f32::consts::PI * scene_radius * scene_radius));
+                info.push(("directional".to_string(), l.name.clone(), format!("irradiance {:?} W/m²", l.intensity.to_array())));
+                lights.push(Light::Directional(DirectionalLight { name: l.name.clone(), irradiance: l.intensity, motion: l.motion.clone() }));
+                continue;
+            }
         };
         let p = PunctualLight { name: l.name.clone(), intensity: l.intensity, motion: l.motion.clone(), cone };
         powers.push(LightSampler::power_of(l.intensity, p.power_scale()));
@@ -152,9 +161,8 @@ fn build_lights(
         lights.push(Light::Punctual(p));
     }
     if let Some(env) = environment {
-        let b = accel.world_bounds();
-        let r = if b.is_empty() { 1.0 } else { 0.5 * b.extent().length() };
         // Power through a disc of the scene's radius from every direction.
+        let r = scene_radius;
         powers.push(luminance(env.mean_radiance()).max(0.0) * 4.0 * std::f32::consts::PI * std::f32::consts::PI * r * r);
         info.push((
             "environment".to_string(),

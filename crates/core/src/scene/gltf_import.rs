@@ -18,8 +18,8 @@
 //!   metallicRoughness, emissive and normal, through TEXCOORD_0 and each one's
 //!   KHR_texture_transform. A primitive whose material has a normalTexture but no TANGENT gets
 //!   MikkTSpace tangents (`geometry::tangents`).
-//! - **Lights**: KHR_lights_punctual point and spot lights on nodes (colour × intensity, candela
-//!   1:1 as W/sr); directional lights are skipped with a warning.
+//! - **Lights**: KHR_lights_punctual point, spot and directional lights on nodes (colour ×
+//!   intensity: candela 1:1 as W/sr, lux 1:1 as W/m² for directional lights).
 //! - **Animation**: every translation/rotation/scale channel of every animation, all on one clock
 //!   starting at 0 s; the duration is the latest key time of any channel. Key times must be
 //!   finite, non-negative and non-decreasing, values finite.

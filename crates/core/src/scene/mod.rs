@@ -33,14 +33,17 @@ pub enum PunctualKind {
     Point,
     /// Cone angles in radians (KHR_lights_punctual).
     Spot { inner_cone: f32, outer_cone: f32 },
+    /// Parallel light down the local −Z.
+    Directional,
 }
 
-/// A KHR_lights_punctual point or spot light; spot lights shine down their local −Z.
+/// A KHR_lights_punctual light; spot and directional lights shine down their local −Z.
 #[derive(Clone, Debug)]
 pub struct PunctualLightDesc {
     pub name: String,
     pub kind: PunctualKind,
-    /// colour × intensity: radiant intensity in W/sr per candela 1:1 (no 683 factor).
+    /// colour × intensity: radiant intensity in W/sr per candela 1:1 (no 683 factor); for
+    /// directional lights irradiance in W/m² per lux 1:1.
     pub intensity: Rgb,
     pub motion: Motion,
 }

@@ -383,11 +383,8 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_c
             let lel = format!("extensions.KHR_lights_punctual.lights[{li}]");
             let light = lights.get(li).ok_or_else(|| ctx.err(&el, format!("{lel} does not exist")))?;
             let kind = match (&light.type_, &light.spot) {
-                (Checked::Valid(LightType::Directional), _) => {
-                    ctx.warn(&lel, "directional lights are not supported yet; the light is skipped");
-                    None
-                }
-                (Checked::Valid(LightType::Point), _) => Some(PunctualKind::Point),
+                (Checked::Valid(LightType::Directional), _) => PunctualKind::Directional,
+                (Checked::Valid(LightType::Point), _) => PunctualKind::Point,
                 (Checked::Valid(LightType::Spot), spot) => {
                     let (inner, outer) =
                         spot.as_ref().map_or((0.0, std::f32::consts::FRAC_PI_4), |s| (s.inner_cone_angle, s.outer_cone_angle));
@@ -400,28 +397,26 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_c
                     if o != outer || i != inner || inner >= outer {
                         ctx.warn(&lel, format!("spot cone angles must satisfy 0 <= innerConeAngle ({inner}) < outerConeAngle ({outer}) <= pi/2; using {i} and {o}"));
                     }
-                    Some(PunctualKind::Spot { inner_cone: i, outer_cone: o })
+                    PunctualKind::Spot { inner_cone: i, outer_cone: o }
                 }
                 (Checked::Invalid, _) => return Err(ctx.err(&lel, "invalid type")),
             };
-            if let Some(kind) = kind {
-                if !finite3(&light.color) || light.color.iter().any(|&c| c < 0.0) {
-                    return Err(ctx.err(&lel, "color must be finite and non-negative"));
-                }
-                if !(light.intensity.is_finite() && light.intensity >= 0.0) {
-                    return Err(ctx.err(&lel, format!("intensity {} must be finite and non-negative", light.intensity)));
-                }
-                if light.range.is_some() {
-                    ctx.warn(&lel, "range is ignored (physically based inverse-square falloff)");
-                }
-                let name = light.name.clone().or_else(|| node_name.clone()).unwrap_or_else(|| format!("light {li}"));
-                out.lights.push(PunctualLightDesc {
-                    name,
-                    kind,
-                    intensity: Rgb::from_array(light.color) * light.intensity,
-                    motion: Motion::from_graph(&graph, id),
-                });
+            if !finite3(&light.color) || light.color.iter().any(|&c| c < 0.0) {
+                return Err(ctx.err(&lel, "color must be finite and non-negative"));
             }
+            if !(light.intensity.is_finite() && light.intensity >= 0.0) {
+                return Err(ctx.err(&lel, format!("intensity {} must be finite and non-negative", light.intensity)));
+            }
+            if light.range.is_some() {
+                ctx.warn(&lel, "range is ignored (physically based inverse-square falloff)");
+            }
+            let name = light.name.clone().or_else(|| node_name.clone()).unwrap_or_else(|| format!("light {li}"));
+            out.lights.push(PunctualLightDesc {
+                name,
+                kind,
+                intensity: Rgb::from_array(light.color) * light.intensity,
+                motion: Motion::from_graph(&graph, id),
+            });
         }
 
         for c in node.children.iter().flatten().rev() {
