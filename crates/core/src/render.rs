@@ -49,7 +49,10 @@ fn camera_sample(sampler: &mut impl Sampler, x: u32, y: u32, frame: u32, time: &
     (film, time.sample_time(frame, sampler.get(dims::TIME)))
 }
 
-/// The stream of sample `k` of pixel (x, y) and its primary ray.
+/// The stream of sample `k` of pixel (x, y) and its primary ray. Always inlined: out of line
+/// (as thin LTO's partitioning sometimes leaves it) the camera's placement is evaluated for
+/// every sample instead of once per row, about 200 instructions a sample.
+#[inline(always)]
 fn start_sample(camera: &Camera, s: &RenderSettings, frame: u32, (x, y): (u32, u32), k: u32) -> (IndependentSampler, Ray, Vec2) {
     let mut sampler = IndependentSampler::new(sample_key(s.seed, frame, (y * s.width + x) as u64, k));
     let (film, t) = camera_sample(&mut sampler, x, y, frame, &s.time);
@@ -111,6 +114,8 @@ struct RowPaths<'a> {
 }
 
 impl<'a> RowPaths<'a> {
+    /// Always inlined, like `start_sample` (same reason).
+    #[inline(always)]
     fn lane(&self, x: u32, k: u32, sum: [f64; 3]) -> Lane {
         let (sampler, ray, _) = start_sample(self.camera, self.s, self.frame, (x, self.y), k);
         Lane { path: PathState::new(ray), sampler, x, k, sum }
@@ -118,7 +123,10 @@ impl<'a> RowPaths<'a> {
 
     /// Writes every pixel's sums over the pass's samples into `row` (three channels per pixel).
     fn render(&self, row: &mut [f64], stats: &mut SampleStats) {
-        let (s, accel) = (self.s, &self.scene.accel);
+        let (s, scene, accel) = (self.s, self.scene, &self.scene.accel);
+        // Decided once: most scenes have no cut-out surface, and their queries go straight to
+        // the acceleration structure.
+        let cutouts = scene.has_cutouts();
         let end = s.spp_start + s.spp_count;
         if s.spp_count == 0 || s.max_depth == 0 {
             return;
@@ -131,7 +139,7 @@ impl<'a> RowPaths<'a> {
         let mut diffuse = DiffuseLanes::new();
         while !lanes.is_empty() {
             for (lane, hit) in lanes.iter().zip(hits.iter_mut()) {
-                *hit = accel.intersect(&lane.path.ray);
+                *hit = if cutouts { scene.intersect(&lane.path.ray) } else { accel.intersect(&lane.path.ray) };
             }
             stats.rays += lanes.len() as u64;
             // Paths on Lambertian surfaces scatter together in vector lanes, the others one by one.
@@ -159,7 +167,7 @@ impl<'a> RowPaths<'a> {
             for (lane, connection) in lanes.iter_mut().zip(connections.iter_mut()) {
                 if let Some(c) = connection.take() {
                     stats.rays += 1;
-                    let visible = !accel.occluded(&c.shadow);
+                    let visible = !if cutouts { scene.occluded(&c.shadow) } else { accel.occluded(&c.shadow) };
                     self.pt.connect(&mut lane.path, c, visible, None);
                 }
             }

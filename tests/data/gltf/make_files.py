@@ -289,13 +289,14 @@ def lights():
 
 
 def png_bytes(width, height, rows):
-    """A minimal 8-bit RGB PNG; rows is a list of lists of (r, g, b)."""
+    """A minimal 8-bit PNG; rows is a list of lists of (r, g, b), or of (r, g, b, a) for RGBA."""
     raw = b"".join(b"\0" + bytes(c for px in row for c in px) for row in rows)
 
     def chunk(kind, data):
         return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
 
-    ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    colour_type = 6 if len(rows[0][0]) == 4 else 2
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, colour_type, 0, 0, 0)
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
 
 
@@ -603,6 +604,64 @@ def texture_transform():
     write("texture_transform.gltf", d)
 
 
+# --- cutout.gltf: alphaMode MASK. A 2 x 2 m screen 1 m above a Lambertian floor, its texture
+# (clamped, white) transparent on the left half (alpha 0) and opaque on the right; two
+# more screens cut out or kept by their factor alone (alpha 0.3 and 0.7, cutoff 0.5); a sun
+# straight down and a camera above.
+def cutout():
+    b = Buf()
+
+    def quad(y, half):
+        return [(-half, y, -half), (half, y, -half), (half, y, half), (-half, y, half)]
+
+    idx = b.indices([0, 2, 1, 0, 3, 2])  # counter-clockwise seen from +Y
+    floor = b.vec3(quad(0.0, 10.0))
+    screen = b.vec3(quad(1.0, 1.0))
+    uv = b.acc([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)], "f", 5126, "VEC2", 2)
+    png = png_bytes(2, 1, [[(255, 255, 255, 0), (255, 255, 255, 255)]])
+
+    def lambert(name, **extra):
+        m = {"name": name, "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, extra.pop("alpha", 1.0)], "metallicFactor": 0.0}}
+        m["extensions"] = {"KHR_materials_specular": {"specularFactor": 0.0}}
+        m.update(extra)
+        return m
+
+    textured = lambert("textured_mask", alphaMode="MASK")
+    textured["pbrMetallicRoughness"]["baseColorTexture"] = {"index": 0}
+    textured["pbrMetallicRoughness"]["baseColorFactor"] = [1.0, 1.0, 1.0, 1.0]
+    d = doc(
+        b,
+        scenes=[{"nodes": list(range(6))}],
+        nodes=[
+            {"name": "floor", "mesh": 0},
+            {"name": "textured", "mesh": 1},
+            {"name": "faint", "mesh": 2, "translation": [4, 0, 0]},
+            {"name": "solid", "mesh": 3, "translation": [-4, 0, 0]},
+            {"name": "sun", "rotation": q_axis((1, 0, 0), -90), "extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"name": "camera", "camera": 0, "translation": [0, 3, 0], "rotation": q_axis((1, 0, 0), -90)},
+        ],
+        meshes=[
+            {"name": "floor", "primitives": [{"attributes": {"POSITION": floor}, "indices": idx, "material": 0}]},
+            {"name": "textured", "primitives": [{"attributes": {"POSITION": screen, "TEXCOORD_0": uv}, "indices": idx, "material": 1}]},
+            {"name": "faint", "primitives": [{"attributes": {"POSITION": screen}, "indices": idx, "material": 2}]},
+            {"name": "solid", "primitives": [{"attributes": {"POSITION": screen}, "indices": idx, "material": 3}]},
+        ],
+        materials=[
+            lambert("floor"),
+            textured,
+            lambert("faint_mask", alphaMode="MASK", alpha=0.3),
+            lambert("solid_mask", alphaMode="MASK", alpha=0.7, alphaCutoff=0.5),
+        ],
+        textures=[{"source": 0, "sampler": 0}],
+        samplers=[{"wrapS": 33071, "wrapT": 33071}],
+        images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
+        cameras=[{"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.01, "aspectRatio": 1.0}}],
+        extensionsUsed=["KHR_lights_punctual", "KHR_materials_specular"],
+        extensions={"KHR_lights_punctual": {"lights": [{"type": "directional", "intensity": 2.0}]}},
+    )
+    write("cutout.gltf", d)
+
+
 # --- bad inputs: each must give an error naming the element, never a panic.
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
@@ -687,4 +746,5 @@ if __name__ == "__main__":
     framing()
     normal_map()
     texture_transform()
+    cutout()
     bad()

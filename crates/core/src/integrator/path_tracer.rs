@@ -212,12 +212,12 @@ impl PathTracer {
         let mut path = PathState::new(primary);
         while path.depth < self.max_depth {
             stats.rays += 1;
-            let hit = scene.accel.intersect(&path.ray);
+            let hit = scene.intersect(&path.ray);
             let mut connection = None;
             let goes_on = self.bounce(scene, &mut path, hit, sampler, &mut connection, recorder.as_deref_mut());
             if let Some(c) = connection {
                 stats.rays += 1;
-                let visible = !scene.accel.occluded(&c.shadow);
+                let visible = !scene.occluded(&c.shadow);
                 self.connect(&mut path, c, visible, recorder.as_deref_mut());
             }
             if !goes_on {

@@ -2,7 +2,7 @@
 
 use super::LightSample;
 use crate::geometry::{Accel, GeometricPoint, SurfacePoint};
-use crate::material::{Texture, TextureRef};
+use crate::material::{AlphaMask, Texture, TextureRef};
 use crate::math::{Rgb, Vec2, Vec3};
 use crate::sampling::{uniform_triangle, Distribution1D};
 
@@ -15,6 +15,9 @@ pub struct AreaLight {
     /// emissiveTexture (linear RGB after sRGB decoding), multiplying `radiance`. Points are still
     /// chosen by area: the estimate stays unbiased, only its variance depends on the texture.
     pub texture: Option<TextureRef>,
+    /// The material's alphaMode MASK: cut-out points emit nothing (rays pass through them, so
+    /// light sampling must not find light there either).
+    pub mask: Option<AlphaMask>,
     /// Triangles chosen by object-space area; the area-measure pdf uses the world area at time t.
     triangles: Distribution1D,
 }
@@ -23,7 +26,7 @@ impl AreaLight {
     pub fn new(accel: &Accel, instance: u32, radiance: Rgb, two_sided: bool, texture: Option<TextureRef>) -> Self {
         let mesh = &accel.meshes[accel.instances[instance as usize].mesh];
         let areas = (0..mesh.triangle_count()).map(|i| mesh.triangle_area(i)).collect();
-        AreaLight { instance, radiance, two_sided, texture, triangles: Distribution1D::new(areas) }
+        AreaLight { instance, radiance, two_sided, texture, mask: None, triangles: Distribution1D::new(areas) }
     }
 
     /// Emitted radiance leaving the surface towards `w` (unit, world).
@@ -35,7 +38,7 @@ impl AreaLight {
     /// the front normal (light sampling has that cosine already).
     #[inline]
     fn emitted_at(&self, uv: Vec2, cos_w: f32, textures: &[Texture]) -> Rgb {
-        if !(self.two_sided || cos_w > 0.0) {
+        if !(self.two_sided || cos_w > 0.0) || self.mask.is_some_and(|m| m.cuts_out(textures, uv)) {
             return Rgb::ZERO;
         }
         match self.texture.and_then(|t| t.texel(textures, uv)) {

@@ -50,6 +50,27 @@ pub struct MaterialDesc {
     pub emission: Rgb,
     pub emissive_texture: Option<TextureRef>,
     pub double_sided: bool,
+    /// glTF alphaMode MASK's alphaCutoff: where the coverage (baseColorFactor's alpha times the
+    /// base colour texture's) is below it, the surface is not there. `None` is opaque.
+    pub alpha_cutoff: Option<f32>,
+    /// baseColorFactor's alpha.
+    pub alpha: f32,
+}
+
+/// glTF alphaMode MASK: the surface is not there where its coverage, baseColorFactor's alpha
+/// times the base colour texture's, is below the cutoff.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AlphaMask {
+    pub texture: Option<TextureRef>,
+    pub alpha: f32,
+    pub cutoff: f32,
+}
+
+impl AlphaMask {
+    pub fn cuts_out(&self, textures: &[Texture], uv: Vec2) -> bool {
+        let texel_alpha = lookup(textures, &self.texture, uv).map_or(1.0, |t| t.w);
+        self.alpha * texel_alpha < self.cutoff
+    }
 }
 
 impl Default for MaterialDesc {
@@ -74,6 +95,8 @@ impl Default for MaterialDesc {
             emission: Rgb::ZERO,
             emissive_texture: None,
             double_sided: false,
+            alpha_cutoff: None,
+            alpha: 1.0,
         }
     }
 }
@@ -83,6 +106,23 @@ impl MaterialDesc {
     pub fn is_emissive(&self) -> bool {
         self.emission.cmpgt(Rgb::ZERO).any()
     }
+    /// Whether the surface is cut out at texture coordinate `uv` (alphaMode MASK).
+    pub fn is_cut_out(&self, textures: &[Texture], uv: Vec2) -> bool {
+        self.alpha_mask().is_some_and(|m| m.cuts_out(textures, uv))
+    }
+
+    /// Whether some point may be cut out: a MASK material with a texture, or one whose factor
+    /// alone is below the cutoff (which cuts out all of it).
+    pub fn has_cutouts(&self) -> bool {
+        self.alpha_mask().is_some()
+    }
+
+    /// The alphaMode MASK test of this material, where it may cut anything out.
+    pub fn alpha_mask(&self) -> Option<AlphaMask> {
+        let cutoff = self.alpha_cutoff?;
+        (self.base_color_texture.is_some() || self.alpha < cutoff).then_some(AlphaMask { texture: self.base_color_texture, alpha: self.alpha, cutoff })
+    }
+
     /// Transmissive materials are two-sided by nature; opaque ones only when doubleSided.
     pub fn is_two_sided(&self) -> bool {
         self.double_sided || self.transmission > 0.0
@@ -377,5 +417,9 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
     } else {
         opaque_desc()
     };
-    (text + &tex_note, issues)
+    let mask_note = match desc.alpha_cutoff {
+        Some(c) => format!(", cut out where alpha < {} (alphaMode MASK)", num(c)),
+        None => String::new(),
+    };
+    (text + &tex_note + &mask_note, issues)
 }

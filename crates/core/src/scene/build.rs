@@ -81,6 +81,11 @@ impl Scene {
             uniform_bsdfs: materials.iter().map(uniform_bsdf).collect(),
             vertex_colors: accel.meshes.iter().any(|m| m.colors.is_some()),
             normal_maps: materials.iter().any(|m| m.normal_texture.is_some()) && accel.meshes.iter().any(|m| m.tangents.is_some()),
+            cutout_instances: if materials.iter().any(|m| m.has_cutouts()) {
+                accel.instances.iter().map(|i| materials[i.material].has_cutouts()).collect()
+            } else {
+                Vec::new()
+            },
             source,
             accel,
             materials,
@@ -122,11 +127,13 @@ fn build_lights(
     let mut info = Vec::new();
     for (i, inst) in accel.instances.iter().enumerate() {
         let m = &materials[inst.material];
-        if !m.is_emissive() {
+        // A mask that cuts out all of the surface (by its factor alone) leaves no light.
+        if !m.is_emissive() || m.alpha_mask().is_some_and(|mask| mask.texture.is_none()) {
             continue;
         }
         let two_sided = m.double_sided;
-        let a = AreaLight::new(accel, i as u32, m.emission, two_sided, m.emissive_texture);
+        let mut a = AreaLight::new(accel, i as u32, m.emission, two_sided, m.emissive_texture);
+        a.mask = m.alpha_mask();
         // doubleSided emitters radiate from both faces: twice the power.
         let area = a.world_area(accel, 0.0) * if two_sided { 2.0 } else { 1.0 };
         powers.push(LightSampler::power_of(m.emission, area * std::f32::consts::PI));

@@ -8,7 +8,7 @@ pub mod gltf_import;
 
 use crate::animation::Motion;
 use crate::geometry::accel::Instance;
-use crate::geometry::{Accel, Hit, SurfacePoint, TriangleMesh};
+use crate::geometry::{Accel, Hit, Ray, SurfacePoint, TriangleMesh};
 use crate::light::environment::Environment;
 use crate::light::LightSampler;
 use crate::material::{bsdf_tinted, normal_map, MaterialDesc, SurfaceBsdf, Texture};
@@ -103,7 +103,14 @@ pub struct Scene {
     /// Whether any normal-mapped material is on a mesh with tangents (else no hit bends its
     /// shading frame).
     normal_maps: bool,
+    /// For each instance, whether its material may be cut out somewhere (alphaMode MASK); empty
+    /// when none is, so rays go straight to the acceleration structure.
+    cutout_instances: Vec<bool>,
 }
+
+/// The most cut-out surfaces one ray passes through before it counts as blocked (a guard
+/// against stacks of coplanar cutouts, which no real scene has).
+const MAX_CUTOUT_CROSSINGS: usize = 256;
 
 impl Scene {
     /// The surface at an address at time `time`: posed by the acceleration structure, its
@@ -122,6 +129,58 @@ impl Scene {
     #[inline]
     pub fn pose_hit(&self, hit: &Hit, time: f64) -> SurfacePoint {
         self.pose(hit.instance, hit.prim, hit.b1, hit.b2, time)
+    }
+
+    /// The closest surface along `ray` that is there: hits on cut-out points (alphaMode MASK)
+    /// are passed through, as if the ray went on from just beyond them. The hit's `t` is in
+    /// units of the ray's direction from its origin, as the acceleration structure's is.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let hit = self.accel.intersect(ray)?;
+        if self.cutout_instances.is_empty() || !self.cut_out(&hit, ray.time) {
+            return Some(hit);
+        }
+        self.intersect_past(ray, hit)
+    }
+
+    /// Whether any surface may be cut out (else `intersect` and `occluded` are the acceleration
+    /// structure's).
+    pub fn has_cutouts(&self) -> bool {
+        !self.cutout_instances.is_empty()
+    }
+
+    /// Whether a surface that is there blocks the shadow segment `ray`.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        if self.cutout_instances.is_empty() {
+            return self.accel.occluded(ray);
+        }
+        self.intersect(ray).is_some()
+    }
+
+    /// Goes on past the cut-out hit `hit` of `ray` until a surface that is there, or none.
+    #[inline(never)]
+    fn intersect_past(&self, ray: &Ray, mut hit: Hit) -> Option<Hit> {
+        let mut travelled = 0.0;
+        for _ in 0..MAX_CUTOUT_CROSSINGS {
+            let sp = self.accel.pose_hit(&hit, ray.time);
+            travelled += hit.t;
+            let rest = Ray::segment(sp.offset().origin(ray.d), ray.d, ray.t_max - travelled, ray.time);
+            hit = self.accel.intersect(&rest)?;
+            if !self.cut_out(&hit, ray.time) {
+                return Some(Hit { t: travelled + hit.t, ..hit });
+            }
+        }
+        // Give up as blocked, far along the ray.
+        Some(Hit { t: travelled, ..hit })
+    }
+
+    fn cut_out(&self, hit: &Hit, time: f64) -> bool {
+        if !self.cutout_instances[hit.instance as usize] {
+            return false;
+        }
+        let sp = self.accel.pose_hit(hit, time);
+        self.materials[sp.material as usize].is_cut_out(&self.textures, sp.uv)
     }
 
     /// Out of line: most scenes have no normal map, and a hit pays only the flag's test.

@@ -286,10 +286,12 @@ fn load_material<'a>(ctx: &'a Ctx, textures: &mut Textures, i: usize, m: &json::
     if let Some(t) = &m.emissive_texture {
         d.emissive_texture = textures.get(ctx, mel, "emissiveTexture", info(raw, "emissiveTexture"), t.index.value(), t.tex_coord, true);
     }
-    let blend = m.alpha_mode == Checked::Valid(AlphaMode::Blend);
-    if (blend || m.alpha_mode == Checked::Valid(AlphaMode::Mask)) && (alpha < 1.0 || pbr.base_color_texture.is_some()) {
-        let mode = if blend { "BLEND" } else { "MASK" };
-        ctx.warn(mel, format!("alphaMode {mode} is not supported; alpha (factor {alpha}) is ignored and the surface is opaque"));
+    d.alpha = finite_factor(ctx, mel, "baseColorFactor alpha", alpha, 0.0, 1.0, 1.0);
+    if m.alpha_mode == Checked::Valid(AlphaMode::Mask) {
+        let cutoff = m.alpha_cutoff.map_or(0.5, |c| c.0);
+        d.alpha_cutoff = Some(finite_factor(ctx, mel, "alphaCutoff", cutoff, 0.0, f32::MAX, 0.5));
+    } else if m.alpha_mode == Checked::Valid(AlphaMode::Blend) && (alpha < 1.0 || pbr.base_color_texture.is_some()) {
+        ctx.warn(mel, format!("alphaMode BLEND is not supported; alpha (factor {alpha}, and the base colour texture's) is ignored and the surface is opaque"));
     }
     d.double_sided = m.double_sided;
 
