@@ -137,10 +137,10 @@ impl Scene {
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let hit = self.accel.intersect(ray)?;
-        if self.cutout_instances.is_empty() || !self.cut_out(&hit, ray.time) {
+        if self.cutout_instances.is_empty() || !self.cutout_instances[hit.instance as usize] {
             return Some(hit);
         }
-        self.intersect_past(ray, hit)
+        self.first_surface_there(ray, hit)
     }
 
     /// Whether any surface may be cut out (else `intersect` and `occluded` are the acceleration
@@ -158,29 +158,34 @@ impl Scene {
         self.intersect(ray).is_some()
     }
 
-    /// Goes on past the cut-out hit `hit` of `ray` until a surface that is there, or none.
+    /// From `hit`, the hit of `ray` on an instance that may be cut out: that hit where the
+    /// surface is there, else the first one beyond it that is, or none. Each hit is posed once,
+    /// for the test and, where it is cut out, for the origin of the ray that goes on.
     #[inline(never)]
-    fn intersect_past(&self, ray: &Ray, mut hit: Hit) -> Option<Hit> {
+    fn first_surface_there(&self, ray: &Ray, mut hit: Hit) -> Option<Hit> {
         let mut travelled = 0.0;
-        for _ in 0..MAX_CUTOUT_CROSSINGS {
-            let sp = self.accel.pose_hit(&hit, ray.time);
+        for crossing in 0..=MAX_CUTOUT_CROSSINGS {
+            let Some(sp) = self.cut_out_point(&hit, ray.time) else {
+                return Some(Hit { t: travelled + hit.t, ..hit });
+            };
+            if crossing == MAX_CUTOUT_CROSSINGS {
+                break;
+            }
             travelled += hit.t;
             let rest = Ray::segment(sp.offset().origin(ray.d), ray.d, ray.t_max - travelled, ray.time);
             hit = self.accel.intersect(&rest)?;
-            if !self.cut_out(&hit, ray.time) {
-                return Some(Hit { t: travelled + hit.t, ..hit });
-            }
         }
         // Give up as blocked, far along the ray.
         Some(Hit { t: travelled, ..hit })
     }
 
-    fn cut_out(&self, hit: &Hit, time: f64) -> bool {
+    /// The posed point of `hit` where its surface is cut out; `None` where it is there.
+    fn cut_out_point(&self, hit: &Hit, time: f64) -> Option<SurfacePoint> {
         if !self.cutout_instances[hit.instance as usize] {
-            return false;
+            return None;
         }
         let sp = self.accel.pose_hit(hit, time);
-        self.materials[sp.material as usize].is_cut_out(&self.textures, sp.uv)
+        self.materials[sp.material as usize].is_cut_out(&self.textures, sp.uv).then_some(sp)
     }
 
     /// Out of line: most scenes have no normal map, and a hit pays only the flag's test.
