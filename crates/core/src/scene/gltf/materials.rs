@@ -256,7 +256,7 @@ fn unsupported_extensions(ctx: &Ctx, i: usize, mel: &str) {
     }
 }
 
-fn load_material<'a>(ctx: &'a Ctx, textures: &mut Textures, i: usize, m: &json::Material) -> MaterialDesc {
+fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Material) -> MaterialDesc {
     let name = m.name.clone().unwrap_or_else(|| format!("material {i}"));
     let mel = match &m.name {
         Some(n) => format!("materials[{i}] (\"{n}\")"),
@@ -267,24 +267,23 @@ fn load_material<'a>(ctx: &'a Ctx, textures: &mut Textures, i: usize, m: &json::
     let pbr = &m.pbr_metallic_roughness;
     let raw = ctx.raw_at("materials", i);
     let raw_pbr = raw.and_then(|r| r.get("pbrMetallicRoughness"));
-    let info = |parent: Option<&'a json::Value>, slot: &str| parent.and_then(|p| p.get(slot));
     let bc = pbr.base_color_factor.0;
     d.base_color = finite_rgb(ctx, mel, "baseColorFactor", [bc[0], bc[1], bc[2]], 1.0, 1.0);
     let alpha = bc[3];
     d.metallic = finite_factor(ctx, mel, "metallicFactor", pbr.metallic_factor.0, 0.0, 1.0, 1.0);
     d.roughness = finite_factor(ctx, mel, "roughnessFactor", pbr.roughness_factor.0, 0.0, 1.0, 1.0);
     if let Some(t) = &pbr.base_color_texture {
-        d.base_color_texture = textures.get(ctx, mel, "baseColorTexture", info(raw_pbr, "baseColorTexture"), t.index.value(), t.tex_coord, true);
+        d.base_color_texture = textures.get(ctx, mel, "baseColorTexture", raw_pbr.and_then(|p| p.get("baseColorTexture")), t.index.value(), t.tex_coord, true);
     }
     if let Some(t) = &pbr.metallic_roughness_texture {
-        d.metallic_roughness_texture = textures.get(ctx, mel, "metallicRoughnessTexture", info(raw_pbr, "metallicRoughnessTexture"), t.index.value(), t.tex_coord, false);
+        d.metallic_roughness_texture = textures.get(ctx, mel, "metallicRoughnessTexture", raw_pbr.and_then(|p| p.get("metallicRoughnessTexture")), t.index.value(), t.tex_coord, false);
     }
     if let Some(t) = &m.normal_texture {
-        d.normal_texture = textures.get(ctx, mel, "normalTexture", info(raw, "normalTexture"), t.index.value(), t.tex_coord, false);
+        d.normal_texture = textures.get(ctx, mel, "normalTexture", raw.and_then(|r| r.get("normalTexture")), t.index.value(), t.tex_coord, false);
         d.normal_scale = if t.scale.is_finite() { t.scale } else { 1.0 };
     }
     if let Some(t) = &m.emissive_texture {
-        d.emissive_texture = textures.get(ctx, mel, "emissiveTexture", info(raw, "emissiveTexture"), t.index.value(), t.tex_coord, true);
+        d.emissive_texture = textures.get(ctx, mel, "emissiveTexture", raw.and_then(|r| r.get("emissiveTexture")), t.index.value(), t.tex_coord, true);
     }
     d.alpha = finite_factor(ctx, mel, "baseColorFactor alpha", alpha, 0.0, 1.0, 1.0);
     if m.alpha_mode == Checked::Valid(AlphaMode::Mask) {

@@ -248,11 +248,11 @@ fn build_primitive(ctx: &Ctx, mi: usize, pi: usize) -> SceneResult<Option<Triang
     tm.uvs = uvs;
     tm.tangents = tangents;
     tm.colors = colors;
-    let material = prim.material.map(|m| m.value());
-    if tm.tangents.is_none() && material.is_some_and(|m| has_normal_texture(ctx, m)) {
+    let normal_mapped = prim.material.map(|m| m.value()).filter(|&m| has_normal_texture(ctx, m));
+    if let (None, Some(m)) = (&tm.tangents, normal_mapped) {
         tm.tangents = tangents::generate(&tm);
         if tm.tangents.is_none() {
-            ctx.warn(&el, format!("has no TEXCOORD_0, which the normalTexture of materials[{}] needs; the normal map is not applied here", material.unwrap_or(0)));
+            ctx.warn(&el, format!("has no TEXCOORD_0, which the normalTexture of materials[{m}] needs; the normal map is not applied here"));
         }
     }
     Ok(Some(tm))
