@@ -35,7 +35,7 @@ impl StreamKey {
 
 /// Converts the top 24 bits to a float in [0, 1) exactly representable in f32.
 #[inline]
-fn to_unit_f32(x: u64) -> f32 {
+pub(crate) fn to_unit_f32(x: u64) -> f32 {
     (x >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
 }
 

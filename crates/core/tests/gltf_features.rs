@@ -257,7 +257,10 @@ fn material_extensions_map_one_to_one() {
     assert!(m.double_sided);
     assert!(m.has_volume());
     let w = |text: &str| d.warnings.iter().filter(|w| w.contains("materials[0] (\"glass\")") && w.contains(text)).count();
-    assert_eq!(w("alphaMode BLEND"), 1, "{:?}", d.warnings);
+    // alphaMode BLEND with alpha 0.5: read, not warned about.
+    assert_eq!((m.alpha_mode, m.alpha), (pathsweep_core::material::AlphaMode::Blend, 0.5));
+    assert!(m.has_cutouts());
+    assert_eq!(w("alphaMode"), 0, "{:?}", d.warnings);
     assert_eq!(w("KHR_materials_clearcoat is not supported"), 1, "{:?}", d.warnings);
     // The clearcoat warning is not repeated as an extensionsUsed warning.
     assert_eq!(count_warnings(&d, "KHR_materials_clearcoat"), 1, "{:?}", d.warnings);

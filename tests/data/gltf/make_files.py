@@ -662,6 +662,65 @@ def cutout():
     write("cutout.gltf", d)
 
 
+# --- blend.gltf: alphaMode BLEND. Black (pure Lambert) veils 1 m above a Lambertian floor:
+# "veil" covers 0.3 of each point by its factor, "textured" 0.8 x its texture's 0.5 = 0.4;
+# "clear" has alpha 1 and is opaque; "stack_low" and "stack_high" are two copies of "veil", one
+# above the other. A sun straight down and a camera above, as in cutout.gltf.
+def blend():
+    b = Buf()
+
+    def quad(y, half):
+        return [(-half, y, -half), (half, y, -half), (half, y, half), (-half, y, half)]
+
+    idx = b.indices([0, 2, 1, 0, 3, 2])  # counter-clockwise seen from +Y
+    floor = b.vec3(quad(0.0, 10.0))
+    screen = b.vec3(quad(1.0, 1.0))
+    uv = b.acc([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)], "f", 5126, "VEC2", 2)
+    png = png_bytes(2, 2, [[(255, 255, 255, 128)] * 2] * 2)
+
+    def lambert(name, colour, alpha=1.0, **extra):
+        m = {"name": name, "pbrMetallicRoughness": {"baseColorFactor": [colour, colour, colour, alpha], "metallicFactor": 0.0}}
+        m["extensions"] = {"KHR_materials_specular": {"specularFactor": 0.0}}
+        m.update(extra)
+        return m
+
+    textured = lambert("textured_blend", 0.0, 0.8, alphaMode="BLEND")
+    textured["pbrMetallicRoughness"]["baseColorTexture"] = {"index": 0}
+    d = doc(
+        b,
+        scenes=[{"nodes": list(range(8))}],
+        nodes=[
+            {"name": "floor", "mesh": 0},
+            {"name": "veil", "mesh": 1},
+            {"name": "stack_low", "mesh": 1, "translation": [8, 0, 0]},
+            {"name": "stack_high", "mesh": 1, "translation": [8, 0.5, 0]},
+            {"name": "textured", "mesh": 2, "translation": [4, 0, 0]},
+            {"name": "clear", "mesh": 3, "translation": [-4, 0, 0]},
+            {"name": "sun", "rotation": q_axis((1, 0, 0), -90), "extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"name": "camera", "camera": 0, "translation": [0, 3, 0], "rotation": q_axis((1, 0, 0), -90)},
+        ],
+        meshes=[
+            {"name": "floor", "primitives": [{"attributes": {"POSITION": floor}, "indices": idx, "material": 0}]},
+            {"name": "veil", "primitives": [{"attributes": {"POSITION": screen}, "indices": idx, "material": 1}]},
+            {"name": "textured", "primitives": [{"attributes": {"POSITION": screen, "TEXCOORD_0": uv}, "indices": idx, "material": 2}]},
+            {"name": "clear", "primitives": [{"attributes": {"POSITION": screen}, "indices": idx, "material": 3}]},
+        ],
+        materials=[
+            lambert("floor", 0.5),
+            lambert("veil_blend", 0.0, 0.3, alphaMode="BLEND"),
+            textured,
+            lambert("clear_blend", 0.0, 1.0, alphaMode="BLEND"),
+        ],
+        textures=[{"source": 0, "sampler": 0}],
+        samplers=[{"wrapS": 33071, "wrapT": 33071}],
+        images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
+        cameras=[{"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.01, "aspectRatio": 1.0}}],
+        extensionsUsed=["KHR_lights_punctual", "KHR_materials_specular"],
+        extensions={"KHR_lights_punctual": {"lights": [{"type": "directional", "intensity": 2.0}]}},
+    )
+    write("blend.gltf", d)
+
+
 # --- bad inputs: each must give an error naming the element, never a panic.
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
@@ -747,4 +806,5 @@ if __name__ == "__main__":
     normal_map()
     texture_transform()
     cutout()
+    blend()
     bad()

@@ -15,8 +15,10 @@ pub struct AreaLight {
     /// emissiveTexture (linear RGB after sRGB decoding), multiplying `radiance`. Points are still
     /// chosen by area: the estimate stays unbiased, only its variance depends on the texture.
     pub texture: Option<TextureRef>,
-    /// The material's alphaMode MASK: cut-out points emit nothing (rays pass through them, so
-    /// light sampling must not find light there either).
+    /// The material's alphaMode MASK or BLEND. Light sampling finds at each point the fraction
+    /// of its light that is there: none at cut-out points (rays pass through them), the
+    /// coverage of a BLEND one (rays cross it with probability 1 − coverage). A ray that hits
+    /// the surface found it there and sees all of its light.
     pub mask: Option<AlphaMask>,
     /// Triangles chosen by object-space area; the area-measure pdf uses the world area at time t.
     triangles: Distribution1D,
@@ -29,18 +31,18 @@ impl AreaLight {
         AreaLight { instance, radiance, two_sided, texture, mask: None, triangles: Distribution1D::new(areas) }
     }
 
-    /// Emitted radiance leaving the surface towards `w` (unit, world).
+    /// Emitted radiance leaving the surface towards `w` (unit, world), seen by a ray that hit
+    /// it at `sp`.
     pub fn emitted(&self, sp: &SurfacePoint, w: Vec3, textures: &[Texture]) -> Rgb {
-        self.emitted_at(sp.uv, w.dot(sp.ng), textures)
-    }
-
-    /// Emitted radiance at texture coordinate `uv` towards a direction at cosine `cos_w` with
-    /// the front normal (light sampling has that cosine already).
-    #[inline]
-    fn emitted_at(&self, uv: Vec2, cos_w: f32, textures: &[Texture]) -> Rgb {
-        if !(self.two_sided || cos_w > 0.0) || self.mask.is_some_and(|m| m.cuts_out(textures, uv)) {
+        if !(self.two_sided || w.dot(sp.ng) > 0.0) {
             return Rgb::ZERO;
         }
+        self.emitted_at(sp.uv, textures)
+    }
+
+    /// Emitted radiance towards the front at texture coordinate `uv`.
+    #[inline]
+    fn emitted_at(&self, uv: Vec2, textures: &[Texture]) -> Rgb {
         match self.texture.and_then(|t| t.texel(textures, uv)) {
             Some(texel) => self.radiance * texel.truncate(),
             None => self.radiance,
@@ -90,7 +92,10 @@ impl AreaLight {
         if sp.triangle_area <= 0.0 {
             return None;
         }
-        let radiance = self.emitted_at(sp.uv, 1.0, textures);
+        let mut radiance = self.emitted_at(sp.uv, textures);
+        if let Some(mask) = self.mask {
+            radiance *= mask.covered(textures, sp.uv);
+        }
         Some(AreaPoint { sp, radiance, two_sided: self.two_sided, pdf_area: pmf / sp.triangle_area })
     }
 }

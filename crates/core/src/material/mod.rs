@@ -50,26 +50,73 @@ pub struct MaterialDesc {
     pub emission: Rgb,
     pub emissive_texture: Option<TextureRef>,
     pub double_sided: bool,
-    /// glTF alphaMode MASK's alphaCutoff: where the coverage (baseColorFactor's alpha times the
-    /// base colour texture's) is below it, the surface is not there. `None` is opaque.
-    pub alpha_cutoff: Option<f32>,
+    /// glTF alphaMode: what the coverage (baseColorFactor's alpha times the base colour
+    /// texture's) means.
+    pub alpha_mode: AlphaMode,
     /// baseColorFactor's alpha.
     pub alpha: f32,
 }
 
-/// glTF alphaMode MASK: the surface is not there where its coverage, baseColorFactor's alpha
-/// times the base colour texture's, is below the cutoff.
+/// glTF alphaMode.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum AlphaMode {
+    /// Coverage is ignored.
+    #[default]
+    Opaque,
+    /// MASK: the surface is not there where its coverage is below the cutoff.
+    Mask { cutoff: f32 },
+    /// BLEND: the surface covers the fraction of each point that its coverage gives, and lets
+    /// the rest of the light through unchanged (a ray crosses it with probability 1 − coverage).
+    Blend,
+}
+
+/// Where and how much a surface lets rays through it (alphaMode MASK or BLEND).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AlphaMask {
     pub texture: Option<TextureRef>,
     pub alpha: f32,
-    pub cutoff: f32,
+    pub mode: AlphaMode,
 }
 
 impl AlphaMask {
-    pub fn cuts_out(&self, textures: &[Texture], uv: Vec2) -> bool {
-        let texel_alpha = lookup(textures, &self.texture, uv).map_or(1.0, |t| t.w);
-        self.alpha * texel_alpha < self.cutoff
+    /// baseColorFactor's alpha times the base colour texture's at `uv`.
+    #[inline]
+    pub fn coverage(&self, textures: &[Texture], uv: Vec2) -> f32 {
+        self.alpha * lookup(textures, &self.texture, uv).map_or(1.0, |t| t.w)
+    }
+
+    /// Whether a ray crosses the surface at `uv`; `u` is uniform in [0, 1) and decides for
+    /// BLEND, which a ray crosses with probability 1 − coverage.
+    #[inline]
+    pub fn lets_through(&self, textures: &[Texture], uv: Vec2, u: f32) -> bool {
+        let coverage = self.coverage(textures, uv);
+        match self.mode {
+            AlphaMode::Opaque => false,
+            AlphaMode::Mask { cutoff } => coverage < cutoff,
+            AlphaMode::Blend => u >= coverage,
+        }
+    }
+
+    /// The fraction of the point at `uv` that is there: what a light emits from it, seen by
+    /// light sampling (which does not cross the surface; a ray that hits it found it there).
+    #[inline]
+    pub fn covered(&self, textures: &[Texture], uv: Vec2) -> f32 {
+        let coverage = self.coverage(textures, uv);
+        match self.mode {
+            AlphaMode::Opaque => 1.0,
+            AlphaMode::Mask { cutoff } => !(coverage < cutoff) as u32 as f32,
+            AlphaMode::Blend => coverage.clamp(0.0, 1.0),
+        }
+    }
+
+    /// Whether no point of the surface is there, by the factor alone.
+    pub fn covers_nothing(&self) -> bool {
+        self.texture.is_none() && self.covered(&[], Vec2::ZERO) == 0.0
+    }
+
+    /// Whether the answer of `lets_through` depends on `u`.
+    pub fn is_stochastic(&self) -> bool {
+        self.mode == AlphaMode::Blend
     }
 }
 
@@ -95,7 +142,7 @@ impl Default for MaterialDesc {
             emission: Rgb::ZERO,
             emissive_texture: None,
             double_sided: false,
-            alpha_cutoff: None,
+            alpha_mode: AlphaMode::Opaque,
             alpha: 1.0,
         }
     }
@@ -106,21 +153,21 @@ impl MaterialDesc {
     pub fn is_emissive(&self) -> bool {
         self.emission.cmpgt(Rgb::ZERO).any()
     }
-    /// Whether the surface is cut out at texture coordinate `uv` (alphaMode MASK).
-    pub fn is_cut_out(&self, textures: &[Texture], uv: Vec2) -> bool {
-        self.alpha_mask().is_some_and(|m| m.cuts_out(textures, uv))
-    }
-
-    /// Whether some point may be cut out: a MASK material with a texture, or one whose factor
-    /// alone is below the cutoff (which cuts out all of it).
+    /// Whether some ray may cross the surface: a MASK or BLEND material with a texture, or
+    /// one whose factor alone lets rays through (a MASK factor below the cutoff cuts out all
+    /// of it).
     pub fn has_cutouts(&self) -> bool {
         self.alpha_mask().is_some()
     }
 
-    /// The alphaMode MASK test of this material, where it may cut anything out.
+    /// The alphaMode test of this material, where it may let any ray through.
     pub fn alpha_mask(&self) -> Option<AlphaMask> {
-        let cutoff = self.alpha_cutoff?;
-        (self.base_color_texture.is_some() || self.alpha < cutoff).then_some(AlphaMask { texture: self.base_color_texture, alpha: self.alpha, cutoff })
+        let through_by_factor = match self.alpha_mode {
+            AlphaMode::Opaque => return None,
+            AlphaMode::Mask { cutoff } => self.alpha < cutoff,
+            AlphaMode::Blend => self.alpha < 1.0,
+        };
+        (self.base_color_texture.is_some() || through_by_factor).then_some(AlphaMask { texture: self.base_color_texture, alpha: self.alpha, mode: self.alpha_mode })
     }
 
     /// Transmissive materials are two-sided by nature; opaque ones only when doubleSided.
@@ -417,9 +464,10 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
     } else {
         opaque_desc()
     };
-    let mask_note = match desc.alpha_cutoff {
-        Some(c) => format!(", cut out where alpha < {} (alphaMode MASK)", num(c)),
-        None => String::new(),
+    let mask_note = match desc.alpha_mode {
+        AlphaMode::Mask { cutoff } => format!(", cut out where alpha < {} (alphaMode MASK)", num(cutoff)),
+        AlphaMode::Blend if desc.has_cutouts() => ", covering the fraction alpha of each point (alphaMode BLEND)".to_string(),
+        _ => String::new(),
     };
     (text + &tex_note + &mask_note, issues)
 }

@@ -127,8 +127,8 @@ fn build_lights(
     let mut info = Vec::new();
     for (i, inst) in accel.instances.iter().enumerate() {
         let m = &materials[inst.material];
-        // A mask that cuts out all of the surface (by its factor alone) leaves no light.
-        if !m.is_emissive() || m.alpha_mask().is_some_and(|mask| mask.texture.is_none()) {
+        // A mask that lets all of the surface through (by its factor alone) leaves no light.
+        if !m.is_emissive() || m.alpha_mask().is_some_and(|mask| mask.covers_nothing()) {
             continue;
         }
         let two_sided = m.double_sided;

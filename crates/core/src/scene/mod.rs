@@ -14,6 +14,7 @@ use crate::light::LightSampler;
 use crate::material::{bsdf_tinted, normal_map, MaterialDesc, SurfaceBsdf, Texture};
 use crate::camera::Camera;
 use crate::math::Rgb;
+use crate::rng::{mix64, to_unit_f32};
 use std::borrow::Cow;
 
 /// A perspective camera as the file describes it.
@@ -108,6 +109,20 @@ pub struct Scene {
     cutout_instances: Vec<bool>,
 }
 
+/// The uniform number in [0, 1) that decides whether `ray` crosses a BLEND surface at `hit`: a
+/// hash of the ray and the triangle, so the same ray always makes the same choice (a path stays
+/// a function of its random numbers, which MCMC relies on) and rays that differ in any bit, or
+/// the surfaces one ray meets, choose independently. Shadow rays choose too: the visibility
+/// they return is 1 − coverage on average, which is what BLEND lets through.
+fn crossing_number(ray: &Ray, hit: &Hit) -> f32 {
+    let words = [ray.o.x, ray.o.y, ray.o.z, ray.d.x, ray.d.y, ray.d.z].map(f32::to_bits);
+    let mut h = mix64(0x243f_6a88_85a3_08d3 ^ ((hit.instance as u64) << 32 | hit.prim as u64));
+    for pair in words.chunks(2) {
+        h = mix64(h ^ ((pair[0] as u64) << 32 | pair[1] as u64));
+    }
+    to_unit_f32(h)
+}
+
 /// The most cut-out surfaces one ray passes through before it counts as blocked (a guard
 /// against stacks of coplanar cutouts, which no real scene has).
 const MAX_CUTOUT_CROSSINGS: usize = 256;
@@ -131,9 +146,10 @@ impl Scene {
         self.pose(hit.instance, hit.prim, hit.b1, hit.b2, time)
     }
 
-    /// The closest surface along `ray` that is there: hits on cut-out points (alphaMode MASK)
-    /// are passed through, as if the ray went on from just beyond them. The hit's `t` is in
-    /// units of the ray's direction from its origin, as the acceleration structure's is.
+    /// The closest surface along `ray` that is there: the ray goes on through the points it
+    /// crosses (cut out by alphaMode MASK, or let through by BLEND's coverage), as if from just
+    /// beyond them. The hit's `t` is in units of the ray's direction from its origin, as the
+    /// acceleration structure's is.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let hit = self.accel.intersect(ray)?;
@@ -143,8 +159,8 @@ impl Scene {
         self.first_surface_there(ray, hit)
     }
 
-    /// Whether any surface may be cut out (else `intersect` and `occluded` are the acceleration
-    /// structure's).
+    /// Whether any ray may cross a surface (else `intersect` and `occluded` are the
+    /// acceleration structure's).
     pub fn has_cutouts(&self) -> bool {
         !self.cutout_instances.is_empty()
     }
@@ -158,14 +174,14 @@ impl Scene {
         self.intersect(ray).is_some()
     }
 
-    /// From `hit`, the hit of `ray` on an instance that may be cut out: that hit where the
-    /// surface is there, else the first one beyond it that is, or none. Each hit is posed once,
-    /// for the test and, where it is cut out, for the origin of the ray that goes on.
+    /// From `hit`, the hit of `ray` on an instance that may be crossed: that hit where the
+    /// ray stops, else the first one beyond it where it does, or none. Each hit is posed once,
+    /// for the test and, where the ray crosses, for the origin of the ray that goes on.
     #[inline(never)]
     fn first_surface_there(&self, ray: &Ray, mut hit: Hit) -> Option<Hit> {
         let mut travelled = 0.0;
         for crossing in 0..=MAX_CUTOUT_CROSSINGS {
-            let Some(sp) = self.cut_out_point(&hit, ray.time) else {
+            let Some(sp) = self.crossed_point(ray, &hit) else {
                 return Some(Hit { t: travelled + hit.t, ..hit });
             };
             if crossing == MAX_CUTOUT_CROSSINGS {
@@ -179,13 +195,16 @@ impl Scene {
         Some(Hit { t: travelled, ..hit })
     }
 
-    /// The posed point of `hit` where its surface is cut out; `None` where it is there.
-    fn cut_out_point(&self, hit: &Hit, time: f64) -> Option<SurfacePoint> {
+    /// The posed point of `hit`, a hit of `ray` (or of the ray that goes on from one of its
+    /// crossings), where the ray crosses the surface; `None` where it stops there.
+    fn crossed_point(&self, ray: &Ray, hit: &Hit) -> Option<SurfacePoint> {
         if !self.cutout_instances[hit.instance as usize] {
             return None;
         }
-        let sp = self.accel.pose_hit(hit, time);
-        self.materials[sp.material as usize].is_cut_out(&self.textures, sp.uv).then_some(sp)
+        let sp = self.accel.pose_hit(hit, ray.time);
+        let mask = self.materials[sp.material as usize].alpha_mask()?;
+        let u = if mask.is_stochastic() { crossing_number(ray, hit) } else { 0.0 };
+        mask.lets_through(&self.textures, sp.uv, u).then_some(sp)
     }
 
     /// Out of line: most scenes have no normal map, and a hit pays only the flag's test.

@@ -12,7 +12,7 @@ use gltf::json::validation::Checked;
 use super::data::{read_uri, view_bytes, Ctx};
 use crate::error::SceneResult;
 use crate::material::texture::Wrap;
-use crate::material::{MaterialDesc, Texture, TextureRef};
+use crate::material::{self, MaterialDesc, Texture, TextureRef};
 use crate::math::{Affine2, Rgb, Vec2, Vec4};
 
 /// Material extensions that are mapped (everything else on a material gets a warning).
@@ -286,12 +286,14 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
         d.emissive_texture = textures.get(ctx, mel, "emissiveTexture", raw.and_then(|r| r.get("emissiveTexture")), t.index.value(), t.tex_coord, true);
     }
     d.alpha = finite_factor(ctx, mel, "baseColorFactor alpha", alpha, 0.0, 1.0, 1.0);
-    if m.alpha_mode == Checked::Valid(AlphaMode::Mask) {
-        let cutoff = m.alpha_cutoff.map_or(0.5, |c| c.0);
-        d.alpha_cutoff = Some(finite_factor(ctx, mel, "alphaCutoff", cutoff, 0.0, f32::MAX, 0.5));
-    } else if m.alpha_mode == Checked::Valid(AlphaMode::Blend) && (alpha < 1.0 || pbr.base_color_texture.is_some()) {
-        ctx.warn(mel, format!("alphaMode BLEND is not supported; alpha (factor {alpha}, and the base colour texture's) is ignored and the surface is opaque"));
-    }
+    d.alpha_mode = match m.alpha_mode {
+        Checked::Valid(AlphaMode::Mask) => {
+            let cutoff = m.alpha_cutoff.map_or(0.5, |c| c.0);
+            material::AlphaMode::Mask { cutoff: finite_factor(ctx, mel, "alphaCutoff", cutoff, 0.0, f32::MAX, 0.5) }
+        }
+        Checked::Valid(AlphaMode::Blend) => material::AlphaMode::Blend,
+        _ => material::AlphaMode::Opaque,
+    };
     d.double_sided = m.double_sided;
 
     let ext = m.extensions.as_ref();
