@@ -4,6 +4,7 @@
 //! textures at a surface point and returns a concrete [`bsdf::SurfaceBsdf`] in the shading frame.
 
 pub mod bsdf;
+pub mod clearcoat;
 pub mod dielectric;
 pub mod fresnel;
 pub mod lambert;
@@ -55,6 +56,12 @@ pub struct MaterialDesc {
     pub alpha_mode: AlphaMode,
     /// baseColorFactor's alpha.
     pub alpha: f32,
+    /// KHR_materials_clearcoat: clearcoatFactor, its texture (R), clearcoatRoughnessFactor and
+    /// its texture (G). A factor of 0 is no coat.
+    pub clearcoat: f32,
+    pub clearcoat_texture: Option<TextureRef>,
+    pub clearcoat_roughness: f32,
+    pub clearcoat_roughness_texture: Option<TextureRef>,
 }
 
 /// glTF alphaMode.
@@ -144,6 +151,10 @@ impl Default for MaterialDesc {
             double_sided: false,
             alpha_mode: AlphaMode::Opaque,
             alpha: 1.0,
+            clearcoat: 0.0,
+            clearcoat_texture: None,
+            clearcoat_roughness: 0.0,
+            clearcoat_roughness_texture: None,
         }
     }
 }
@@ -189,6 +200,7 @@ impl MaterialDesc {
 }
 
 use crate::math::{Vec2, Vec3};
+pub use clearcoat::Coated;
 pub use dielectric::{Dielectric, ThinDielectric};
 pub use lambert::Lambert;
 pub use metallic_roughness::MetallicRoughness;
@@ -210,6 +222,7 @@ pub enum SurfaceBsdf {
     Dielectric(Dielectric),
     ThinDielectric(ThinDielectric),
     Mixture(Mixture),
+    Coated(Coated),
 }
 
 macro_rules! dispatch {
@@ -220,6 +233,7 @@ macro_rules! dispatch {
             SurfaceBsdf::Dielectric($b) => $e,
             SurfaceBsdf::ThinDielectric($b) => $e,
             SurfaceBsdf::Mixture($b) => $e,
+            SurfaceBsdf::Coated($b) => $e,
         }
     };
 }
@@ -325,7 +339,8 @@ pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: R
 ///   mixed with the opaque model ([`Mixture`]) when metallic > 0 or transmission < 1.
 /// * transmission > 0, no thickness: a thin wall, [`ThinDielectric`], mixed likewise.
 /// * otherwise the glTF metallic-roughness BRDF ([`MetallicRoughness`]), or exactly [`Lambert`]
-///   when specularFactor is 0 and metallic is 0.
+///   when specularFactor is 0 and metallic is 0; under a clear coat (KHR_materials_clearcoat,
+///   opaque materials only), that BRDF layered with it ([`Coated`]).
 pub fn bsdf_at(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> SurfaceBsdf {
     bsdf_tinted(desc, textures, uv, Rgb::ONE)
 }
@@ -351,16 +366,42 @@ pub fn bsdf_tinted(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: Rg
         }
         return SurfaceBsdf::Mixture(Mixture::new(opaque, interface, p.transmission));
     }
+    if desc.clearcoat > 0.0 {
+        // Coated even where the texture takes the weight to 0: the delta lobes of a material
+        // are the same at all its points.
+        let (weight, roughness) = coat_params(desc, textures, uv);
+        return SurfaceBsdf::Coated(Coated::new(opaque, weight, roughness));
+    }
     if p.metallic == 0.0 && s == 0.0 {
         return SurfaceBsdf::Lambert(Lambert { albedo: p.base_color });
     }
     SurfaceBsdf::MetallicRoughness(opaque)
 }
 
+/// The clear coat's weight (clearcoatFactor × its texture's R) and roughness
+/// (clearcoatRoughnessFactor × its texture's G; exactly 0, a delta coat, only when the factor
+/// is 0, as for the base).
+fn coat_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> (f32, f32) {
+    let mut weight = clamp01(desc.clearcoat);
+    if let Some(t) = lookup(textures, &desc.clearcoat_texture, uv) {
+        weight *= clamp01(t.x);
+    }
+    let factor = clamp01(desc.clearcoat_roughness);
+    let mut roughness = factor;
+    if let Some(t) = lookup(textures, &desc.clearcoat_roughness_texture, uv) {
+        roughness *= clamp01(t.y);
+    }
+    if factor > 0.0 {
+        roughness = roughness.max(f32::MIN_POSITIVE);
+    }
+    (weight, roughness)
+}
+
 /// The BSDF of a material whose parameters no texture modulates: the same at every point, so
 /// a scene computes it once instead of at every hit.
 pub fn uniform_bsdf(desc: &MaterialDesc) -> Option<SurfaceBsdf> {
-    if desc.base_color_texture.is_some() || desc.metallic_roughness_texture.is_some() {
+    let coat_textured = desc.clearcoat > 0.0 && (desc.clearcoat_texture.is_some() || desc.clearcoat_roughness_texture.is_some());
+    if desc.base_color_texture.is_some() || desc.metallic_roughness_texture.is_some() || coat_textured {
         return None;
     }
     Some(bsdf_at(desc, &[], Vec2::ZERO))
@@ -464,10 +505,23 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
     } else {
         opaque_desc()
     };
+    let coat_note = if desc.clearcoat > 0.0 {
+        let cr = clamp01(desc.clearcoat_roughness);
+        let lobe = if cr == 0.0 { "smooth".to_string() } else { format!("GGX α={}", num(microfacet::alpha_from_roughness(cr))) };
+        let tex = match (desc.clearcoat_texture.is_some(), desc.clearcoat_roughness_texture.is_some()) {
+            (true, true) => " (textured: clearcoat, clearcoatRoughness)",
+            (true, false) => " (textured: clearcoat)",
+            (false, true) => " (textured: clearcoatRoughness)",
+            (false, false) => "",
+        };
+        format!(", under a clear coat {} {lobe} ior 1.5{tex}", num(clamp01(desc.clearcoat)))
+    } else {
+        String::new()
+    };
     let mask_note = match desc.alpha_mode {
         AlphaMode::Mask { cutoff } => format!(", cut out where alpha < {} (alphaMode MASK)", num(cutoff)),
         AlphaMode::Blend if desc.has_cutouts() => ", covering the fraction alpha of each point (alphaMode BLEND)".to_string(),
         _ => String::new(),
     };
-    (text + &tex_note + &mask_note, issues)
+    (text + &tex_note + &coat_note + &mask_note, issues)
 }

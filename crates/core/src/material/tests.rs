@@ -23,7 +23,15 @@ fn sph(theta_deg: f32, phi: f32) -> Vec3 {
 }
 
 fn mr(base: Rgb, metallic: f32, roughness: f32, specular: f32) -> SurfaceBsdf {
-    SurfaceBsdf::MetallicRoughness(MetallicRoughness::new(base, metallic, roughness, specular, Rgb::ONE, 1.5))
+    SurfaceBsdf::MetallicRoughness(mr_of(base, metallic, roughness, specular))
+}
+
+fn mr_of(base: Rgb, metallic: f32, roughness: f32, specular: f32) -> MetallicRoughness {
+    MetallicRoughness::new(base, metallic, roughness, specular, Rgb::ONE, 1.5)
+}
+
+fn coated(base: MetallicRoughness, weight: f32, coat_roughness: f32) -> SurfaceBsdf {
+    SurfaceBsdf::Coated(Coated::new(base, weight, coat_roughness))
 }
 
 fn close(a: f32, b: f32, rel: f32) -> bool {
@@ -173,6 +181,71 @@ fn chi2_metallic_roughness_smooth() {
     run_chi2(&cases, 1_000_000);
 }
 
+/// Clear coats: rough over rough, rough over a smooth metal (the base's mirror lobe is the null
+/// cell), smooth over a rough base, and a half-weight coat over pure Lambert.
+#[test]
+fn chi2_clearcoat() {
+    let base = Rgb::new(0.8, 0.4, 0.2);
+    let mut cases = Vec::new();
+    for &t in &ANGLES {
+        cases.push(case(format!("coat r .3 over MR r .6 m .3 θo {t}"), coated(mr_of(base, 0.3, 0.6, 1.0), 1.0, 0.3), sph(t, 0.3), R));
+        cases.push(case(format!("coat r .5 over smooth metal θo {t}"), coated(mr_of(base, 1.0, 0.0, 1.0), 1.0, 0.5), sph(t, 0.3), R));
+        cases.push(case(format!("smooth coat over MR r .6 θo {t}"), coated(mr_of(base, 0.0, 0.6, 1.0), 1.0, 0.0), sph(t, 0.3), I));
+        cases.push(case(format!("coat .5 r .2 over Lambert θo {t}"), coated(mr_of(base, 0.0, 0.7, 0.0), 0.5, 0.2), sph(t, 0.3), R));
+    }
+    run_chi2(&cases, 1_000_000);
+}
+
+/// Over a black base the coat is all there is: its directional albedo is clearcoat ·
+/// Schlick(0.04, cos θo) times the GGX albedo with F = 1 (the independent integral), or times 1
+/// for the smooth coat, where sampling must find exactly that mirror coefficient.
+#[test]
+fn clearcoat_over_black_reflects_its_fresnel_share() {
+    let black = mr_of(Rgb::ZERO, 0.0, 0.5, 0.0);
+    let mut failures = Vec::new();
+    for (k, &t) in [0.0f32, 45.0, 75.0].iter().enumerate() {
+        let wo = sph(t, 0.0);
+        let share = 0.7 * fresnel::schlick_f(0.04, 1.0, wo.z) as f64;
+        let smooth = coated(black, 0.7, 0.0);
+        let s = smooth.sample(wo, 0.5, Vec2::new(0.3, 0.6), R).expect("the smooth coat reflects");
+        let k_mirror = (s.weight * s.pdf).x as f64;
+        if !(s.component == Component::SpecularReflection && (k_mirror - share).abs() < 1e-6 && (s.wi - reflect(wo)).length() < 1e-6) {
+            failures.push(format!("smooth coat θo {t}: {s:?}, want mirror coefficient {share}"));
+        }
+        for &r in &[0.3f32, 0.8] {
+            let b = coated(black, 0.7, r);
+            let want = share * ggx_f1_albedo_reference((r * r) as f64, wo);
+            let (mc, se) = mc_albedo(&b, wo, R, 200_000, 71 + k as u64);
+            let q = quad_albedo(&b, wo, R)[0];
+            if (mc[0] - want).abs() > 4.0 * se[0] + 1e-6 || (q - want).abs() > 1e-4 {
+                failures.push(format!("coat r {r} θo {t}: sampled {:.6} ± {:.6}, quadrature {q:.6}, want {want:.6}", mc[0], se[0]));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The base is seen through (1 − clearcoat · F(cos θo)) of the mix; a coat of weight 0 leaves it
+/// exactly.
+#[test]
+fn clearcoat_scales_the_base_by_what_the_coat_does_not_reflect() {
+    let base = mr_of(Rgb::new(0.6, 0.5, 0.4), 0.2, 0.7, 1.0);
+    let mut rng = SequentialRng::new(5);
+    for _ in 0..200 {
+        let wo = uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32())).with_z(rng.next_f32().max(0.01));
+        let wi = uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32())).with_z(rng.next_f32().max(0.01));
+        let (wo, wi) = (wo.normalize(), wi.normalize());
+        let none = coated(base, 0.0, 0.4);
+        assert_eq!(none.eval(wo, wi, R), base.eval(wo, wi, R));
+        assert_eq!(none.pdf(wo, wi, R), base.pdf(wo, wi, R));
+        // A smooth coat adds nothing off the mirror direction.
+        let c = 0.9;
+        let f = coated(base, c, 0.0).eval(wo, wi, R);
+        let want = base.eval(wo, wi, R) * (1.0 - c * fresnel::schlick_f(0.04, 1.0, wo.z));
+        assert!((f - want).abs().max_element() <= 1e-6 * want.max_element().max(1.0), "{f} vs {want}");
+    }
+}
+
 #[test]
 fn chi2_rough_dielectric() {
     let tint = Rgb::new(1.0, 0.8, 0.6);
@@ -303,11 +376,15 @@ fn furnace_sampling_matches_quadrature_and_conserves_energy() {
         mats.push((format!("thin mix r {r} m .3 t .5"), SurfaceBsdf::Mixture(Mixture::new(MetallicRoughness::new(white, 0.3, r, 1.0, Rgb::ONE, 1.5), iface, 0.5))));
     }
     mats.push(("lambert".into(), SurfaceBsdf::Lambert(Lambert { albedo: white })));
+    for &(r, cr) in &[(0.5f32, 0.0f32), (0.5, 0.3), (0.0, 0.3), (0.0, 0.0), (1.0, 1.0)] {
+        mats.push((format!("coated white r {r} m .5 coat r {cr}"), coated(mr_of(white, 0.5, r, 1.0), 1.0, cr)));
+    }
     // Whether the material contains the rough glTF dielectric layer (metallic < 1, specular > 0).
     let gltf_layer = |b: &SurfaceBsdf| {
         let m = match b {
             SurfaceBsdf::MetallicRoughness(m) => *m,
             SurfaceBsdf::Mixture(x) if x.weight < 1.0 => x.opaque,
+            SurfaceBsdf::Coated(c) => c.base,
             _ => return None,
         };
         (!m.is_delta() && m.metallic < 1.0 && m.specular > 0.0).then_some(m.specular as f64)
@@ -569,6 +646,11 @@ fn propagate_specular_agrees_with_sample() {
         SurfaceBsdf::ThinDielectric(ThinDielectric::smooth(1.5, base)),
         SurfaceBsdf::Mixture(Mixture::new(MetallicRoughness::new(base, 0.2, 0.0, 1.0, Rgb::ONE, 1.5), Interface::Thin(ThinDielectric::smooth(1.5, base)), 0.5)),
         SurfaceBsdf::Mixture(Mixture::new(MetallicRoughness::new(base, 0.2, 0.0, 1.0, Rgb::ONE, 1.5), Interface::Solid(Dielectric::smooth(1.5, base)), 0.7)),
+        // A smooth coat over a rough base, over a smooth base (one shared mirror component),
+        // and a rough coat over a smooth metal.
+        coated(mr_of(base, 0.3, 0.5, 1.0), 0.8, 0.0),
+        coated(mr_of(base, 0.3, 0.0, 1.0), 0.8, 0.0),
+        coated(mr_of(base, 1.0, 0.0, 1.0), 0.6, 0.4),
     ];
     let mut rng = SequentialRng::new(99);
     let mut seen = std::collections::HashSet::new();
@@ -593,7 +675,7 @@ fn propagate_specular_agrees_with_sample() {
         }
     }
     // Every material produced its delta lobes.
-    for (k, comps) in [(0, 1), (1, 1), (2, 2), (3, 2), (4, 2), (5, 2), (6, 2)] {
+    for (k, comps) in [(0, 1), (1, 1), (2, 2), (3, 2), (4, 2), (5, 2), (6, 2), (7, 1), (8, 1), (9, 1)] {
         assert_eq!(seen.iter().filter(|s| s.0 == k).count(), comps, "material {k}: {seen:?}");
     }
 }

@@ -58,6 +58,7 @@ pub(super) const KNOWN_EXTENSIONS: &[&str] = &[
     "KHR_materials_volume",
     "KHR_materials_specular",
     "KHR_materials_emissive_strength",
+    "KHR_materials_clearcoat",
     "KHR_texture_transform",
     // Integer vertex attributes are dequantized on read.
     "KHR_mesh_quantization",

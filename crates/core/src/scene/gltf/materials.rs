@@ -22,6 +22,7 @@ const MATERIAL_EXTENSIONS: &[&str] = &[
     "KHR_materials_volume",
     "KHR_materials_specular",
     "KHR_materials_emissive_strength",
+    "KHR_materials_clearcoat",
 ];
 
 /// Decodes each (texture, colour space) once.
@@ -341,8 +342,46 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
             ctx.warn(mel, "KHR_materials_volume thicknessTexture is not supported; only thicknessFactor is used");
         }
     }
+    if let Some(coat) = raw.and_then(|r| r.get("extensions")).and_then(|e| e.get("KHR_materials_clearcoat")) {
+        load_clearcoat(ctx, textures, mel, coat, &mut d);
+    }
     unsupported_extensions(ctx, i, mel);
     d
+}
+
+/// KHR_materials_clearcoat, read from the raw JSON (the typed document does not keep it).
+fn load_clearcoat(ctx: &Ctx, textures: &mut Textures, mel: &str, coat: &json::Value, d: &mut MaterialDesc) {
+    let factor = |key: &str| match coat.get(key) {
+        None => 0.0,
+        Some(v) => {
+            let x = v.as_f64().map_or(f32::NAN, |x| x as f32);
+            finite_factor(ctx, mel, &format!("KHR_materials_clearcoat {key}"), x, 0.0, 1.0, 0.0)
+        }
+    };
+    d.clearcoat = factor("clearcoatFactor");
+    d.clearcoat_roughness = factor("clearcoatRoughnessFactor");
+    let mut texture = |slot: &str| {
+        let info = coat.get(slot)?;
+        let Some(index) = info.get("index").and_then(|i| i.as_u64()) else {
+            ctx.warn(mel, format!("KHR_materials_clearcoat {slot} has no texture index; it is ignored"));
+            return None;
+        };
+        let tex_coord = info.get("texCoord").and_then(|v| v.as_u64()).map_or(0, |v| v.min(u32::MAX as u64) as u32);
+        textures.get(ctx, mel, &format!("KHR_materials_clearcoat {slot}"), Some(info), index.min(usize::MAX as u64) as usize, tex_coord, false)
+    };
+    d.clearcoat_texture = texture("clearcoatTexture");
+    d.clearcoat_roughness_texture = texture("clearcoatRoughnessTexture");
+    if d.clearcoat == 0.0 {
+        return;
+    }
+    if d.transmission > 0.0 {
+        ctx.warn(mel, "KHR_materials_clearcoat is not supported on transmissive materials; the coat is ignored");
+        d.clearcoat = 0.0;
+    } else if coat.get("clearcoatNormalTexture").is_some() {
+        ctx.warn(mel, "KHR_materials_clearcoat clearcoatNormalTexture is not supported; the coat follows the base's shading normal");
+    } else if d.normal_texture.is_some() {
+        ctx.warn(mel, "KHR_materials_clearcoat over a normal map is approximated: the coat follows the normal-mapped shading normal, not the unmapped one");
+    }
 }
 
 /// All materials of the file in order (so glTF material i is `materials[i]`).
