@@ -225,6 +225,29 @@ fn clearcoat_over_black_reflects_its_fresnel_share() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// Over a white perfect mirror the coat's mirror lobe and the base's are one component: a smooth
+/// coat leaves a mirror of coefficient exactly (1 − b) + b = 1 (b = clearcoat · F(cos θo)); a
+/// rough one leaves the base's mirror lobe 1 − b and adds b times its GGX albedo.
+#[test]
+fn clearcoat_over_a_mirror_shares_its_mirror_lobe() {
+    let mirror = mr_of(Rgb::ONE, 1.0, 0.0, 1.0);
+    for (k, &t) in [0.0f32, 60.0, 80.0].iter().enumerate() {
+        let wo = sph(t, 0.2);
+        let b = 0.8 * fresnel::schlick_f(0.04, 1.0, wo.z);
+        let smooth = coated(mirror, 0.8, 0.0);
+        let (wi, f) = smooth.propagate_specular(Component::SpecularReflection, wo, R).unwrap();
+        assert!((wi - reflect(wo)).length() < 1e-6 && (f - Rgb::ONE).abs().max_element() < 1e-6, "θo {t}: {f}");
+        let s = smooth.sample(wo, 0.99, Vec2::new(0.5, 0.5), R).unwrap();
+        assert!((s.pdf - 1.0).abs() < 1e-6 && (s.weight - Rgb::ONE).abs().max_element() < 1e-6, "θo {t}: {s:?}");
+        let rough = coated(mirror, 0.8, 0.5);
+        let (_, f) = rough.propagate_specular(Component::SpecularReflection, wo, R).unwrap();
+        assert!((f - Rgb::splat(1.0 - b)).abs().max_element() < 1e-6, "θo {t}: base mirror {f}, want {}", 1.0 - b);
+        let want = (1.0 - b) as f64 + b as f64 * ggx_f1_albedo_reference(0.25, wo);
+        let (mc, se) = mc_albedo(&rough, wo, R, 200_000, 91 + k as u64);
+        assert!((mc[0] - want).abs() < 4.0 * se[0] + 1e-6, "θo {t}: albedo {} ± {}, want {want}", mc[0], se[0]);
+    }
+}
+
 /// The base is seen through (1 − clearcoat · F(cos θo)) of the mix; a coat of weight 0 leaves it
 /// exactly.
 #[test]
