@@ -721,6 +721,62 @@ def blend():
     write("blend.gltf", d)
 
 
+# --- clearcoat.gltf: KHR_materials_clearcoat. A black (pure Lambert) floor under a smooth coat,
+# seen at about 45 degrees by a narrow camera, with no light (so the default environment of
+# radiance 1 lights it); a satin material whose coat weight and roughness come from a texture
+# (R 0.25 ... 1 across, G 0.5); a coated glass (not supported: warned) and a coat factor that
+# is not a number.
+def clearcoat():
+    b = Buf()
+    half = 10.0
+    idx = b.indices([0, 2, 1, 0, 3, 2])  # counter-clockwise seen from +Y
+    floor = b.vec3([(-half, 0.0, -half), (half, 0.0, -half), (half, 0.0, half), (-half, 0.0, half)])
+    uv = b.acc([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)], "f", 5126, "VEC2", 2)
+    png = png_bytes(2, 1, [[(64, 128, 0, 255), (255, 128, 0, 255)]])
+
+    def coat(**c):
+        return {"KHR_materials_clearcoat": c, "KHR_materials_specular": {"specularFactor": 0.0}}
+
+    d = doc(
+        b,
+        scenes=[{"nodes": [0, 1]}],
+        nodes=[
+            {"name": "floor", "mesh": 0},
+            {"name": "camera", "camera": 0, "translation": [0, 1, 1], "rotation": q_axis((1, 0, 0), -45)},
+        ],
+        meshes=[{"name": "floor", "primitives": [{"attributes": {"POSITION": floor, "TEXCOORD_0": uv}, "indices": idx, "material": 0}]}],
+        materials=[
+            {
+                "name": "varnished_black",
+                "pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0},
+                "extensions": coat(clearcoatFactor=0.8),
+            },
+            {
+                "name": "satin",
+                "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1], "metallicFactor": 0.0},
+                "extensions": coat(
+                    clearcoatFactor=1.0,
+                    clearcoatTexture={"index": 0},
+                    clearcoatRoughnessFactor=0.6,
+                    clearcoatRoughnessTexture={"index": 0},
+                ),
+            },
+            {
+                "name": "coated_glass",
+                "pbrMetallicRoughness": {"metallicFactor": 0.0},
+                "extensions": {"KHR_materials_clearcoat": {"clearcoatFactor": 1.0}, "KHR_materials_transmission": {"transmissionFactor": 1.0}},
+            },
+            {"name": "bad_coat", "extensions": {"KHR_materials_clearcoat": {"clearcoatFactor": "thick"}}},
+        ],
+        textures=[{"source": 0, "sampler": 0}],
+        samplers=[{"wrapS": 33071, "wrapT": 33071}],
+        images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
+        cameras=[{"type": "perspective", "perspective": {"yfov": 0.2, "znear": 0.01, "aspectRatio": 1.0}}],
+        extensionsUsed=["KHR_materials_clearcoat", "KHR_materials_specular", "KHR_materials_transmission"],
+    )
+    write("clearcoat.gltf", d)
+
+
 # --- bad inputs: each must give an error naming the element, never a panic.
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
@@ -807,4 +863,5 @@ if __name__ == "__main__":
     texture_transform()
     cutout()
     blend()
+    clearcoat()
     bad()
