@@ -353,10 +353,13 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
 fn load_clearcoat(ctx: &Ctx, textures: &mut Textures, mel: &str, coat: &json::Value, d: &mut MaterialDesc) {
     let factor = |key: &str| match coat.get(key) {
         None => 0.0,
-        Some(v) => {
-            let x = v.as_f64().map_or(f32::NAN, |x| x as f32);
-            finite_factor(ctx, mel, &format!("KHR_materials_clearcoat {key}"), x, 0.0, 1.0, 0.0)
-        }
+        Some(v) => match v.as_f64() {
+            Some(x) => finite_factor(ctx, mel, &format!("KHR_materials_clearcoat {key}"), x as f32, 0.0, 1.0, 0.0),
+            None => {
+                ctx.warn(mel, format!("KHR_materials_clearcoat {key} {v} is not a number; using 0"));
+                0.0
+            }
+        },
     };
     d.clearcoat = factor("clearcoatFactor");
     d.clearcoat_roughness = factor("clearcoatRoughnessFactor");
