@@ -17,8 +17,9 @@
 //!   default material, appended after the file's materials. Textures: baseColor,
 //!   metallicRoughness, emissive and normal, through TEXCOORD_0 and each one's
 //!   KHR_texture_transform. A primitive whose material has a normalTexture but no TANGENT gets
-//!   MikkTSpace tangents (`geometry::tangents`). alphaMode MASK cuts surfaces out
-//!   (`Scene::intersect`); BLEND is rendered opaque with a warning.
+//!   MikkTSpace tangents (`geometry::tangents`). alphaMode MASK cuts surfaces out and BLEND
+//!   lets rays cross them with probability 1 − coverage (`Scene::intersect`).
+//!   KHR_materials_clearcoat coats opaque materials (`material::clearcoat`).
 //! - **Lights**: KHR_lights_punctual point, spot and directional lights on nodes (colour ×
 //!   intensity: candela 1:1 as W/sr, lux 1:1 as W/m² for directional lights).
 //! - **Animation**: every translation/rotation/scale channel of every animation, all on one clock
