@@ -250,12 +250,15 @@ def format_info(path: str, info: dict) -> str:
     lines.append(f"cameras ({len(cameras)}):")
     for cam in cameras:
         mark = "*" if cam.get("name") == selected else " "
-        yfov = cam.get("yfov")
-        yfov = f"{math.degrees(float(yfov)):.2f} deg" if yfov is not None else "unspecified"
+        if cam.get("type") == "orthographic":
+            extent = f"orthographic, ymag {float(cam.get('ymag')):.4g}"
+        else:
+            yfov = cam.get("yfov")
+            extent = f"yfov {math.degrees(float(yfov)):.2f} deg" if yfov is not None else "yfov unspecified"
         aspect = cam.get("aspect")
         aspect = f"{float(aspect):.4g}" if aspect is not None else "unspecified (1)"
         animated = ", animated" if cam.get("animated") else ""
-        lines.append(f"  {mark} {cam.get('name')!s}: yfov {yfov}, aspect {aspect}{animated}")
+        lines.append(f"  {mark} {cam.get('name')!s}: {extent}, aspect {aspect}{animated}")
 
     meshes = info.get("meshes", [])
     total = sum(int(m.get("triangles", 0)) for m in meshes)

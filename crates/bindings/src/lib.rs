@@ -1,6 +1,7 @@
 //! `pathsweep._core`: the Python face of the Rust core. Conversions only; rendering releases the GIL.
 
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pathsweep_core::camera::Lens;
 use pathsweep_core::error::SceneError;
 use pathsweep_core::light::environment::Environment;
 use pathsweep_core::geometry::Ray;
@@ -73,10 +74,19 @@ impl PyScene {
         let s = self.inner.read().unwrap();
         let d = PyDict::new(py);
         let cams = PyList::empty(py);
-        for (name, yfov, aspect, animated) in &s.info.cameras {
+        for (name, lens, aspect, animated) in &s.info.cameras {
             let c = PyDict::new(py);
             c.set_item("name", name)?;
-            c.set_item("yfov", yfov)?;
+            match lens {
+                Lens::Perspective { yfov } => {
+                    c.set_item("type", "perspective")?;
+                    c.set_item("yfov", yfov)?;
+                }
+                Lens::Orthographic { ymag } => {
+                    c.set_item("type", "orthographic")?;
+                    c.set_item("ymag", ymag)?;
+                }
+            }
             c.set_item("aspect", aspect)?;
             c.set_item("animated", animated)?;
             cams.append(c)?;

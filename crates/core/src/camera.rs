@@ -1,4 +1,4 @@
-//! Pinhole perspective camera, animated like any node.
+//! The camera, animated like any node: a pinhole perspective camera, or an orthographic one.
 //!
 //! Film coordinates are continuous pixel positions: (0, 0) is the top-left corner of the image,
 //! (W, H) the bottom-right; pixel (i, j) covers [i, i+1) × [j, j+1). Importance is normalised so
@@ -9,87 +9,130 @@ use crate::animation::Motion;
 use crate::geometry::Ray;
 use crate::math::{Vec2, Vec3};
 
+/// How the camera turns film positions into rays. Either way the vertical extent is the
+/// file's and the horizontal one follows the film's aspect (as Mitsuba with `fov_axis = y`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Lens {
+    /// Rays from the node's origin through a film plane at distance 1; `yfov` in radians.
+    Perspective { yfov: f32 },
+    /// Parallel rays down the node's −Z from a film plane through its origin, `ymag` world
+    /// units from the centre to the top edge (glTF's orthographic camera).
+    Orthographic { ymag: f32 },
+}
+
 #[derive(Clone, Debug)]
 pub struct Camera {
     pub motion: Motion,
-    pub yfov: f32,
+    pub lens: Lens,
     pub width: u32,
     pub height: u32,
-    tan_half_y: f32,
-    tan_half_x: f32,
+    /// Half the film plane's height and width: on the plane at distance 1 (perspective, the
+    /// tangents of the half angles), or in world units (orthographic).
+    half_y: f32,
+    half_x: f32,
 }
 
 /// A point's projection onto the film and the camera importance there.
 #[derive(Clone, Copy, Debug)]
 pub struct Projection {
     pub film: Vec2,
-    /// W_e for the pixel-area-1 normalisation.
+    /// W_e for the pixel-area-1 normalisation. For an orthographic camera, whose importance is
+    /// a delta in direction, the factor in front of the delta: per unit area of the film plane,
+    /// like a directional light's irradiance.
     pub importance: f32,
-    /// Unit direction from the camera to the point, and the distance.
+    /// Unit direction from the camera's point `origin` to the point, and the distance.
     pub dir: Vec3,
     pub dist: f32,
     pub origin: Vec3,
 }
 
 impl Camera {
-    /// The horizontal extent follows the film's aspect (as Mitsuba with `fov_axis = y`).
-    pub fn new(motion: Motion, yfov: f32, width: u32, height: u32) -> Self {
-        let tan_half_y = (0.5 * yfov).tan();
-        let tan_half_x = tan_half_y * width as f32 / height as f32;
-        Camera { motion, yfov, width, height, tan_half_y, tan_half_x }
+    pub fn new(motion: Motion, lens: Lens, width: u32, height: u32) -> Self {
+        let half_y = match lens {
+            Lens::Perspective { yfov } => (0.5 * yfov).tan(),
+            Lens::Orthographic { ymag } => ymag,
+        };
+        let half_x = half_y * width as f32 / height as f32;
+        Camera { motion, lens, width, height, half_y, half_x }
     }
 
     pub fn with_resolution(&self, width: u32, height: u32) -> Self {
-        Camera::new(self.motion.clone(), self.yfov, width, height)
+        Camera::new(self.motion.clone(), self.lens, width, height)
     }
 
-    /// Direction in camera space through a film position (not normalised: z = −1).
-    fn local_direction(&self, film: Vec2) -> Vec3 {
-        let x = (2.0 * film.x / self.width as f32 - 1.0) * self.tan_half_x;
-        let y = (1.0 - 2.0 * film.y / self.height as f32) * self.tan_half_y;
-        Vec3::new(x, y, -1.0)
+    /// Whether every ray leaves in the same direction (from points on a film plane).
+    pub fn is_orthographic(&self) -> bool {
+        matches!(self.lens, Lens::Orthographic { .. })
+    }
+
+    /// The film position's point on the film plane, in camera space (z = −1 for a perspective
+    /// camera, the direction through it; z = 0 for an orthographic one).
+    fn film_point(&self, film: Vec2) -> Vec3 {
+        let x = (2.0 * film.x / self.width as f32 - 1.0) * self.half_x;
+        let y = (1.0 - 2.0 * film.y / self.height as f32) * self.half_y;
+        match self.lens {
+            Lens::Perspective { .. } => Vec3::new(x, y, -1.0),
+            Lens::Orthographic { .. } => Vec3::new(x, y, 0.0),
+        }
     }
 
     /// The primary ray through a film position at time t (unit direction).
     #[inline]
     pub fn generate_ray(&self, film: Vec2, time: f64) -> Ray {
         let m = self.motion.at(time);
-        let d = m.transform_vector3(self.local_direction(film)).normalize();
-        Ray::new(m.transform_point3(Vec3::ZERO), d, time)
+        let q = self.film_point(film);
+        match self.lens {
+            Lens::Perspective { .. } => Ray::new(m.transform_point3(Vec3::ZERO), m.transform_vector3(q).normalize(), time),
+            Lens::Orthographic { .. } => Ray::new(m.transform_point3(q), m.transform_vector3(-Vec3::Z).normalize(), time),
+        }
     }
 
-    /// Area of one pixel on the plane at distance 1 in front of the pinhole.
+    /// Area of one pixel on the film plane (at distance 1 in front of the pinhole, or in world
+    /// units for an orthographic camera).
     pub fn pixel_area(&self) -> f32 {
-        4.0 * self.tan_half_x * self.tan_half_y / (self.width * self.height) as f32
+        4.0 * self.half_x * self.half_y / (self.width * self.height) as f32
     }
 
-    /// W_e for a direction making angle θ with the optical axis.
+    /// W_e for a direction making angle θ with the optical axis (perspective). An orthographic
+    /// camera sees along the axis only, with 1 / pixel area in front of that delta.
     pub fn importance(&self, cos_theta: f32) -> f32 {
         if cos_theta <= 0.0 {
             return 0.0;
+        }
+        if self.is_orthographic() {
+            return 1.0 / self.pixel_area();
         }
         let c2 = cos_theta * cos_theta;
         1.0 / (self.pixel_area() * c2 * c2)
     }
 
     /// Projects a world point at time t onto the film, or None if it is behind or off the film.
+    /// Through an orthographic camera a point is seen from the foot of its perpendicular on the
+    /// film plane.
     pub fn project(&self, p: Vec3, time: f64) -> Option<Projection> {
         let m = self.motion.at(time);
-        let origin = m.transform_point3(Vec3::ZERO);
-        let local = m.inverse().transform_vector3(p - origin);
+        let centre = m.transform_point3(Vec3::ZERO);
+        let local = m.inverse().transform_vector3(p - centre);
         // Rigid camera transforms keep lengths; a scaled camera node would distort W_e, so use
         // the world distance for the measure and the local direction for the film position.
         if local.z >= 0.0 {
             return None;
         }
-        let q = local / -local.z;
+        let q = match self.lens {
+            Lens::Perspective { .. } => local / -local.z,
+            Lens::Orthographic { .. } => local,
+        };
         let film = Vec2::new(
-            (q.x / self.tan_half_x + 1.0) * 0.5 * self.width as f32,
-            (1.0 - q.y / self.tan_half_y) * 0.5 * self.height as f32,
+            (q.x / self.half_x + 1.0) * 0.5 * self.width as f32,
+            (1.0 - q.y / self.half_y) * 0.5 * self.height as f32,
         );
         if film.x < 0.0 || film.y < 0.0 || film.x >= self.width as f32 || film.y >= self.height as f32 {
             return None;
         }
+        let origin = match self.lens {
+            Lens::Perspective { .. } => centre,
+            Lens::Orthographic { .. } => m.transform_point3(Vec3::new(local.x, local.y, 0.0)),
+        };
         let dv = p - origin;
         let dist = dv.length();
         let dir = dv / dist;
@@ -105,7 +148,7 @@ mod tests {
 
     #[test]
     fn project_inverts_generate_ray() {
-        let cam = Camera::new(Motion::fixed(Affine3A::from_translation(Vec3::new(1.0, 2.0, 3.0))), 0.7, 64, 48);
+        let cam = Camera::new(Motion::fixed(Affine3A::from_translation(Vec3::new(1.0, 2.0, 3.0))), Lens::Perspective { yfov: 0.7 }, 64, 48);
         for film in [Vec2::new(0.5, 0.5), Vec2::new(31.2, 17.9), Vec2::new(63.7, 47.1)] {
             let r = cam.generate_ray(film, 0.0);
             let pr = cam.project(r.at(5.0), 0.0).unwrap();
@@ -116,13 +159,13 @@ mod tests {
     #[test]
     fn importance_integrates_to_one_per_pixel() {
         // ∫ W_e cos θ dω over one pixel = 1: sum over a pixel with solid angle dω = cos³θ dA.
-        let cam = Camera::new(Motion::fixed(Affine3A::IDENTITY), 0.9, 16, 16);
+        let cam = Camera::new(Motion::fixed(Affine3A::IDENTITY), Lens::Perspective { yfov: 0.9 }, 16, 16);
         let n = 200;
         let mut acc = 0.0f64;
         for i in 0..n {
             for j in 0..n {
                 let film = Vec2::new(3.0 + (i as f32 + 0.5) / n as f32, 5.0 + (j as f32 + 0.5) / n as f32);
-                let d = cam.local_direction(film);
+                let d = cam.film_point(film);
                 let cos = 1.0 / d.length();
                 let domega = cam.pixel_area() / (n * n) as f32 * cos * cos * cos;
                 acc += (cam.importance(cos) * cos * domega) as f64;

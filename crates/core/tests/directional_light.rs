@@ -2,6 +2,7 @@
 //! Lambertian floor reflects as albedo / π · E · cos θ, and which an occluder anywhere along
 //! the light's direction shadows.
 
+use pathsweep_core::camera::Lens;
 use pathsweep_core::animation::Motion;
 use pathsweep_core::geometry::accel::Instance;
 use pathsweep_core::geometry::TriangleMesh;
@@ -49,7 +50,7 @@ fn scene(zenith: f32, roof: bool) -> Scene {
         }],
         cameras: vec![CameraDesc {
             name: "above".into(),
-            yfov: 0.3,
+            lens: Lens::Perspective { yfov: 0.3 },
             aspect: Some(1.0),
             motion: Motion::fixed(Affine3A::from_rotation_translation(Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2), Vec3::new(0.0, 2.0, 0.0))),
         }],

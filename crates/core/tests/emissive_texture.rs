@@ -1,5 +1,6 @@
 //! An emissiveTexture multiplies emission both where paths hit the emitter and in light sampling.
 
+use pathsweep_core::camera::Lens;
 use pathsweep_core::animation::Motion;
 use pathsweep_core::geometry::accel::Instance;
 use pathsweep_core::geometry::TriangleMesh;
@@ -59,7 +60,7 @@ fn scene(floor: bool) -> Scene {
         instances,
         materials,
         textures: vec![tex],
-        cameras: vec![CameraDesc { name: "c".into(), yfov: 0.5, aspect: Some(1.0), motion: Motion::fixed(cam) }],
+        cameras: vec![CameraDesc { name: "c".into(), lens: Lens::Perspective { yfov: 0.5 }, aspect: Some(1.0), motion: Motion::fixed(cam) }],
         ..SceneDesc::default()
     };
     Scene::build(desc, None).unwrap()

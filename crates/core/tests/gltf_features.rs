@@ -200,7 +200,7 @@ fn a_scene_without_a_camera_is_framed_as_it_stands_at_time_zero() {
     // A triangle 10 µm wide, which moves 1 m away over 1 s: framing its bounds at t = 0 (not over
     // the animation, and with no absolute floor on the size) makes it fill a good part of the frame.
     let scene = Scene::build(load("framing.gltf"), None).unwrap();
-    assert_eq!(scene.warnings.iter().filter(|w| w.contains("no perspective camera")).count(), 1, "{:?}", scene.warnings);
+    assert_eq!(scene.warnings.iter().filter(|w| w.contains("no camera")).count(), 1, "{:?}", scene.warnings);
     let camera = scene.camera.with_resolution(32, 32);
     let rays: Vec<Ray> = (0..32 * 32).map(|i| camera.generate_ray(pathsweep_core::glam::Vec2::new((i % 32) as f32 + 0.5, (i / 32) as f32 + 0.5), 0.0)).collect();
     let hits = rays.iter().filter(|r| scene.accel.intersect(r).is_some()).count();

@@ -3,7 +3,8 @@
 //! puts them. Expected values are worked out by hand from the keyframes listed in the samples'
 //! README.
 
-use pathsweep_core::glam::{Quat, Vec3};
+use pathsweep_core::camera::Lens;
+use pathsweep_core::glam::{Quat, Vec2, Vec3};
 use pathsweep_core::scene::gltf_import::load_gltf;
 use pathsweep_core::scene::SceneDesc;
 
@@ -155,25 +156,35 @@ fn animated_triangle_keeps_turning_the_same_way() {
 #[test]
 fn cameras_sample() {
     let d = load("Cameras.gltf");
-    // One perspective camera; the orthographic one is skipped with a warning.
-    assert_eq!(d.cameras.len(), 1, "{:?}", d.cameras.iter().map(|c| &c.name).collect::<Vec<_>>());
-    let c = &d.cameras[0];
-    assert_eq!(c.name, "camera 0");
-    assert!((c.yfov - 0.7).abs() < 1e-6);
-    assert_eq!(c.aspect, Some(1.0));
-    assert!(!c.motion.is_animated());
-    assert_vec(c.motion.at(0.0).transform_point3(Vec3::ZERO), Vec3::new(0.5, 0.5, 3.0), "camera position");
-    assert_vec(c.motion.at(0.0).transform_vector3(-Vec3::Z), -Vec3::Z, "camera view direction");
-    assert!(has_warning(&d, "cameras[1]", "orthographic"), "{:?}", d.warnings);
-    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
+    // A perspective camera and an orthographic one (xmag = ymag = 1), both at (0.5, 0.5, 3)
+    // looking down −Z; neither is named.
+    assert_eq!(d.cameras.len(), 2, "{:?}", d.cameras.iter().map(|c| &c.name).collect::<Vec<_>>());
+    for (c, name, lens) in [(&d.cameras[0], "camera 0", Lens::Perspective { yfov: 0.7 }), (&d.cameras[1], "camera 1", Lens::Orthographic { ymag: 1.0 })] {
+        assert_eq!((c.name.as_str(), c.lens, c.aspect), (name, lens, Some(1.0)));
+        assert!(!c.motion.is_animated());
+        assert_vec(c.motion.at(0.0).transform_point3(Vec3::ZERO), Vec3::new(0.5, 0.5, 3.0), "camera position");
+        assert_vec(c.motion.at(0.0).transform_vector3(-Vec3::Z), -Vec3::Z, "camera view direction");
+    }
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
     // The quad, rotated by (-0.383, 0, 0, 0.92375) (-45 degrees about X).
     assert_eq!(d.instances.len(), 1);
     assert_eq!(d.meshes[0].triangle_count(), 2);
     assert!(d.meshes[0].normals.is_none());
-    // Asking for a camera that is not there names the ones there are, and why some are not.
-    let e = pathsweep_core::scene::Scene::build(d, Some("ortho")).err().expect("no camera \"ortho\"");
+    // Asking for a camera that is not there names the ones there are.
+    let e = pathsweep_core::scene::Scene::build(d.clone(), Some("ortho")).err().expect("no camera \"ortho\"");
     assert_eq!(e.element, "camera \"ortho\"");
-    assert_eq!(e.message, "no such perspective camera (the file has: camera 0; orthographic ones are not supported)");
+    assert_eq!(e.message, "no such camera (the file has: camera 0, camera 1)");
+    // The orthographic camera sees the quad (1 × 1, from (0, 0) to (1, 1) before its −45° turn
+    // about X) in parallel rays: straight down −Z from every point of its 2 × 2 film plane.
+    let scene = pathsweep_core::scene::Scene::build(d, Some("camera 1")).unwrap();
+    let camera = scene.camera.with_resolution(8, 8);
+    assert!(camera.is_orthographic());
+    let corner = camera.generate_ray(Vec2::new(0.0, 0.0), 0.0);
+    assert_vec(corner.o, Vec3::new(-0.5, 1.5, 3.0), "top-left corner of the film plane");
+    assert_vec(corner.d, -Vec3::Z, "orthographic rays are parallel");
+    let centre = camera.generate_ray(Vec2::new(4.0, 4.0), 0.0);
+    let hit = scene.intersect(&centre).expect("the quad is in front of the camera");
+    assert_eq!(hit.instance, 0);
 }
 
 #[test]

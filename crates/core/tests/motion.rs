@@ -2,6 +2,7 @@
 
 mod common;
 
+use pathsweep_core::camera::Lens;
 use pathsweep_core::animation::{Interpolation, Motion, NodeGraph, NodeMotion, Track};
 use pathsweep_core::geometry::accel::Instance;
 use pathsweep_core::geometry::{Accel, TriangleMesh};
@@ -33,7 +34,7 @@ fn jumping_wall() -> Scene {
         meshes: vec![quad],
         instances: vec![Instance { name: "wall".into(), mesh: 0, material: 0, motion: animated(node) }],
         materials: vec![mat],
-        cameras: vec![CameraDesc { name: "cam".into(), yfov: 0.8, aspect: Some(1.0), motion: Motion::fixed(Affine3A::IDENTITY) }],
+        cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 0.8 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::IDENTITY) }],
         ..SceneDesc::default()
     };
     Scene::build(desc, None).unwrap()

@@ -2,7 +2,7 @@
 
 use super::{Scene, SceneDesc, SceneInfo};
 use crate::animation::Motion;
-use crate::camera::Camera;
+use crate::camera::{Camera, Lens};
 use crate::error::{SceneError, SceneResult};
 use crate::geometry::Accel;
 use crate::light::area::AreaLight;
@@ -35,30 +35,28 @@ impl Scene {
         } = desc;
         let accel = Accel::new(meshes, instances);
 
-        let (camera_motion, yfov, camera_name) = match camera {
+        let (camera_motion, lens, camera_name) = match camera {
             Some(name) => {
                 let c = cameras.iter().find(|c| c.name == name).ok_or_else(|| {
                     let known: Vec<&str> = cameras.iter().map(|c| c.name.as_str()).collect();
                     let known = if known.is_empty() { "none".into() } else { known.join(", ") };
-                    // The importer skips the cameras it cannot render, with a warning each.
-                    let skipped = if warnings.iter().any(|w| w.contains("orthographic cameras are not supported")) { "; orthographic ones are not supported" } else { "" };
-                    SceneError::new(&source, format!("camera \"{name}\""), format!("no such perspective camera (the file has: {known}{skipped})"))
+                    SceneError::new(&source, format!("camera \"{name}\""), format!("no such camera (the file has: {known})"))
                 })?;
-                (c.motion.clone(), c.yfov, c.name.clone())
+                (c.motion.clone(), c.lens, c.name.clone())
             }
             None => match cameras.first() {
-                Some(c) => (c.motion.clone(), c.yfov, c.name.clone()),
+                Some(c) => (c.motion.clone(), c.lens, c.name.clone()),
                 None => {
-                    warnings.push(format!("{source}: scene has no perspective camera; using one that frames the scene's bounds at t = 0"));
-                    let (m, fov) = framing_camera(&accel);
-                    (Motion::fixed(m), fov, "auto".to_string())
+                    warnings.push(format!("{source}: scene has no camera; using one that frames the scene's bounds at t = 0"));
+                    let (m, yfov) = framing_camera(&accel);
+                    (Motion::fixed(m), Lens::Perspective { yfov }, "auto".to_string())
                 }
             },
         };
         let aspect = cameras.iter().find(|c| c.name == camera_name).and_then(|c| c.aspect).unwrap_or(1.0);
         let width = DEFAULT_RES;
         let height = ((DEFAULT_RES as f32 / aspect).round() as u32).max(1);
-        let camera = Camera::new(camera_motion, yfov, width, height);
+        let camera = Camera::new(camera_motion, lens, width, height);
 
         let (mut lights, mut light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref());
         if lights.is_empty() {
@@ -67,7 +65,7 @@ impl Scene {
             (lights, light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref());
         }
         let info = SceneInfo {
-            cameras: cameras.iter().map(|c| (c.name.clone(), c.yfov, c.aspect, c.motion.is_animated())).collect(),
+            cameras: cameras.iter().map(|c| (c.name.clone(), c.lens, c.aspect, c.motion.is_animated())).collect(),
             meshes: accel.meshes.iter().map(|m| (m.name.clone(), m.triangle_count())).collect(),
             materials: materials
                 .iter()

@@ -11,8 +11,8 @@
 //!   NORMAL (normalised), TEXCOORD_0, TANGENT and COLOR_0 (RGB, multiplying the base colour;
 //!   alpha is dropped) are kept. Skinned meshes are rendered in their rest pose with the node's
 //!   transform; morph targets render the base mesh.
-//! - **Cameras**: perspective cameras in node order (the first is the default); orthographic
-//!   cameras are skipped with a warning.
+//! - **Cameras**: perspective and orthographic cameras in node order (the first is the
+//!   default).
 //! - **Materials**: glTF material i is `materials[i]`; primitives without a material use the glTF
 //!   default material, appended after the file's materials. Textures: baseColor,
 //!   metallicRoughness, emissive and normal, through TEXCOORD_0 and each one's

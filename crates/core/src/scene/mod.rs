@@ -12,17 +12,17 @@ use crate::geometry::{Accel, Hit, Ray, SurfacePoint, TriangleMesh};
 use crate::light::environment::Environment;
 use crate::light::LightSampler;
 use crate::material::{bsdf_tinted, normal_map, MaterialDesc, SurfaceBsdf, Texture};
-use crate::camera::Camera;
+use crate::camera::{Camera, Lens};
 use crate::math::Rgb;
 use crate::rng::{mix64, to_unit_f32};
 use std::borrow::Cow;
 
-/// A perspective camera as the file describes it.
+/// A camera as the file describes it.
 #[derive(Clone, Debug)]
 pub struct CameraDesc {
     pub name: String,
-    /// Vertical field of view in radians.
-    pub yfov: f32,
+    /// Perspective (vertical field of view) or orthographic (half height).
+    pub lens: Lens,
     /// Width / height, if the file fixes it.
     pub aspect: Option<f32>,
     /// Camera-to-world over time; the camera looks down its local −Z with +Y up (glTF).
@@ -251,7 +251,8 @@ impl Scene {
 /// What `pathsweep info` prints.
 #[derive(Clone, Debug, Default)]
 pub struct SceneInfo {
-    pub cameras: Vec<(String, f32, Option<f32>, bool)>,
+    /// (name, lens, aspect, animated).
+    pub cameras: Vec<(String, Lens, Option<f32>, bool)>,
     pub meshes: Vec<(String, usize)>,
     pub materials: Vec<(String, String)>,
     pub lights: Vec<(String, String, String)>,

@@ -1,6 +1,7 @@
 //! Scenes built in code for the integrator tests.
 #![allow(dead_code)]
 
+use pathsweep_core::camera::Lens;
 use pathsweep_core::animation::Motion;
 use pathsweep_core::geometry::accel::Instance;
 use pathsweep_core::geometry::TriangleMesh;
@@ -56,7 +57,7 @@ pub fn furnace_sphere(albedo: f32, emission: f32) -> Scene {
         meshes: vec![inward_sphere(2.0, 24, 48)],
         instances: vec![Instance { name: "enclosure".into(), mesh: 0, material: 0, motion: Motion::fixed(Affine3A::IDENTITY) }],
         materials: vec![lambert_emitter(albedo, emission)],
-        cameras: vec![CameraDesc { name: "cam".into(), yfov: 1.2, aspect: Some(1.0), motion: Motion::fixed(Affine3A::from_translation(Vec3::new(0.3, -0.2, 0.1))) }],
+        cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 1.2 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::from_translation(Vec3::new(0.3, -0.2, 0.1))) }],
         ..SceneDesc::default()
     };
     Scene::build(desc, None).expect("scene builds")

@@ -16,6 +16,7 @@ use gltf::json::validation::Checked;
 use super::animation::NodeTracks;
 use super::data::{first_non_finite, read_floats, read_indices, Ctx};
 use crate::animation::{Motion, NodeGraph, NodeId, NodeMotion};
+use crate::camera::Lens;
 use crate::error::SceneResult;
 use crate::geometry::accel::Instance;
 use crate::geometry::{tangents, TriangleMesh};
@@ -349,8 +350,8 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_c
             let ci = ci.value();
             let cel = format!("cameras[{ci}]");
             let cam = root.cameras.get(ci).ok_or_else(|| ctx.err(&el, format!("{cel} does not exist")))?;
-            match (&cam.type_, &cam.perspective) {
-                (Checked::Valid(CameraType::Perspective), Some(p)) => {
+            let (lens, aspect) = match (&cam.type_, &cam.perspective, &cam.orthographic) {
+                (Checked::Valid(CameraType::Perspective), Some(p), _) => {
                     if !(p.yfov > 0.0 && p.yfov < std::f32::consts::PI) {
                         return Err(ctx.err(&cel, format!("yfov {} must be between 0 and pi radians", p.yfov)));
                     }
@@ -362,20 +363,34 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_c
                         }
                         None => None,
                     };
-                    let mut name = cam.name.clone().or_else(|| node_name.clone()).unwrap_or_else(|| format!("camera {ci}"));
-                    if out.cameras.iter().any(|c| c.name == name) {
-                        name = format!("{name} (nodes[{ni}])");
-                    }
-                    out.cameras.push(CameraDesc { name, yfov: p.yfov, aspect, motion: Motion::from_graph(&graph, id) });
+                    (Lens::Perspective { yfov: p.yfov }, aspect)
                 }
-                (Checked::Valid(CameraType::Perspective), None) => {
+                (Checked::Valid(CameraType::Perspective), None, _) => {
                     return Err(ctx.err(&cel, "type is perspective, but the perspective property is missing"))
                 }
-                (Checked::Valid(CameraType::Orthographic), _) => {
-                    ctx.warn(&cel, "orthographic cameras are not supported; the camera is skipped")
+                (Checked::Valid(CameraType::Orthographic), _, Some(o)) => {
+                    let magnification = |what: &str, v: f32| {
+                        if !(v.is_finite() && v != 0.0) {
+                            return Err(ctx.err(&cel, format!("orthographic {what} {v} must be a finite number other than zero")));
+                        }
+                        if v < 0.0 {
+                            ctx.warn(&cel, format!("orthographic {what} {v} is negative; using {}", -v));
+                        }
+                        Ok(v.abs())
+                    };
+                    let (xmag, ymag) = (magnification("xmag", o.xmag)?, magnification("ymag", o.ymag)?);
+                    (Lens::Orthographic { ymag }, Some(xmag / ymag))
                 }
-                (Checked::Invalid, _) => return Err(ctx.err(&cel, "invalid type")),
+                (Checked::Valid(CameraType::Orthographic), _, None) => {
+                    return Err(ctx.err(&cel, "type is orthographic, but the orthographic property is missing"))
+                }
+                (Checked::Invalid, _, _) => return Err(ctx.err(&cel, "invalid type")),
+            };
+            let mut name = cam.name.clone().or_else(|| node_name.clone()).unwrap_or_else(|| format!("camera {ci}"));
+            if out.cameras.iter().any(|c| c.name == name) {
+                name = format!("{name} (nodes[{ni}])");
             }
+            out.cameras.push(CameraDesc { name, lens, aspect, motion: Motion::from_graph(&graph, id) });
         }
 
         if let Some(l) = node.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()) {
