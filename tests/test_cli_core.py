@@ -189,3 +189,23 @@ def test_demo_scene_renders(run_cli, real_core, tmp_path):
     assert result.status == 0, result.err
     image = output.read_exr(tmp_path / "demo" / "frames" / "0001.exr")
     assert np.all(np.isfinite(image)) and np.all(image >= 0) and image.mean() > 0
+
+
+def test_orthographic_camera_of_a_khronos_sample(run_cli, real_core, tmp_path):
+    # Cameras.gltf holds a perspective camera and an orthographic one (xmag = ymag = 1), both
+    # unnamed, at (0.5, 0.5, 3) looking down -Z at a unit quad turned 45 degrees about X.
+    scene = REPO.parent / "shared" / "assets" / "gltf-samples" / "Cameras.gltf"
+    if not scene.is_file():
+        pytest.skip(f"{scene} is not here")
+    result = run_cli("info", scene)
+    assert result.status == 0, result.err
+    assert "* camera 0: yfov 40.11 deg, aspect 1" in result.out
+    assert "  camera 1: orthographic, ymag 1, aspect 1" in result.out
+    out = tmp_path / "ortho"
+    result = run_cli("render", scene, "--out", out, "--camera", "camera 1", "--resolution", "16x16", "--spp", "4")
+    assert result.status == 0, result.err
+    image = output.read_exr(out / "frames" / "0000.exr")
+    # The film plane spans x, y in [-0.5, 1.5]: its left columns miss the quad (x in [0, 1])
+    # and see the default environment of radiance 1 straight on; the centre sees the quad.
+    np.testing.assert_array_equal(image[:, :3], 1.0)
+    assert np.all(np.isfinite(image)) and not np.allclose(image[8, 8], 1.0)
