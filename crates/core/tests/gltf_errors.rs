@@ -304,3 +304,10 @@ fn mutated_numbers_never_panic() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn nan_in_a_morph_target() {
+    // Refused even at weight 0: the file is broken whatever its weights.
+    let e = fails("bad_morph_nan.gltf", "meshes[0].primitives[0]", "morph target 0 POSITION (accessors[1]) element 1 has the value NaN");
+    assert!(e.message.contains("not finite"), "{e}");
+}

@@ -396,3 +396,24 @@ fn texture_transforms_offset_turn_and_scale_the_texture_coordinates() {
     assert_eq!(count_warnings(&d, "rotation \"quarter\" is not a finite number"), 1, "{:?}", d.warnings);
     assert_eq!(count_warnings(&d, "KHR_texture_transform"), 1, "only the malformed one is warned about: {:?}", d.warnings);
 }
+
+#[test]
+fn morph_targets_take_the_nodes_or_the_meshs_weights() {
+    let d = load("morph.gltf");
+    // Three weightings, three meshes; each node's instance uses its own.
+    assert_eq!(d.meshes.len(), 3, "{:?}", d.meshes.iter().map(|m| &m.name).collect::<Vec<_>>());
+    let mesh_of = |node: &str| &d.meshes[instance(&d, node).mesh];
+    // (node, weights in effect): corner 0 rises by w0, corner 2 moves by 2 w1 along +Z, and
+    // the normals are (0, 1, 0) + w0 (1, 0, 0), normalised.
+    for (node, w0, w1) in [("default", 0.5f32, 0.25f32), ("override", 1.0, 0.0), ("short", 2.0, 0.0)] {
+        let m = mesh_of(node);
+        assert_vec(m.positions[0], Vec3::new(-1.0, w0, -1.0), &format!("{node}: corner 0"));
+        assert_vec(m.positions[1], Vec3::new(1.0, 0.0, -1.0), &format!("{node}: corner 1"));
+        assert_vec(m.positions[2], Vec3::new(1.0, 0.0, 1.0 + 2.0 * w1), &format!("{node}: corner 2"));
+        let n = m.normals.as_ref().unwrap();
+        assert_vec(n[3], Vec3::new(w0, 1.0, 0.0).normalize(), &format!("{node}: normal"));
+    }
+    assert_eq!(count_warnings(&d, "nodes[2]"), 1, "{:?}", d.warnings);
+    assert!(d.warnings.iter().any(|w| w.contains("nodes[2]") && w.contains("has 1 morph target weights, but meshes[0] has 2 targets")), "{:?}", d.warnings);
+    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
+}

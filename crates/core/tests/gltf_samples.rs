@@ -237,13 +237,19 @@ fn skins_render_the_rest_pose_with_one_warning() {
 }
 
 #[test]
-fn morph_targets_render_the_base_mesh_with_warnings() {
+fn morph_targets_take_their_default_weights_and_their_animation_is_warned_about() {
     // SimpleMorph has no `scene` property and one scene: scene 0 is used.
     let d = load("SimpleMorph.gltf");
     assert_eq!(d.instances.len(), 1);
-    assert!(has_warning(&d, "meshes[0]", "morph targets are not supported yet; rendering the base mesh"), "{:?}", d.warnings);
-    assert!(has_warning(&d, "animations[0].channels[0]", "weights"), "{:?}", d.warnings);
-    assert_eq!(d.warnings.len(), 2, "{:?}", d.warnings);
+    // A triangle (0, 0, 0), (1, 0, 0), (0.5, 0.5, 0); its two targets move the apex by
+    // (−1, 1, 0) and (1, 1, 0), and the mesh's weights are 0.5 and 0.5: the apex is at
+    // (0.5, 0.5, 0) + 0.5 (−1, 1, 0) + 0.5 (1, 1, 0) = (0.5, 1.5, 0).
+    let p = &d.meshes[0].positions;
+    assert_vec(p[0], Vec3::ZERO, "vertex 0");
+    assert_vec(p[1], Vec3::X, "vertex 1");
+    assert_vec(p[2], Vec3::new(0.5, 1.5, 0.0), "the apex, morphed");
+    assert!(has_warning(&d, "animations[0].channels[0]", "morph target weights are not animated yet; meshes keep their default weights"), "{:?}", d.warnings);
+    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
     // The weights channel is listed and sets the duration.
     assert_eq!(d.channels.len(), 1);
     assert_eq!(d.channels[0].path, "weights");

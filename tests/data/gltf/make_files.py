@@ -777,6 +777,36 @@ def clearcoat():
     write("clearcoat.gltf", d)
 
 
+# --- morph.gltf: morph targets at their default weights. A 2 x 2 quad in the XZ plane facing
+# +Y; target 0 lifts corner 0 by 1 and tips every normal by +X, target 1 moves corner 2 by 2
+# along +Z. The mesh's weights are (0.5, 0.25); node "override" gives (1, 0), node "short"
+# gives one weight (2) for two targets.
+def morph():
+    b = Buf()
+    quad = [(-1.0, 0.0, -1.0), (1.0, 0.0, -1.0), (1.0, 0.0, 1.0), (-1.0, 0.0, 1.0)]
+    pos = b.vec3(quad)
+    nrm = b.vec3([(0.0, 1.0, 0.0)] * 4)
+    idx = b.indices([0, 2, 1, 0, 3, 2])
+    lift = b.vec3([(0.0, 1.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)])
+    tip = b.vec3([(1.0, 0.0, 0.0)] * 4)
+    push = b.vec3([(0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 2.0), (0.0, 0.0, 0.0)])
+    mesh = {
+        "name": "quad",
+        "primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": idx, "targets": [{"POSITION": lift, "NORMAL": tip}, {"POSITION": push}]}],
+        "weights": [0.5, 0.25],
+    }
+    d = doc(
+        b,
+        nodes=[
+            {"name": "default", "mesh": 0},
+            {"name": "override", "mesh": 0, "weights": [1.0, 0.0], "translation": [5, 0, 0]},
+            {"name": "short", "mesh": 0, "weights": [2.0], "translation": [-5, 0, 0]},
+        ],
+        meshes=[mesh],
+    )
+    write("morph.gltf", d)
+
+
 # --- bad inputs: each must give an error naming the element, never a panic.
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
@@ -826,6 +856,13 @@ def bad():
     d = doc(b, nodes=[{"mesh": 0}], meshes=[mesh])
     write("bad_position_index.gltf", d)
 
+    # A NaN in a morph target's displacements.
+    b = Buf()
+    pos = b.vec3(TRI)
+    target = b.acc([(0.0, 0.0, 0.0), (float("nan"), 0.0, 0.0), (0.0, 0.0, 0.0)], "f", 5126, "VEC3", 3)
+    prim = {"attributes": {"POSITION": pos}, "targets": [{"POSITION": target}]}
+    write("bad_morph_nan.gltf", doc(b, nodes=[{"mesh": 0}], meshes=[{"primitives": [prim], "weights": [0.0]}]))
+
     # A NaN in the keyframe values.
     write("bad_nan_keyframe.gltf", translated_triangle([0.0, 1.0], [(0, 0, 0), (float("nan"), 0, 0)]))
 
@@ -864,4 +901,5 @@ if __name__ == "__main__":
     cutout()
     blend()
     clearcoat()
+    morph()
     bad()

@@ -10,7 +10,8 @@
 //!   Triangle lists, strips and fans are read; points and lines are skipped with a warning.
 //!   NORMAL (normalised), TEXCOORD_0, TANGENT and COLOR_0 (RGB, multiplying the base colour;
 //!   alpha is dropped) are kept. Skinned meshes are rendered in their rest pose with the node's
-//!   transform; morph targets render the base mesh.
+//!   transform; morph targets are applied with the node's (else the mesh's) default weights,
+//!   which animations do not change yet.
 //! - **Cameras**: perspective and orthographic cameras in node order (the first is the
 //!   default).
 //! - **Materials**: glTF material i is `materials[i]`; primitives without a material use the glTF

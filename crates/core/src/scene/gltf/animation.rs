@@ -2,7 +2,7 @@
 //!
 //! All animations of the file play together on one clock that starts at 0 s; the scene's
 //! duration is the latest key time of any channel. Morph-target `weights` channels are listed
-//! (for `info` and the duration) but not applied.
+//! (for `info` and the duration) but not applied: meshes keep their default weights.
 
 use std::collections::HashMap;
 
@@ -155,7 +155,7 @@ pub(super) fn load_animations(ctx: &Ctx) -> SceneResult<Animations> {
             let dup =
                 |prev: &String| ctx.warn(&cel, format!("nodes[{node}] {pname} is already animated by {prev}; this channel is ignored"));
             match values {
-                Values::Skipped => ctx.warn(&cel, "morph target weights are not animated (morph targets are not supported yet)"),
+                Values::Skipped => ctx.warn(&cel, "morph target weights are not animated yet; meshes keep their default weights"),
                 Values::Vec3(v) => {
                     let slot = if path == Property::Translation { &mut entry.translation } else { &mut entry.scale };
                     match slot {

@@ -165,8 +165,86 @@ fn has_normal_texture(ctx: &Ctx, m: usize) -> bool {
     ctx.root.materials.get(m).is_some_and(|m| m.normal_texture.is_some())
 }
 
-/// One glTF primitive as a triangle mesh, or None (with a warning) when it has nothing to render.
-fn build_primitive(ctx: &Ctx, mi: usize, pi: usize) -> SceneResult<Option<TriangleMesh>> {
+/// The morph target weights of node `ni`'s mesh `mi`: the node's, else the mesh's, else zeros,
+/// one per target of the mesh's primitives (a list of another length is warned about and cut
+/// or padded with zeros).
+fn morph_weights(ctx: &Ctx, ni: usize, mi: usize) -> Vec<f32> {
+    let mesh = &ctx.root.meshes[mi];
+    let targets = mesh.primitives.iter().map(|p| p.targets.as_ref().map_or(0, |t| t.len())).max().unwrap_or(0);
+    let node = &ctx.root.nodes[ni];
+    let (given, el) = match (&node.weights, &mesh.weights) {
+        (Some(w), _) => (w, format!("nodes[{ni}]")),
+        (None, Some(w)) => (w, format!("meshes[{mi}]")),
+        (None, None) => return vec![0.0; targets],
+    };
+    if given.len() != targets {
+        ctx.warn(&el, format!("has {} morph target weights, but meshes[{mi}] has {targets} targets; the missing ones are 0, extra ones ignored", given.len()));
+    }
+    let mut weights: Vec<f32> = given.iter().copied().take(targets).collect();
+    weights.resize(targets, 0.0);
+    for w in &mut weights {
+        if !w.is_finite() {
+            ctx.warn(&el, format!("morph target weight {w} is not finite; using 0"));
+            *w = 0.0;
+        }
+    }
+    weights
+}
+
+/// Adds `weights` times the displacements of each morph target of `prim` to its positions,
+/// normals and tangents (spec 3.7.2.2), renormalising the directions.
+fn apply_morph_targets(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, weights: &[f32], vertices: &mut Vertices) -> SceneResult<()> {
+    let n = vertices.positions.len();
+    let displacement = |acc: Option<json::Index<json::Accessor>>, what: &str| -> SceneResult<Option<Vec<Vec3>>> {
+        let Some(acc) = acc else { return Ok(None) };
+        let acc = acc.value();
+        let d = read_floats(ctx, acc, &[Type::Vec3], true, &format!("{what} of {el}"))?;
+        if d.count != n {
+            return Err(ctx.err(el, format!("{what} (accessors[{acc}]) has {} elements, but POSITION has {n}", d.count)));
+        }
+        if let Some((i, v)) = first_non_finite(&d) {
+            return Err(ctx.err(el, format!("{what} (accessors[{acc}]) element {i} has the value {v}, which is not finite")));
+        }
+        Ok(Some(d.data.chunks_exact(3).map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)).collect()))
+    };
+    for (k, target) in prim.targets.iter().flatten().enumerate() {
+        let w = weights.get(k).copied().unwrap_or(0.0);
+        // Read even at weight 0: a broken target is an error whatever its weight.
+        let positions = displacement(target.positions, &format!("morph target {k} POSITION"))?;
+        let normals = displacement(target.normals, &format!("morph target {k} NORMAL"))?;
+        let tangents = displacement(target.tangents, &format!("morph target {k} TANGENT"))?;
+        if w == 0.0 {
+            continue;
+        }
+        if let Some(dp) = positions {
+            vertices.positions.iter_mut().zip(dp).for_each(|(p, d)| *p += w * d);
+        }
+        if let (Some(normals), Some(dn)) = (vertices.normals.as_mut(), normals) {
+            normals.iter_mut().zip(dn).for_each(|(v, d)| *v += w * d);
+        }
+        if let (Some(tangents), Some(dt)) = (vertices.tangents.as_mut(), tangents) {
+            tangents.iter_mut().zip(dt).for_each(|(t, d)| *t += (w * d).extend(0.0));
+        }
+    }
+    if let Some(normals) = vertices.normals.as_mut() {
+        normals.iter_mut().for_each(|v| *v = v.normalize_or_zero());
+    }
+    if let Some(tangents) = vertices.tangents.as_mut() {
+        tangents.iter_mut().for_each(|t| *t = t.truncate().normalize_or_zero().extend(t.w));
+    }
+    Ok(())
+}
+
+/// The per-vertex attributes that morph targets displace.
+struct Vertices {
+    positions: Vec<Vec3>,
+    normals: Option<Vec<Vec3>>,
+    tangents: Option<Vec<Vec4>>,
+}
+
+/// One glTF primitive as a triangle mesh, its morph targets applied with `weights`, or None
+/// (with a warning) when it has nothing to render.
+fn build_primitive(ctx: &Ctx, mi: usize, pi: usize, weights: &[f32]) -> SceneResult<Option<TriangleMesh>> {
     let mesh = &ctx.root.meshes[mi];
     let prim = &mesh.primitives[pi];
     let el = format!("meshes[{mi}].primitives[{pi}]");
@@ -239,15 +317,14 @@ fn build_primitive(ctx: &Ctx, mi: usize, pi: usize) -> SceneResult<Option<Triang
         ctx.warn(&el, "has no triangles; the primitive is skipped");
         return Ok(None);
     }
-    if prim.targets.as_ref().is_some_and(|t| !t.is_empty()) {
-        ctx.warn(&format!("meshes[{mi}]"), "morph targets are not supported yet; rendering the base mesh");
-    }
     let base = mesh.name.clone().unwrap_or_else(|| format!("mesh {mi}"));
     let name = if mesh.primitives.len() > 1 { format!("{base}[{pi}]") } else { base };
-    let mut tm = TriangleMesh::new(name, positions, tris);
-    tm.normals = normals;
+    let mut vertices = Vertices { positions, normals, tangents };
+    apply_morph_targets(ctx, &el, prim, weights, &mut vertices)?;
+    let mut tm = TriangleMesh::new(name, vertices.positions, tris);
+    tm.normals = vertices.normals;
     tm.uvs = uvs;
-    tm.tangents = tangents;
+    tm.tangents = vertices.tangents;
     tm.colors = colors;
     let normal_mapped = prim.material.map(|m| m.value()).filter(|&m| has_normal_texture(ctx, m));
     if let (None, Some(m)) = (&tm.tangents, normal_mapped) {
@@ -285,7 +362,7 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_c
     let mut out = Walk { meshes: Vec::new(), instances: Vec::new(), cameras: Vec::new(), lights: Vec::new(), uses_default_material: false };
     let mut graph = NodeGraph::default();
     let mut visited = vec![false; n];
-    let mut mesh_of: HashMap<(usize, usize), Option<usize>> = HashMap::new();
+    let mut mesh_of: HashMap<(usize, usize, Vec<u32>), Option<usize>> = HashMap::new();
     let mut warned_skins: HashSet<usize> = HashSet::new();
     let lights = root.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map(|l| &l.lights[..]).unwrap_or(&[]);
 
@@ -316,15 +393,19 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_c
             if singular {
                 ctx.warn(&el, "its world transform is singular (a zero scale); its mesh is not rendered");
             } else {
+                // Nodes that give a mesh other morph weights get their own copy of it.
+                let weights = morph_weights(ctx, ni, mi);
+                let weight_bits: Vec<u32> = weights.iter().map(|w| w.to_bits()).collect();
                 for pi in 0..mesh.primitives.len() {
-                    let mesh_index = match mesh_of.get(&(mi, pi)) {
+                    let key = (mi, pi, weight_bits.clone());
+                    let mesh_index = match mesh_of.get(&key) {
                         Some(&m) => m,
                         None => {
-                            let m = build_primitive(ctx, mi, pi)?.map(|tm| {
+                            let m = build_primitive(ctx, mi, pi, &weights)?.map(|tm| {
                                 out.meshes.push(tm);
                                 out.meshes.len() - 1
                             });
-                            mesh_of.insert((mi, pi), m);
+                            mesh_of.insert(key, m);
                             m
                         }
                     };
