@@ -207,6 +207,9 @@ fn apply_morph_targets(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, weight
         }
         Ok(Some(d.data.chunks_exact(3).map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)).collect()))
     };
+    // Directions are renormalised only where a target moved them: the rest stay bit for bit as
+    // read.
+    let (mut normals_moved, mut tangents_moved) = (false, false);
     for (k, target) in prim.targets.iter().flatten().enumerate() {
         let w = weights.get(k).copied().unwrap_or(0.0);
         // Read even at weight 0: a broken target is an error whatever its weight.
@@ -221,15 +224,17 @@ fn apply_morph_targets(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, weight
         }
         if let (Some(normals), Some(dn)) = (vertices.normals.as_mut(), normals) {
             normals.iter_mut().zip(dn).for_each(|(v, d)| *v += w * d);
+            normals_moved = true;
         }
         if let (Some(tangents), Some(dt)) = (vertices.tangents.as_mut(), tangents) {
             tangents.iter_mut().zip(dt).for_each(|(t, d)| *t += (w * d).extend(0.0));
+            tangents_moved = true;
         }
     }
-    if let Some(normals) = vertices.normals.as_mut() {
+    if let (Some(normals), true) = (vertices.normals.as_mut(), normals_moved) {
         normals.iter_mut().for_each(|v| *v = v.normalize_or_zero());
     }
-    if let Some(tangents) = vertices.tangents.as_mut() {
+    if let (Some(tangents), true) = (vertices.tangents.as_mut(), tangents_moved) {
         tangents.iter_mut().for_each(|t| *t = t.truncate().normalize_or_zero().extend(t.w));
     }
     Ok(())
