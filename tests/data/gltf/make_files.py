@@ -604,15 +604,30 @@ def texture_transform():
     write("texture_transform.gltf", d)
 
 
+def quad(y, half):
+    """A horizontal square of half side `half` at height `y`."""
+    return [(-half, y, -half), (half, y, -half), (half, y, half), (-half, y, half)]
+
+
+def screens_under_a_sun(png):
+    """What cutout.gltf and blend.gltf share besides their screens: the screens' texture
+    (clamped), a camera and a sun of 2 W/m2 straight down."""
+    return dict(
+        textures=[{"source": 0, "sampler": 0}],
+        samplers=[{"wrapS": 33071, "wrapT": 33071}],
+        images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
+        cameras=[{"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.01, "aspectRatio": 1.0}}],
+        extensionsUsed=["KHR_lights_punctual", "KHR_materials_specular"],
+        extensions={"KHR_lights_punctual": {"lights": [{"type": "directional", "intensity": 2.0}]}},
+    )
+
+
 # --- cutout.gltf: alphaMode MASK. A 2 x 2 m screen 1 m above a Lambertian floor, its texture
 # (clamped, white) transparent on the left half (alpha 0) and opaque on the right; two
 # more screens cut out or kept by their factor alone (alpha 0.3 and 0.7, cutoff 0.5); a sun
 # straight down and a camera above.
 def cutout():
     b = Buf()
-
-    def quad(y, half):
-        return [(-half, y, -half), (half, y, -half), (half, y, half), (-half, y, half)]
 
     idx = b.indices([0, 2, 1, 0, 3, 2])  # counter-clockwise seen from +Y
     floor = b.vec3(quad(0.0, 10.0))
@@ -652,12 +667,7 @@ def cutout():
             lambert("faint_mask", alphaMode="MASK", alpha=0.3),
             lambert("solid_mask", alphaMode="MASK", alpha=0.7, alphaCutoff=0.5),
         ],
-        textures=[{"source": 0, "sampler": 0}],
-        samplers=[{"wrapS": 33071, "wrapT": 33071}],
-        images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
-        cameras=[{"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.01, "aspectRatio": 1.0}}],
-        extensionsUsed=["KHR_lights_punctual", "KHR_materials_specular"],
-        extensions={"KHR_lights_punctual": {"lights": [{"type": "directional", "intensity": 2.0}]}},
+        **screens_under_a_sun(png),
     )
     write("cutout.gltf", d)
 
@@ -668,9 +678,6 @@ def cutout():
 # above the other. A sun straight down and a camera above, as in cutout.gltf.
 def blend():
     b = Buf()
-
-    def quad(y, half):
-        return [(-half, y, -half), (half, y, -half), (half, y, half), (-half, y, half)]
 
     idx = b.indices([0, 2, 1, 0, 3, 2])  # counter-clockwise seen from +Y
     floor = b.vec3(quad(0.0, 10.0))
@@ -711,12 +718,7 @@ def blend():
             textured,
             lambert("clear_blend", 0.0, 1.0, alphaMode="BLEND"),
         ],
-        textures=[{"source": 0, "sampler": 0}],
-        samplers=[{"wrapS": 33071, "wrapT": 33071}],
-        images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
-        cameras=[{"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.01, "aspectRatio": 1.0}}],
-        extensionsUsed=["KHR_lights_punctual", "KHR_materials_specular"],
-        extensions={"KHR_lights_punctual": {"lights": [{"type": "directional", "intensity": 2.0}]}},
+        **screens_under_a_sun(png),
     )
     write("blend.gltf", d)
 

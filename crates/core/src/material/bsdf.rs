@@ -69,6 +69,22 @@ pub trait Bsdf {
     fn propagate_specular(&self, component: Component, wo: Vec3, mode: TransportMode) -> Option<(Vec3, Rgb)>;
 }
 
+/// The sample of a smooth reflection lobe that drew `wi`, with the whole BSDF's density and
+/// value there (a mixture's sample carries its mixture density); `None` below the surface or
+/// where the density vanishes.
+#[inline(always)]
+pub fn smooth_reflection_sample(b: &impl Bsdf, wo: Vec3, wi: Vec3, component: Component, mode: TransportMode) -> Option<BsdfSample> {
+    if wi.z <= 0.0 {
+        return None;
+    }
+    let pdf = b.pdf(wo, wi, mode);
+    if !(pdf > 0.0) {
+        return None;
+    }
+    let f = b.eval(wo, wi, mode);
+    Some(BsdfSample { wi, weight: f * (wi.z / pdf), pdf, component, eta: 1.0 })
+}
+
 #[inline]
 pub fn cos_theta(w: Vec3) -> f32 {
     w.z

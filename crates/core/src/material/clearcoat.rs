@@ -14,7 +14,7 @@
 //!
 //! One-sided like the base: zero / `None` when `wo.z <= 0` or `wi.z <= 0`.
 
-use super::bsdf::{reflect, Bsdf, BsdfSample, Component, TransportMode};
+use super::bsdf::{reflect, smooth_reflection_sample, Bsdf, BsdfSample, Component, TransportMode};
 use super::fresnel::schlick_f;
 use super::metallic_roughness::MetallicRoughness;
 use super::microfacet::{alpha_from_roughness, reflect_about, Ggx};
@@ -141,15 +141,7 @@ impl Bsdf for Coated {
             }
             (s.wi, s.component)
         };
-        if wi.z <= 0.0 {
-            return None;
-        }
-        let pdf = self.pdf(wo, wi, mode);
-        if !(pdf > 0.0) {
-            return None;
-        }
-        let f = self.eval(wo, wi, mode);
-        Some(BsdfSample { wi, weight: f * (wi.z / pdf), pdf, component, eta: 1.0 })
+        smooth_reflection_sample(self, wo, wi, component, mode)
     }
 
     fn has_smooth(&self) -> bool {

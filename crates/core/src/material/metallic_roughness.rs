@@ -16,7 +16,7 @@
 //! One-sided: zero / `None` when `wo.z <= 0` or `wi.z <= 0`. Double-sided materials are handled
 //! by the integrator flipping the shading frame.
 
-use super::bsdf::{reflect, Bsdf, BsdfSample, Component, TransportMode};
+use super::bsdf::{reflect, smooth_reflection_sample, Bsdf, BsdfSample, Component, TransportMode};
 use super::fresnel::{f0_from_ior, schlick};
 use super::microfacet::{alpha_from_roughness, reflect_about, Ggx};
 use crate::math::{luminance, max_component, Rgb, Vec2, Vec3};
@@ -150,16 +150,8 @@ impl Bsdf for MetallicRoughness {
             let m = self.ggx().sample_visible(wo, u);
             reflect_about(wo, m)
         };
-        if wi.z <= 0.0 {
-            return None;
-        }
-        let pdf = self.pdf(wo, wi, mode);
-        if !(pdf > 0.0) {
-            return None;
-        }
-        let f = self.eval(wo, wi, mode);
         let component = if u_lobe < pd || ps == 0.0 { Component::DiffuseReflection } else { Component::GlossyReflection };
-        Some(BsdfSample { wi, weight: f * (wi.z / pdf), pdf, component, eta: 1.0 })
+        smooth_reflection_sample(self, wo, wi, component, mode)
     }
 
     fn has_smooth(&self) -> bool {
