@@ -149,7 +149,12 @@ fn mode_name(m: Mode) -> &'static str {
 fn attribute(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, sem: Semantic, types: &[Type], n: usize) -> SceneResult<Option<Vec<f32>>> {
     let label = sem.to_string();
     let Some(acc) = prim.attributes.get(&Checked::Valid(sem)) else { return Ok(None) };
-    let acc = acc.value();
+    vertex_floats(ctx, el, acc.value(), &label, types, n).map(Some)
+}
+
+/// Accessor `acc`, `label` of primitive `el`: one element of one of `types` per vertex (`n`
+/// of them), every value finite; the components of each element in a row.
+fn vertex_floats(ctx: &Ctx, el: &str, acc: usize, label: &str, types: &[Type], n: usize) -> SceneResult<Vec<f32>> {
     let d = read_floats(ctx, acc, types, true, &format!("{label} of {el}"))?;
     if d.count != n {
         return Err(ctx.err(el, format!("{label} (accessors[{acc}]) has {} elements, but POSITION has {n}", d.count)));
@@ -157,7 +162,7 @@ fn attribute(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, sem: Semantic, t
     if let Some((i, v)) = first_non_finite(&d) {
         return Err(ctx.err(el, format!("{label} (accessors[{acc}]) element {i} has the value {v}, which is not finite")));
     }
-    Ok(Some(d.data.iter().map(|&v| v as f32).collect()))
+    Ok(d.data.iter().map(|&v| v as f32).collect())
 }
 
 /// Whether glTF material `m` exists and has a normalTexture.
@@ -197,15 +202,8 @@ fn apply_morph_targets(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, weight
     let n = vertices.positions.len();
     let displacement = |acc: Option<json::Index<json::Accessor>>, what: &str| -> SceneResult<Option<Vec<Vec3>>> {
         let Some(acc) = acc else { return Ok(None) };
-        let acc = acc.value();
-        let d = read_floats(ctx, acc, &[Type::Vec3], true, &format!("{what} of {el}"))?;
-        if d.count != n {
-            return Err(ctx.err(el, format!("{what} (accessors[{acc}]) has {} elements, but POSITION has {n}", d.count)));
-        }
-        if let Some((i, v)) = first_non_finite(&d) {
-            return Err(ctx.err(el, format!("{what} (accessors[{acc}]) element {i} has the value {v}, which is not finite")));
-        }
-        Ok(Some(d.data.chunks_exact(3).map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)).collect()))
+        let d = vertex_floats(ctx, el, acc.value(), what, &[Type::Vec3], n)?;
+        Ok(Some(d.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect()))
     };
     // Directions are renormalised only where a target moved them: the rest stay bit for bit as
     // read.
