@@ -363,6 +363,15 @@ fn load_clearcoat(ctx: &Ctx, textures: &mut Textures, mel: &str, coat: &json::Va
     };
     d.clearcoat = factor("clearcoatFactor");
     d.clearcoat_roughness = factor("clearcoatRoughnessFactor");
+    if d.clearcoat == 0.0 {
+        return;
+    }
+    if d.transmission > 0.0 {
+        ctx.warn(mel, "KHR_materials_clearcoat is not supported on transmissive materials; the coat is ignored");
+        d.clearcoat = 0.0;
+        return;
+    }
+    // Only a coat that is rendered has its textures decoded.
     let mut texture = |slot: &str| {
         let info = coat.get(slot)?;
         let Some(index) = info.get("index").and_then(|i| i.as_u64()) else {
@@ -374,13 +383,7 @@ fn load_clearcoat(ctx: &Ctx, textures: &mut Textures, mel: &str, coat: &json::Va
     };
     d.clearcoat_texture = texture("clearcoatTexture");
     d.clearcoat_roughness_texture = texture("clearcoatRoughnessTexture");
-    if d.clearcoat == 0.0 {
-        return;
-    }
-    if d.transmission > 0.0 {
-        ctx.warn(mel, "KHR_materials_clearcoat is not supported on transmissive materials; the coat is ignored");
-        d.clearcoat = 0.0;
-    } else if coat.get("clearcoatNormalTexture").is_some() {
+    if coat.get("clearcoatNormalTexture").is_some() {
         ctx.warn(mel, "KHR_materials_clearcoat clearcoatNormalTexture is not supported; the coat follows the base's shading normal");
     } else if d.normal_texture.is_some() {
         ctx.warn(mel, "KHR_materials_clearcoat over a normal map is approximated: the coat follows the normal-mapped shading normal, not the unmapped one");
