@@ -264,7 +264,8 @@ def format_info(path: str, info: dict) -> str:
     total = sum(int(m.get("triangles", 0)) for m in meshes)
     lines.append(f"meshes ({len(meshes)}, {total} triangles):")
     for mesh in meshes:
-        lines.append(f"    {mesh.get('name')!s}: {int(mesh.get('triangles', 0))} triangles")
+        deformation = f", {mesh['deformation']}" if mesh.get("deformation") else ""
+        lines.append(f"    {mesh.get('name')!s}: {int(mesh.get('triangles', 0))} triangles{deformation}")
 
     materials = info.get("materials", [])
     lines.append(f"materials ({len(materials)}):")

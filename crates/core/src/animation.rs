@@ -1,4 +1,5 @@
-//! Key-framed rigid animation: glTF-style TRS channels per node, composed along the node chain.
+//! Key-framed animation: glTF-style TRS channels per node, composed along the node chain (and
+//! scalar tracks for morph target weights, which `geometry::deform` applies).
 //!
 //! Translation, rotation and scale are interpolated per node and then composed, never matrices
 //! (glTF spec, Appendix C). Rotations take the shortest arc and are renormalised; CUBICSPLINE
@@ -25,6 +26,16 @@ pub trait Keyable: Copy {
 impl Keyable for Vec3 {
     fn lerp_key(a: Self, b: Self, s: f32) -> Self {
         a.lerp(b, s)
+    }
+    fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, s: f32, dt: f32) -> Self {
+        let (h00, h10, h01, h11) = hermite_basis(s);
+        p0 * h00 + m0 * (h10 * dt) + p1 * h01 + m1 * (h11 * dt)
+    }
+}
+
+impl Keyable for f32 {
+    fn lerp_key(a: Self, b: Self, s: f32) -> Self {
+        a + (b - a) * s
     }
     fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, s: f32, dt: f32) -> Self {
         let (h00, h10, h01, h11) = hermite_basis(s);

@@ -26,7 +26,7 @@ fn quad(name: &str, y: f32, half: f32) -> TriangleMesh {
 fn scene(zenith: f32, roof: bool) -> Scene {
     let lambert = MaterialDesc { name: "floor".into(), base_color: Rgb::splat(ALBEDO), metallic: 0.0, specular: 0.0, ..MaterialDesc::default() };
     let mut meshes = vec![quad("floor", 0.0, 100.0)];
-    let mut instances = vec![Instance { name: "floor".into(), mesh: 0, material: 0, motion: Motion::fixed(Affine3A::IDENTITY) }];
+    let mut instances = vec![Instance::new("floor", 0, 0, Motion::fixed(Affine3A::IDENTITY))];
     // The light travels down −Z of its node: turned by π/2 about X it points down, then tilted
     // about Z by the zenith angle.
     let sun_turn = Quat::from_rotation_z(zenith) * Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2);
@@ -35,7 +35,7 @@ fn scene(zenith: f32, roof: bool) -> Scene {
         let towards_sun = sun_turn * Vec3::Z;
         meshes.push(quad("roof", 0.0, 5.0));
         let at = towards_sun * (50.0 / towards_sun.y);
-        instances.push(Instance { name: "roof".into(), mesh: 1, material: 0, motion: Motion::fixed(Affine3A::from_translation(at)) });
+        instances.push(Instance::new("roof", 1, 0, Motion::fixed(Affine3A::from_translation(at))));
     }
     let desc = SceneDesc {
         source: "directional-light".into(),

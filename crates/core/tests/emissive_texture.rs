@@ -37,7 +37,7 @@ fn scene(floor: bool) -> Scene {
         ..MaterialDesc::default()
     };
     let mut meshes = vec![wall];
-    let mut instances = vec![Instance { name: "wall".into(), mesh: 0, material: 0, motion: Motion::fixed(Affine3A::IDENTITY) }];
+    let mut instances = vec![Instance::new("wall", 0, 0, Motion::fixed(Affine3A::IDENTITY))];
     let mut materials = vec![emitter];
     if floor {
         // A huge white Lambert floor at y = 0 facing up, lit by the wall.
@@ -46,7 +46,7 @@ fn scene(floor: bool) -> Scene {
             vec![Vec3::new(-50.0, 0.0, 50.0), Vec3::new(50.0, 0.0, 50.0), Vec3::new(50.0, 0.0, -50.0), Vec3::new(-50.0, 0.0, -50.0)],
             vec![[0, 1, 2], [0, 2, 3]],
         ));
-        instances.push(Instance { name: "floor".into(), mesh: 1, material: 1, motion: Motion::fixed(Affine3A::IDENTITY) });
+        instances.push(Instance::new("floor", 1, 1, Motion::fixed(Affine3A::IDENTITY)));
         materials.push(MaterialDesc { name: "floor".into(), base_color: Rgb::ONE, metallic: 0.0, specular: 0.0, ..MaterialDesc::default() });
     }
     let cam = if floor {

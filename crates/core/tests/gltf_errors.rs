@@ -311,3 +311,13 @@ fn nan_in_a_morph_target() {
     let e = fails("bad_morph_nan.gltf", "meshes[0].primitives[0]", "morph target 0 POSITION (accessors[1]) element 1 has the value NaN");
     assert!(e.message.contains("not finite"), "{e}");
 }
+
+#[test]
+fn a_joint_index_beyond_the_skin_is_an_error() {
+    fails("bad_joint_index.gltf", "meshes[0].primitives[0]", "JOINTS_0 (accessors[3]) element 3 names joint 5, but skins[0] has 2 joints");
+}
+
+#[test]
+fn a_weights_channel_must_animate_every_morph_target() {
+    fails("bad_weight_count.gltf", "animations[0].channels[0]", "animates 3 morph target weights per key, but meshes[0] has 2 morph targets");
+}

@@ -74,7 +74,15 @@ fn every_sample_loads_and_warnings_start_with_the_file() {
 
 #[test]
 fn files_without_unsupported_features_load_without_warnings() {
-    for name in ["AnimatedTriangle.gltf", "Box.gltf", "BoxAnimated.gltf", "validator_KHR_materials_emissive_strength_valid.gltf"] {
+    for name in [
+        "AnimatedTriangle.gltf",
+        "Box.gltf",
+        "BoxAnimated.gltf",
+        "RiggedSimple.gltf",
+        "SimpleMorph.gltf",
+        "SimpleSkin.gltf",
+        "validator_KHR_materials_emissive_strength_valid.gltf",
+    ] {
         let d = load(name);
         assert!(d.warnings.is_empty(), "{name}: {:?}", d.warnings);
     }
@@ -214,42 +222,91 @@ fn box_matrix_turns_z_up_into_y_up() {
     assert!(!mat.double_sided);
 }
 
-#[test]
-fn skins_render_the_rest_pose_with_one_warning() {
-    for name in ["SimpleSkin.gltf", "RiggedSimple.gltf"] {
-        let d = load(name);
-        let skin_warnings: Vec<_> = d.warnings.iter().filter(|w| w.contains("skin")).collect();
-        assert_eq!(skin_warnings.len(), 1, "{name}: {:?}", d.warnings);
-        assert!(skin_warnings[0].ends_with("skins[0]: skinning is not supported yet; rendering the rest pose"), "{}", skin_warnings[0]);
-        assert_eq!(d.instances.len(), 1, "{name}");
-    }
-    let d = load("SimpleSkin.gltf");
-    // The mesh as if unskinned, in the skinned node's space (identity here): a 1 x 2 strip,
-    // also while the joint turns.
-    let b = d.meshes[0].bounds().transformed(&d.instances[0].motion.at(2.0));
-    assert_vec(b.min, Vec3::new(-0.5, 0.0, 0.0), "min");
-    assert_vec(b.max, Vec3::new(0.5, 2.0, 0.0), "max");
-    assert!((d.duration - 5.5).abs() < 1e-5);
-    // RiggedSimple: 50 keys each of translation, rotation and scale on "Bone.001".
-    let d = load("RiggedSimple.gltf");
-    assert_eq!(d.channels.len(), 3);
-    assert!(d.channels.iter().all(|c| c.node == "Bone.001" && c.keys == 50));
+/// The world positions of an instance's vertices at time t (its deformation, then its motion).
+fn posed(d: &SceneDesc, t: f64) -> Vec<Vec3> {
+    let inst = &d.instances[0];
+    let pose = inst.deformation.as_ref().expect("the instance deforms").pose(&d.meshes[inst.mesh], t);
+    pose.positions.iter().map(|&p| inst.motion.at(t).transform_point3(p)).collect()
 }
 
 #[test]
-fn morph_targets_take_their_default_weights_and_their_animation_is_warned_about() {
+fn simple_skin_bends_where_its_joint_turns() {
+    let d = load("SimpleSkin.gltf");
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+    assert_eq!(d.instances.len(), 1);
+    assert!((d.duration - 5.5).abs() < 1e-5);
+    // A 1 × 2 strip, rows y = 0, 0.5, .. 2 at x = ±0.5; joint 1 at (0, 1, 0) (unanimated),
+    // joint 2 its child, turning about z; both inverse bind matrices move (0, 1, 0) to the
+    // origin. Row 0 is all joint 1, row 4 all joint 2, rows between 0.75/0.25 .. 0.25/0.75.
+    let rest = posed(&d, 0.0);
+    assert_eq!(rest, d.meshes[0].positions, "the rotation starts at the identity");
+    // At 1 s the key is (0, 0, 0.707, 0.707): 90° about (0, 1, 0), so what joint 2 carries goes
+    // (x, y) ↦ (1 − y, x + 1): (−0.5, 2) ↦ (−1, 0.5), (0.5, 2) ↦ (−1, 1.5).
+    let at_1 = posed(&d, 1.0);
+    assert_vec(at_1[8], Vec3::new(-1.0, 0.5, 0.0), "vertex 8 at 1 s");
+    assert_vec(at_1[9], Vec3::new(-1.0, 1.5, 0.0), "vertex 9 at 1 s");
+    // (−0.5, 1) half on each: 0.5 (−0.5, 1) + 0.5 (0, 0.5).
+    assert_vec(at_1[4], Vec3::new(-0.25, 0.75, 0.0), "vertex 4 at 1 s");
+    assert_vec(at_1[0], Vec3::new(-0.5, 0.0, 0.0), "vertex 0 stays");
+    // At 0.25 s the slerp is halfway to the key at 0.5 s, (0, 0, 0.383, 0.924) as the file
+    // rounds it: a turn of 2 atan2(0.383, 0.924) = 45.03°, so 22.51° now.
+    let (s, c) = 0.383f32.atan2(0.924).sin_cos();
+    assert_vec(posed(&d, 0.25)[9], Vec3::new(0.5 * c - s, 1.0 + 0.5 * s + c, 0.0), "vertex 9 at 0.25 s");
+    // At 4 s the keys go the other way: −90° at 4 .. 4.5 s.
+    assert_vec(posed(&d, 4.0)[8], Vec3::new(1.0, 1.5, 0.0), "vertex 8 at 4 s");
+}
+
+#[test]
+fn rigged_simple_moves_what_its_animated_bone_carries_rigidly() {
+    let d = load("RiggedSimple.gltf");
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+    assert_eq!(d.channels.len(), 3);
+    assert!(d.channels.iter().all(|c| c.node == "Bone.001" && c.keys == 50));
+    let skin = d.instances[0].deformation.as_ref().unwrap().skin().unwrap();
+    // The vertices fully on "Bone" (unanimated) stay put; those fully on "Bone.001" (its
+    // scale keys are all 1) move as one rigid body: their distances do not change.
+    let on = |joint: u32| -> Vec<usize> {
+        (0..d.meshes[0].positions.len())
+            .filter(|&v| {
+                let i = &skin.influences[skin.starts[v] as usize..skin.starts[v + 1] as usize];
+                i.len() == 1 && i[0].0 == joint
+            })
+            .collect()
+    };
+    let (still, carried) = (on(0), on(1));
+    assert_eq!((still.len(), carried.len()), (64, 64));
+    let (start, bent) = (posed(&d, 0.0), posed(&d, 1.0));
+    for &v in &still {
+        assert_vec(bent[v], start[v], &format!("vertex {v} on the still bone"));
+    }
+    let mut moved = 0.0f32;
+    for (k, &a) in carried.iter().enumerate() {
+        moved = moved.max((bent[a] - start[a]).length());
+        for &b in &carried[k + 1..] {
+            let (d0, d1) = ((start[a] - start[b]).length(), (bent[a] - bent[b]).length());
+            assert!((d0 - d1).abs() < 1e-4 * d0.max(1.0), "vertices {a} and {b}: {d0} at 0 s, {d1} at 1 s");
+        }
+    }
+    assert!(moved > 0.5, "the carried end moves (by {moved})");
+}
+
+#[test]
+fn simple_morph_follows_its_weight_keys() {
     // SimpleMorph has no `scene` property and one scene: scene 0 is used.
     let d = load("SimpleMorph.gltf");
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
     assert_eq!(d.instances.len(), 1);
     // A triangle (0, 0, 0), (1, 0, 0), (0.5, 0.5, 0); its two targets move the apex by
-    // (−1, 1, 0) and (1, 1, 0), and the mesh's weights are 0.5 and 0.5: the apex is at
-    // (0.5, 0.5, 0) + 0.5 (−1, 1, 0) + 0.5 (1, 1, 0) = (0.5, 1.5, 0).
+    // (−1, 1, 0) and (1, 1, 0). The mesh keeps the base shape (the weights channel, not the
+    // default weights 0.5, 0.5, decides).
     let p = &d.meshes[0].positions;
-    assert_vec(p[0], Vec3::ZERO, "vertex 0");
-    assert_vec(p[1], Vec3::X, "vertex 1");
-    assert_vec(p[2], Vec3::new(0.5, 1.5, 0.0), "the apex, morphed");
-    assert!(has_warning(&d, "animations[0].channels[0]", "morph target weights are not animated yet; meshes keep their default weights"), "{:?}", d.warnings);
-    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
+    assert_vec(p[2], Vec3::new(0.5, 0.5, 0.0), "the apex of the base mesh");
+    // Weight keys at 0, 1, 2, 3, 4 s: (0, 0), (0, 1), (1, 1), (1, 0), (0, 0).
+    for (t, apex) in [(0.0, (0.5, 0.5)), (0.5, (1.0, 1.0)), (1.0, (1.5, 1.5)), (2.0, (0.5, 2.5)), (3.0, (-0.5, 1.5)), (3.75, (0.25, 0.75)), (4.0, (0.5, 0.5))] {
+        let v = posed(&d, t);
+        assert_vec(v[2], Vec3::new(apex.0, apex.1, 0.0), &format!("apex at {t} s"));
+        assert_vec(v[0], Vec3::ZERO, "vertex 0");
+    }
     // The weights channel is listed and sets the duration.
     assert_eq!(d.channels.len(), 1);
     assert_eq!(d.channels[0].path, "weights");

@@ -32,7 +32,7 @@ fn jumping_wall() -> Scene {
     let desc = SceneDesc {
         source: "jumping-wall".into(),
         meshes: vec![quad],
-        instances: vec![Instance { name: "wall".into(), mesh: 0, material: 0, motion: animated(node) }],
+        instances: vec![Instance::new("wall", 0, 0, animated(node))],
         materials: vec![mat],
         cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 0.8 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::IDENTITY) }],
         ..SceneDesc::default()
@@ -83,7 +83,7 @@ fn moving_sphere_accel() -> Accel {
     node.translation = Some(Track { interpolation: Interpolation::Linear, times: vec![0.0, 1.0], values: vec![Vec3::new(-3.0, 0.0, 0.0), Vec3::new(300.0, 20.0, -7.0)] });
     node.rotation = Some(Track { interpolation: Interpolation::Linear, times: vec![0.0, 1.0], values: vec![Quat::IDENTITY, Quat::from_rotation_y(3.0)] });
     node.scale = Some(Track { interpolation: Interpolation::Linear, times: vec![0.0, 1.0], values: vec![Vec3::new(1.0, 2.0, 0.5), Vec3::new(30.0, 3.0, 10.0)] });
-    Accel::new(vec![mesh], vec![Instance { name: "s".into(), mesh: 0, material: 0, motion: animated(node) }])
+    Accel::new(vec![mesh], vec![Instance::new("s", 0, 0, animated(node))])
 }
 
 #[test]

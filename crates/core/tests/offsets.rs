@@ -40,7 +40,7 @@ fn facing_grids(far: f32) -> Accel {
         Quat::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 0.7),
         Vec3::new(far, -0.37 * far, 0.61 * far),
     );
-    let instance = |mesh, name: &str| Instance { name: name.into(), mesh, material: 0, motion: Motion::fixed(place) };
+    let instance = |mesh, name: &str| Instance::new(name, mesh, 0, Motion::fixed(place));
     Accel::new(vec![grid(0.0, false), grid(1.0, true)], vec![instance(0, "near"), instance(1, "far")])
 }
 

@@ -29,7 +29,7 @@ fn scene() -> Scene {
     let desc = SceneDesc {
         source: "orthographic".into(),
         meshes: vec![floor],
-        instances: vec![Instance { name: "floor".into(), mesh: 0, material: 0, motion: Motion::fixed(Affine3A::IDENTITY) }],
+        instances: vec![Instance::new("floor", 0, 0, Motion::fixed(Affine3A::IDENTITY))],
         materials: vec![MaterialDesc { name: "floor".into(), base_color: Rgb::splat(ALBEDO), metallic: 0.0, specular: 0.0, ..MaterialDesc::default() }],
         punctual_lights: vec![PunctualLightDesc {
             name: "bulb".into(),

@@ -809,6 +809,72 @@ def morph():
     write("morph.gltf", d)
 
 
+# --- deforming.gltf: a skinned strip and two triangles with animated morph weights.
+def strip(buf):
+    """SimpleSkin's layout, shorter: rows y = 0, 1, 2 of x = -0.5, 0.5 (vertex 2 r + c)."""
+    pos = buf.vec3([(x, float(y), 0.0) for y in range(3) for x in (-0.5, 0.5)])
+    nrm = buf.vec3([(0.0, 0.0, 1.0)] * 6)
+    idx = buf.indices([0, 1, 3, 0, 3, 2, 2, 3, 5, 2, 5, 4])
+    return pos, nrm, idx
+
+
+def deforming():
+    b = Buf()
+    pos, nrm, idx = strip(b)
+    # Bytes: row 0 on "base", row 1 0.2 base + 0.8 "arm" (51 and 204 of 255), row 2 on the arm,
+    # except vertex 5, which the second set shares half with "lifter".
+    joints0 = b.acc([(0, 0, 0, 0)] * 2 + [(0, 1, 0, 0)] * 2 + [(1, 0, 0, 0)] * 2, "B", 5121, "VEC4", 4)
+    weights0 = b.acc([(255, 0, 0, 0)] * 2 + [(51, 204, 0, 0)] * 2 + [(255, 0, 0, 0), (128, 0, 0, 0)], "B", 5121, "VEC4", 4, normalized=True)
+    joints1 = b.acc([(0, 0, 0, 0)] * 5 + [(2, 0, 0, 0)], "B", 5121, "VEC4", 4)
+    weights1 = b.acc([(0, 0, 0, 0)] * 5 + [(127, 0, 0, 0)], "B", 5121, "VEC4", 4, normalized=True)
+    # Column-major: base at the origin (identity), the arm bound at (0, 1, 0), the lifter at
+    # (0, 0, 1) bound at the origin (identity), so it carries its vertices up by 1.
+    ident = [1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0]
+    arm_bind = [1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0, 0, 0, -1.0, 0, 1.0]
+    ibm = b.acc([ident, arm_bind, ident], "f", 5126, "MAT4", 16)
+    skinned = {"attributes": {"POSITION": pos, "NORMAL": nrm, "JOINTS_0": joints0, "WEIGHTS_0": weights0, "JOINTS_1": joints1, "WEIGHTS_1": weights1}, "indices": idx}
+    # A triangle whose two targets move its corners: target 0 vertex 2 by +x (and its normal
+    # towards +x), target 1 vertex 1 by -2 y.
+    tri = b.vec3(TRI)
+    tri_n = b.vec3([(0.0, 0.0, 1.0)] * 3)
+    push = b.vec3([(0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0)])
+    tilt = b.vec3([(0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0)])
+    drop = b.vec3([(0.0, 0.0, 0.0), (0.0, -2.0, 0.0), (0.0, 0.0, 0.0)])
+    morphing = {"attributes": {"POSITION": tri, "NORMAL": tri_n}, "indices": b.indices([0, 1, 2]), "targets": [{"POSITION": push, "NORMAL": tilt}, {"POSITION": drop}]}
+    turn = {"input": b.scalars([0.0, 1.0]), "output": b.vec4([q_axis((0, 0, 1), 0), q_axis((0, 0, 1), 90)]), "interpolation": "LINEAR"}
+    # STEP: (0, 0) until 1 s, then (1, 0.5).
+    step = {"input": b.scalars([0.0, 1.0]), "output": b.scalars([0.0, 0.0, 1.0, 0.5]), "interpolation": "STEP"}
+    # CUBICSPLINE over [0, 2] s, per key in-tangents, values, out-tangents of both targets:
+    # key 0 value (0, 0) leaving with slope (1, 0); key 1 value (1, 1), flat.
+    cubic = {"input": b.scalars([0.0, 2.0]), "output": b.scalars([0, 0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0]), "interpolation": "CUBICSPLINE"}
+    d = doc(
+        b,
+        scenes=[{"nodes": [0, 1, 3, 4, 5]}],
+        nodes=[
+            # Its own transform is ignored: the joints place a skinned mesh.
+            {"name": "skinned", "mesh": 0, "skin": 0, "translation": [100.0, 0.0, 0.0]},
+            {"name": "base", "children": [2]},
+            {"name": "arm", "translation": [0.0, 1.0, 0.0]},
+            {"name": "lifter", "translation": [0.0, 0.0, 1.0]},
+            {"name": "morph_step", "mesh": 1, "translation": [0.0, 0.0, 5.0]},
+            {"name": "morph_cubic", "mesh": 1, "translation": [0.0, 0.0, -5.0]},
+        ],
+        meshes=[{"name": "strip", "primitives": [skinned]}, {"name": "morphing", "primitives": [morphing], "weights": [0.3, 0.3]}],
+        skins=[{"joints": [1, 2, 3], "inverseBindMatrices": ibm}],
+        animations=[
+            {
+                "samplers": [turn, step, cubic],
+                "channels": [
+                    {"sampler": 0, "target": {"node": 2, "path": "rotation"}},
+                    {"sampler": 1, "target": {"node": 4, "path": "weights"}},
+                    {"sampler": 2, "target": {"node": 5, "path": "weights"}},
+                ],
+            }
+        ],
+    )
+    write("deforming.gltf", d)
+
+
 # --- bad inputs: each must give an error naming the element, never a panic.
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
@@ -886,6 +952,25 @@ def bad():
     d["extensionsUsed"] = d["extensionsRequired"] = ["KHR_draco_mesh_compression"]
     write("bad_draco_required.gltf", d)
 
+    # A vertex weighted to joint 5 of a skin with two joints.
+    b = Buf()
+    pos, nrm, idx = strip(b)
+    joints = b.acc([(0, 0, 0, 0)] * 3 + [(5, 0, 0, 0)] + [(1, 0, 0, 0)] * 2, "B", 5121, "VEC4", 4)
+    weights = b.vec4([(1.0, 0.0, 0.0, 0.0)] * 6)
+    prim = {"attributes": {"POSITION": pos, "JOINTS_0": joints, "WEIGHTS_0": weights}, "indices": idx}
+    nodes = [{"mesh": 0, "skin": 0}, {"children": [2]}, {"translation": [0.0, 1.0, 0.0]}]
+    write("bad_joint_index.gltf", doc(b, nodes=nodes, scenes=[{"nodes": [0, 1]}], meshes=[{"primitives": [prim]}], skins=[{"joints": [1, 2]}]))
+
+    # A weights channel with three weights per key for a mesh with two morph targets.
+    b = Buf()
+    pos = b.vec3(TRI)
+    lift = b.vec3([(0.0, 0.0, 1.0)] * 3)
+    prim = {"attributes": {"POSITION": pos}, "targets": [{"POSITION": lift}, {"POSITION": lift}]}
+    sampler = {"input": b.scalars([0.0, 1.0]), "output": b.scalars([0.0] * 6)}
+    channel = {"sampler": 0, "target": {"node": 0, "path": "weights"}}
+    anim = [{"samplers": [sampler], "channels": [channel]}]
+    write("bad_weight_count.gltf", doc(b, nodes=[{"mesh": 0}], meshes=[{"primitives": [prim]}], animations=anim))
+
 
 if __name__ == "__main__":
     interpolation()
@@ -904,4 +989,5 @@ if __name__ == "__main__":
     blend()
     clearcoat()
     morph()
+    deforming()
     bad()

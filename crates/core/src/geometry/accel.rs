@@ -8,7 +8,10 @@
 //! the truth: flattened instances pose on the same world triangles (`WorldMesh`), the others
 //! through the object-space mesh and the instance transform at the address's time.
 
+use std::sync::Arc;
+
 use super::bvh::Bvh;
+use super::deform::Deformation;
 use super::mesh::TriangleMesh;
 use super::placement::{self, Placement};
 use super::tri4::PackedBvh;
@@ -33,6 +36,16 @@ pub struct Instance {
     pub mesh: usize,
     pub material: usize,
     pub motion: Motion,
+    /// How the mesh's vertices move in the instance's object space, if they do (skins, animated
+    /// morph weights); the mesh then holds the rest attributes and topology.
+    pub deformation: Option<Arc<Deformation>>,
+}
+
+impl Instance {
+    /// A rigid placement.
+    pub fn new(name: impl Into<String>, mesh: usize, material: usize, motion: Motion) -> Instance {
+        Instance { name: name.into(), mesh, material, motion, deformation: None }
+    }
 }
 
 /// The surface address of a hit: enough to re-pose the same point at another time.
@@ -72,7 +85,7 @@ impl Accel {
     pub fn new(mut meshes: Vec<TriangleMesh>, instances: Vec<Instance>) -> Accel {
         meshes.iter_mut().for_each(TriangleMesh::drop_flat_normals);
         let fixed: Vec<Option<Placement>> =
-            instances.iter().map(|i| if i.motion.is_animated() { None } else { Some(Placement::new(i.motion.at(0.0))) }).collect();
+            instances.iter().map(|i| if i.motion.is_animated() || i.deformation.is_some() { None } else { Some(Placement::new(i.motion.at(0.0))) }).collect();
         let mut static_uses = vec![0usize; meshes.len()];
         for (i, inst) in instances.iter().enumerate() {
             if fixed[i].is_some() {
@@ -111,7 +124,9 @@ impl Accel {
             .iter()
             .map(|&i| {
                 let inst = &instances[i as usize];
-                inst.motion.swept_bounds(&meshes[inst.mesh].bounds())
+                let mesh = &meshes[inst.mesh];
+                let local = inst.deformation.as_ref().map_or_else(|| mesh.bounds(), |d| d.bounds(mesh));
+                inst.motion.swept_bounds(&local)
             })
             .collect();
         boxes.iter().for_each(|b| bounds = bounds.union(b));
@@ -172,6 +187,17 @@ impl Accel {
         }
     }
 
+    /// World bounds of an instance at one time (its mesh posed then, if it deforms).
+    pub fn instance_bounds(&self, instance: usize, time: f64) -> Aabb {
+        let inst = &self.instances[instance];
+        let mesh = &self.meshes[inst.mesh];
+        let local = match &inst.deformation {
+            None => mesh.bounds(),
+            Some(d) => d.pose(mesh, time).positions.iter().fold(Aabb::EMPTY, |b, &p| b.union(&Aabb::from_point(p))),
+        };
+        local.transformed(&inst.motion.at(time))
+    }
+
     /// Bounds of everything over the whole animation.
     pub fn world_bounds(&self) -> Aabb {
         self.bounds
@@ -198,8 +224,13 @@ impl Accel {
         let mut visit = |leaf: u32, t_max: f32| {
             let inst = self.top_instances[leaf as usize];
             let (o, d, dt) = self.with_placement(inst as usize, ray.time, |p| to_object_space(&p.world_to_object, ray));
-            let mesh = &self.meshes[self.instances[inst as usize].mesh];
-            match mesh.intersect(o, d, t_max - dt) {
+            let instance = &self.instances[inst as usize];
+            let mesh = &self.meshes[instance.mesh];
+            let hit = match &instance.deformation {
+                None => mesh.intersect(o, d, t_max - dt),
+                Some(deformation) => deformation.intersect(mesh, o, d, t_max - dt, ray.time),
+            };
+            match hit {
                 Some((prim, h)) => {
                     let t = h.t + dt;
                     best = Some(Hit { instance: inst, prim, b1: h.b1, b2: h.b2, t });
@@ -227,7 +258,12 @@ impl Accel {
         let blocks = |leaf: u32| {
             let inst = self.top_instances[leaf as usize] as usize;
             let (o, d, dt) = self.with_placement(inst, ray.time, |p| to_object_space(&p.world_to_object, ray));
-            self.meshes[self.instances[inst].mesh].occluded(o, d, ray.t_max - dt)
+            let instance = &self.instances[inst];
+            let mesh = &self.meshes[instance.mesh];
+            match &instance.deformation {
+                None => mesh.occluded(o, d, ray.t_max - dt),
+                Some(deformation) => deformation.occluded(mesh, o, d, ray.t_max - dt, ray.time),
+            }
         };
         if self.top_instances.len() <= DIRECT_INSTANCES {
             (0..self.top_instances.len() as u32).any(blocks)

@@ -1,7 +1,9 @@
-//! Rays, triangle meshes, per-mesh BVHs in object space, and the time-aware top level.
+//! Rays, triangle meshes (rigid, or deformed over time), per-mesh BVHs in object space, and the
+//! time-aware top level.
 
 pub mod accel;
 pub mod bvh;
+pub mod deform;
 pub mod isa;
 pub mod mesh;
 pub mod offset;

@@ -5,6 +5,7 @@
 //! copies of their triangles to pose on (`world_mesh::WorldMesh`).
 
 use super::accel::{Accel, Hit};
+use super::deform::Corners;
 use super::mesh::TriangleMesh;
 use super::placement::{self, Placement};
 use super::offset::Offset;
@@ -117,7 +118,7 @@ impl Accel {
             (Some(pl), Some(tri)) => {
                 let (p, p_error) = tri.point(b1, b2);
                 let ns = world.normals.as_deref().filter(|_| T::SHADING).map(|n| interpolate(n, mesh.indices[prim as usize], b1, b2));
-                shade::<T>(mesh, pl, p, p_error, tri.face, ns, at)
+                shade::<T>(mesh, pl, p, p_error, tri.face, ns, mesh_tangent::<T>(mesh, at), at)
             }
             (Some(pl), None) => pose_on_mesh::<T>(mesh, pl, at),
             (None, _) => self.pose_moving::<T>(mesh, at),
@@ -129,7 +130,11 @@ impl Accel {
     #[inline(never)]
     fn pose_moving<T: Posed>(&self, mesh: &TriangleMesh, at: Address) -> T {
         let i = at.instance as usize;
-        placement::with_cached(self.id(), i, at.time, || self.instances[i].motion.at(at.time), |pl| pose_on_mesh::<T>(mesh, pl, at))
+        let inst = &self.instances[i];
+        placement::with_cached(self.id(), i, at.time, || inst.motion.at(at.time), |pl| match &inst.deformation {
+            None => pose_on_mesh::<T>(mesh, pl, at),
+            Some(deformation) => pose_deformed::<T>(mesh, pl, deformation.corners(mesh, at.prim, at.time), at),
+        })
     }
 
     pub fn pose_hit(&self, hit: &Hit, time: f64) -> SurfacePoint {
@@ -166,8 +171,35 @@ struct Address {
 /// instances that move (or are instanced rather than flattened). In SIMD lanes (`Vec3A`).
 #[inline]
 fn pose_on_mesh<T: Posed>(mesh: &TriangleMesh, pl: &Placement, at: Address) -> T {
+    let corners = mesh.vertices(at.prim as usize).map(Vec3A::from);
+    let ns = mesh.normals.as_deref().filter(|_| T::SHADING).map(|n| interpolate(n, mesh.indices[at.prim as usize], at.b1, at.b2));
+    pose_on_triangle::<T>(mesh, pl, corners, ns, mesh_tangent::<T>(mesh, at), at)
+}
+
+/// Posing on a deformed mesh's triangle as it is at the address's time (`Deformation::corners`).
+fn pose_deformed<T: Posed>(mesh: &TriangleMesh, pl: &Placement, corners: Corners, at: Address) -> T {
+    let (b0, b1, b2) = (1.0 - at.b1 - at.b2, at.b1, at.b2);
+    let blend3 = |[a, b, c]: [Vec3; 3]| Vec3A::from(a * b0 + b * b1 + c * b2);
+    let ns = corners.normals.filter(|_| T::SHADING).map(blend3);
+    let tangent = corners.tangents.filter(|_| T::SHADING).map(|[a, b, c]| a * b0 + b * b1 + c * b2);
+    pose_on_triangle::<T>(mesh, pl, corners.positions.map(Vec3A::from), ns, tangent, at)
+}
+
+/// The object-space tangent (xyz) and handedness (w) of the mesh at the address, where it has
+/// tangents and the point is shaded.
+#[inline(always)]
+fn mesh_tangent<T: Posed>(mesh: &TriangleMesh, at: Address) -> Option<Vec4> {
+    mesh.tangents.as_deref().filter(|_| T::SHADING).map(|t| {
+        let [i0, i1, i2] = mesh.indices[at.prim as usize].map(|i| i as usize);
+        t[i0] * (1.0 - at.b1 - at.b2) + t[i1] * at.b1 + t[i2] * at.b2
+    })
+}
+
+/// Posing on an object-space triangle with corners `[p0, p1, p2]`, its interpolated shading
+/// normal `ns` and tangent (object space, where there are), through the placement.
+#[inline(always)]
+fn pose_on_triangle<T: Posed>(mesh: &TriangleMesh, pl: &Placement, [p0, p1, p2]: [Vec3A; 3], ns: Option<Vec3A>, tangent: Option<Vec4>, at: Address) -> T {
     let o2w = &pl.object_to_world;
-    let [p0, p1, p2] = mesh.vertices(at.prim as usize).map(Vec3A::from);
     let b0 = 1.0 - at.b1 - at.b2;
     let (w0, w1, w2) = (p0 * b0, p1 * at.b1, p2 * at.b2);
     let p_obj = w0 + w1 + w2;
@@ -178,8 +210,8 @@ fn pose_on_mesh<T: Posed>(mesh: &TriangleMesh, pl: &Placement, at: Address) -> T
     let p = o2w.transform_point3a(p_obj);
     // |M|·e + (|M|·|p| + |t|)·γ3, with the two products folded into one.
     let p_error = pl.abs_linear * (err_obj + p_obj.abs() * gamma(3)) + pl.abs_translation * gamma(3);
-    let ns = mesh.normals.as_deref().filter(|_| T::SHADING).map(|n| pl.normal_matrix * interpolate(n, mesh.indices[at.prim as usize], at.b1, at.b2));
-    shade::<T>(mesh, pl, p, p_error, world_face(pl, [p0, p1, p2]), ns, at)
+    let ns = ns.map(|n| pl.normal_matrix * n);
+    shade::<T>(mesh, pl, p, p_error, world_face(pl, [p0, p1, p2]), ns, tangent, at)
 }
 
 /// The vertex values `v` at barycentrics (b1, b2) of the triangle with vertices `idx`.
@@ -189,10 +221,11 @@ pub(crate) fn interpolate<T: Copy + Into<Vec3A>>(v: &[T], [i0, i1, i2]: [u32; 3]
 }
 
 /// The rest of posing, whichever route placed the point and interpolated the world shading
-/// normal `ns` (unnormalised; `None` without one): its unit normal, the tangent and uv.
+/// normal `ns` (unnormalised; `None` without one) and the object-space tangent: its unit
+/// normal, the world tangent and uv.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn shade<T: Posed>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_error: Vec3A, face: Vec4, ns: Option<Vec3A>, at: Address) -> T {
+fn shade<T: Posed>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_error: Vec3A, face: Vec4, ns: Option<Vec3A>, tangent: Option<Vec4>, at: Address) -> T {
     let Address { instance, prim, b1, b2, time, material } = at;
     let b0 = 1.0 - b1 - b2;
     // The triangle's vertex indices are read only by the attributes that need them: a flat,
@@ -222,9 +255,7 @@ fn shade<T: Posed>(mesh: &TriangleMesh, pl: &Placement, p: Vec3A, p_error: Vec3A
         }
         None => Vec2::new(b1, b2),
     };
-    let tangent = mesh.tangents.as_deref().filter(|_| T::SHADING).map(|t| {
-        let [i0, i1, i2] = corners();
-        let tv = t[i0] * b0 + t[i1] * b1 + t[i2] * b2;
+    let tangent = tangent.map(|tv| {
         // The bitangent is an object-space direction too, so a mirroring turns it with the
         // tangent, while the cross product of the transformed normal and tangent does not.
         let handedness = if (tv.w < 0.0) != pl.mirrors { -1.0 } else { 1.0 };
@@ -289,7 +320,7 @@ mod tests {
             Quat::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 0.7),
             Vec3::new(far, -0.37 * far, 0.61 * far),
         );
-        let instance = Instance { name: "soup".into(), mesh: 0, material: 0, motion: Motion::fixed(place) };
+        let instance = Instance::new("soup", 0, 0, Motion::fixed(place));
         Accel::new(vec![mesh], vec![instance])
     }
 
@@ -331,8 +362,8 @@ mod tests {
             let mut graph = NodeGraph::default();
             let leaf = graph.add(moving, None);
             let instances = vec![
-                Instance { name: "fixed".into(), mesh: 0, material: 0, motion: Motion::fixed(place) },
-                Instance { name: "moving".into(), mesh: 0, material: 0, motion: Motion::from_graph(&graph, leaf) },
+                Instance::new("fixed", 0, 0, Motion::fixed(place)),
+                Instance::new("moving", 0, 0, Motion::from_graph(&graph, leaf)),
             ];
             let accel = Accel::new(vec![mesh.clone()], instances);
             assert_eq!(accel.world_mesh(0).triangles.len(), 50, "the fixed instance is flattened");

@@ -25,18 +25,13 @@ fn two_lights() -> (Accel, LightSampler) {
     );
     let tri = TriangleMesh::new("tri", vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.6, 0.0, 0.0), Vec3::new(0.0, 0.9, 0.0)], vec![[0, 1, 2]]);
     let instances = vec![
-        Instance {
-            name: "quad".into(),
-            mesh: 0,
-            material: 0,
-            motion: Motion::fixed(Affine3A::from_rotation_translation(Quat::from_rotation_x(0.3), Vec3::new(0.0, 2.0, 0.0))),
-        },
-        Instance {
-            name: "tri".into(),
-            mesh: 1,
-            material: 0,
-            motion: Motion::fixed(Affine3A::from_scale_rotation_translation(Vec3::new(2.0, 1.0, 1.0), Quat::from_rotation_y(0.7), Vec3::new(1.5, -0.5, 0.5))),
-        },
+        Instance::new("quad", 0, 0, Motion::fixed(Affine3A::from_rotation_translation(Quat::from_rotation_x(0.3), Vec3::new(0.0, 2.0, 0.0)))),
+        Instance::new(
+            "tri",
+            1,
+            0,
+            Motion::fixed(Affine3A::from_scale_rotation_translation(Vec3::new(2.0, 1.0, 1.0), Quat::from_rotation_y(0.7), Vec3::new(1.5, -0.5, 0.5))),
+        ),
     ];
     let accel = Accel::new(vec![quad, tri], instances);
     let lights = vec![

@@ -66,7 +66,7 @@ impl Scene {
         }
         let info = SceneInfo {
             cameras: cameras.iter().map(|c| (c.name.clone(), c.lens, c.aspect, c.motion.is_animated())).collect(),
-            meshes: accel.meshes.iter().map(|m| (m.name.clone(), m.triangle_count())).collect(),
+            meshes: accel.meshes.iter().enumerate().map(|(k, m)| (m.name.clone(), m.triangle_count(), deformation_note(&accel, k))).collect(),
             materials: materials
                 .iter()
                 .enumerate()
@@ -182,9 +182,24 @@ fn build_lights(
     (LightSampler::new(lights, powers, accel.instances.len()), info)
 }
 
+/// How the instances of mesh `mesh` deform, for `info` ("" when none does).
+fn deformation_note(accel: &Accel, mesh: usize) -> String {
+    let mut notes: Vec<String> = Vec::new();
+    for d in accel.instances.iter().filter(|i| i.mesh == mesh).filter_map(|i| i.deformation.as_deref()) {
+        if let Some(skin) = d.skin() {
+            notes.push(format!("skinned by {} joints", skin.joints.len()));
+        }
+        if let Some(morph) = d.morph() {
+            notes.push(format!("morph weights animated ({} targets)", morph.targets.len()));
+        }
+    }
+    notes.dedup();
+    notes.join(", ")
+}
+
 /// A camera at +Z looking at the centre of the bounds, far enough to see all of it.
 fn framing_camera(accel: &Accel) -> (Affine3A, f32) {
-    let b = accel.instances.iter().fold(Aabb::EMPTY, |b, i| b.union(&accel.meshes[i.mesh].bounds().transformed(&i.motion.at(0.0))));
+    let b = (0..accel.instances.len()).fold(Aabb::EMPTY, |b, i| b.union(&accel.instance_bounds(i, 0.0)));
     let yfov = 0.8f32;
     if b.is_empty() {
         return (Affine3A::from_translation(Vec3::new(0.0, 0.0, 5.0)), yfov);

@@ -49,6 +49,8 @@ mod data;
 mod materials;
 #[path = "gltf/nodes.rs"]
 mod nodes;
+#[path = "gltf/skins.rs"]
+mod skins;
 
 use std::cell::{Cell, RefCell};
 use std::path::{Path, PathBuf};

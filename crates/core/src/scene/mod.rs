@@ -253,7 +253,8 @@ impl Scene {
 pub struct SceneInfo {
     /// (name, lens, aspect, animated).
     pub cameras: Vec<(String, Lens, Option<f32>, bool)>,
-    pub meshes: Vec<(String, usize)>,
+    /// (name, triangles, how its instances deform: "" when rigid).
+    pub meshes: Vec<(String, usize, String)>,
     pub materials: Vec<(String, String)>,
     pub lights: Vec<(String, String, String)>,
     pub channels: Vec<ChannelInfo>,

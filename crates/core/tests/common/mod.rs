@@ -55,7 +55,7 @@ pub fn furnace_sphere(albedo: f32, emission: f32) -> Scene {
     let desc = SceneDesc {
         source: "furnace-sphere".into(),
         meshes: vec![inward_sphere(2.0, 24, 48)],
-        instances: vec![Instance { name: "enclosure".into(), mesh: 0, material: 0, motion: Motion::fixed(Affine3A::IDENTITY) }],
+        instances: vec![Instance::new("enclosure", 0, 0, Motion::fixed(Affine3A::IDENTITY))],
         materials: vec![lambert_emitter(albedo, emission)],
         cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 1.2 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::from_translation(Vec3::new(0.3, -0.2, 0.1))) }],
         ..SceneDesc::default()

@@ -1,8 +1,8 @@
 //! Animations: TRS channels become [`Track`]s on the nodes they target.
 //!
 //! All animations of the file play together on one clock that starts at 0 s; the scene's
-//! duration is the latest key time of any channel. Morph-target `weights` channels are listed
-//! (for `info` and the duration) but not applied: meshes keep their default weights.
+//! duration is the latest key time of any channel. Morph-target `weights` channels are kept as
+//! raw key values until the walk meets the node's mesh and knows its number of targets.
 
 use std::collections::HashMap;
 
@@ -22,6 +22,39 @@ pub(super) struct NodeTracks {
     pub translation: Option<(Track<Vec3>, String)>,
     pub rotation: Option<(Track<Quat>, String)>,
     pub scale: Option<(Track<Vec3>, String)>,
+    pub weights: Option<(WeightKeys, String)>,
+}
+
+/// A `weights` channel's keys: for each key, one value per morph target (for CUBICSPLINE the
+/// targets' in-tangents, then their values, then their out-tangents), the spec's layout.
+pub(super) struct WeightKeys {
+    pub interpolation: Interpolation,
+    pub times: Vec<f32>,
+    pub values: Vec<f32>,
+}
+
+impl WeightKeys {
+    /// The number of weights per key (the number of morph targets it animates).
+    pub fn targets(&self) -> usize {
+        let per_key = if self.interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+        self.values.len() / (self.times.len() * per_key)
+    }
+
+    /// One track per target.
+    pub fn tracks(&self) -> Vec<Track<f32>> {
+        let n = self.targets();
+        let cubic = self.interpolation == Interpolation::CubicSpline;
+        (0..n)
+            .map(|k| {
+                let values = if cubic {
+                    (0..self.times.len()).flat_map(|i| (0..3).map(move |part| (i * 3 + part) * n + k)).map(|j| self.values[j]).collect()
+                } else {
+                    (0..self.times.len()).map(|i| self.values[i * n + k]).collect()
+                };
+                Track { interpolation: self.interpolation, times: self.times.clone(), values }
+            })
+            .collect()
+    }
 }
 
 pub(super) struct Animations {
@@ -33,7 +66,7 @@ pub(super) struct Animations {
 enum Values {
     Vec3(Vec<Vec3>),
     Quat(Vec<Quat>),
-    Skipped,
+    Weights(Vec<f32>),
 }
 
 /// Reads the key times of a sampler: finite, non-negative, non-decreasing.
@@ -74,9 +107,15 @@ fn read_values(ctx: &Ctx, el: &str, acc: usize, path: Property, expect: usize, c
         Property::Translation | Property::Scale => read_floats(ctx, acc, &[Type::Vec3], false, &usage)?,
         // Rotations may be normalized integers (spec 5.1 "animation sampler output").
         Property::Rotation => read_floats(ctx, acc, &[Type::Vec4], true, &usage)?,
-        Property::MorphTargetWeights => return Ok(Values::Skipped),
+        // Weights may be normalized integers too; their count depends on the mesh's targets.
+        Property::MorphTargetWeights => read_floats(ctx, acc, &[Type::Scalar], true, &usage)?,
     };
-    if d.count != expect {
+    let weights = path == Property::MorphTargetWeights;
+    if weights && (d.count == 0 || !d.count.is_multiple_of(expect)) {
+        let per = if cubic { " (3 per key and target for CUBICSPLINE)" } else { "" };
+        return Err(ctx.err(el, format!("output (accessors[{acc}]) has {} weights, not a whole number per key for its {} keys{per}", d.count, expect / if cubic { 3 } else { 1 })));
+    }
+    if !weights && d.count != expect {
         let per = if cubic { " (3 per key for CUBICSPLINE: in-tangent, value, out-tangent)" } else { "" };
         return Err(ctx.err(el, format!("output (accessors[{acc}]) has {} values, expected {expect}{per}", d.count)));
     }
@@ -102,6 +141,7 @@ fn read_values(ctx: &Ctx, el: &str, acc: usize, path: Property, expect: usize, c
             }
             Values::Quat(q)
         }
+        Property::MorphTargetWeights => Values::Weights(d.data.iter().map(|&v| v as f32).collect()),
         _ => Values::Vec3(d.data.chunks_exact(3).map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)).collect()),
     })
 }
@@ -155,7 +195,10 @@ pub(super) fn load_animations(ctx: &Ctx) -> SceneResult<Animations> {
             let dup =
                 |prev: &String| ctx.warn(&cel, format!("nodes[{node}] {pname} is already animated by {prev}; this channel is ignored"));
             match values {
-                Values::Skipped => ctx.warn(&cel, "morph target weights are not animated yet; meshes keep their default weights"),
+                Values::Weights(values) => match &entry.weights {
+                    Some((_, prev)) => dup(prev),
+                    None => entry.weights = Some((WeightKeys { interpolation: interp, times, values }, cel.clone())),
+                },
                 Values::Vec3(v) => {
                     let slot = if path == Property::Translation { &mut entry.translation } else { &mut entry.scale };
                     match slot {

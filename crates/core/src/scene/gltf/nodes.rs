@@ -4,7 +4,8 @@
 //! chosen scene in the order the scene lists them; "the first camera" is the first one met
 //! in that order.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
+use std::sync::Arc;
 
 use gltf::json;
 use gltf::json::accessor::Type;
@@ -13,12 +14,14 @@ use gltf::json::extensions::scene::khr_lights_punctual::Type as LightType;
 use gltf::json::mesh::{Mode, Semantic};
 use gltf::json::validation::Checked;
 
-use super::animation::NodeTracks;
+use super::animation::{NodeTracks, WeightKeys};
 use super::data::{first_non_finite, read_floats, read_indices, Ctx};
-use crate::animation::{Motion, NodeGraph, NodeId, NodeMotion};
+use super::skins;
+use crate::animation::{Motion, NodeGraph, NodeId, NodeMotion, Track};
 use crate::camera::Lens;
 use crate::error::SceneResult;
 use crate::geometry::accel::Instance;
+use crate::geometry::deform::{Deformation, Morph, MorphTarget, Skin};
 use crate::geometry::{tangents, TriangleMesh};
 use crate::math::{Affine3A, Mat4, Quat, Rgb, Vec2, Vec3, Vec4};
 use crate::scene::{CameraDesc, PunctualKind, PunctualLightDesc};
@@ -154,7 +157,7 @@ fn attribute(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, sem: Semantic, t
 
 /// Accessor `acc`, `label` of primitive `el`: one element of one of `types` per vertex (`n`
 /// of them), every value finite; the components of each element in a row.
-fn vertex_floats(ctx: &Ctx, el: &str, acc: usize, label: &str, types: &[Type], n: usize) -> SceneResult<Vec<f32>> {
+pub(super) fn vertex_floats(ctx: &Ctx, el: &str, acc: usize, label: &str, types: &[Type], n: usize) -> SceneResult<Vec<f32>> {
     let d = read_floats(ctx, acc, types, true, &format!("{label} of {el}"))?;
     if d.count != n {
         return Err(ctx.err(el, format!("{label} (accessors[{acc}]) has {} elements, but POSITION has {n}", d.count)));
@@ -196,36 +199,45 @@ fn morph_weights(ctx: &Ctx, ni: usize, mi: usize) -> Vec<f32> {
     weights
 }
 
-/// Adds `weights` times the displacements of each morph target of `prim` to its positions,
-/// normals and tangents (spec 3.7.2.2), renormalising the directions.
-fn apply_morph_targets(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, weights: &[f32], vertices: &mut Vertices) -> SceneResult<()> {
-    let n = vertices.positions.len();
+/// The displacements of each morph target of `prim`, which has `n` vertices. Every target is
+/// read, whatever its weight: a broken target is an error.
+fn read_morph_targets(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, n: usize) -> SceneResult<Vec<MorphTarget>> {
     let displacement = |acc: Option<json::Index<json::Accessor>>, what: &str| -> SceneResult<Option<Vec<Vec3>>> {
         let Some(acc) = acc else { return Ok(None) };
         let d = vertex_floats(ctx, el, acc.value(), what, &[Type::Vec3], n)?;
         Ok(Some(d.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect()))
     };
+    let mut targets = Vec::new();
+    for (k, target) in prim.targets.iter().flatten().enumerate() {
+        targets.push(MorphTarget {
+            positions: displacement(target.positions, &format!("morph target {k} POSITION"))?,
+            normals: displacement(target.normals, &format!("morph target {k} NORMAL"))?,
+            tangents: displacement(target.tangents, &format!("morph target {k} TANGENT"))?,
+        });
+    }
+    Ok(targets)
+}
+
+/// Adds `weights` times the displacements of each morph target to the positions, normals and
+/// tangents (spec 3.7.2.2), renormalising the directions.
+fn apply_morph_targets(targets: &[MorphTarget], weights: &[f32], vertices: &mut Vertices) {
     // Directions are renormalised only where a target moved them: the rest stay bit for bit as
     // read.
     let (mut normals_moved, mut tangents_moved) = (false, false);
-    for (k, target) in prim.targets.iter().flatten().enumerate() {
+    for (k, target) in targets.iter().enumerate() {
         let w = weights.get(k).copied().unwrap_or(0.0);
-        // Read even at weight 0: a broken target is an error whatever its weight.
-        let positions = displacement(target.positions, &format!("morph target {k} POSITION"))?;
-        let normals = displacement(target.normals, &format!("morph target {k} NORMAL"))?;
-        let tangents = displacement(target.tangents, &format!("morph target {k} TANGENT"))?;
         if w == 0.0 {
             continue;
         }
-        if let Some(dp) = positions {
-            vertices.positions.iter_mut().zip(dp).for_each(|(p, d)| *p += w * d);
+        if let Some(dp) = &target.positions {
+            vertices.positions.iter_mut().zip(dp).for_each(|(p, d)| *p += w * *d);
         }
-        if let (Some(normals), Some(dn)) = (vertices.normals.as_mut(), normals) {
-            normals.iter_mut().zip(dn).for_each(|(v, d)| *v += w * d);
+        if let (Some(normals), Some(dn)) = (vertices.normals.as_mut(), &target.normals) {
+            normals.iter_mut().zip(dn).for_each(|(v, d)| *v += w * *d);
             normals_moved = true;
         }
-        if let (Some(tangents), Some(dt)) = (vertices.tangents.as_mut(), tangents) {
-            tangents.iter_mut().zip(dt).for_each(|(t, d)| *t += (w * d).extend(0.0));
+        if let (Some(tangents), Some(dt)) = (vertices.tangents.as_mut(), &target.tangents) {
+            tangents.iter_mut().zip(dt).for_each(|(t, d)| *t += (w * *d).extend(0.0));
             tangents_moved = true;
         }
     }
@@ -235,7 +247,6 @@ fn apply_morph_targets(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, weight
     if let (Some(tangents), true) = (vertices.tangents.as_mut(), tangents_moved) {
         tangents.iter_mut().for_each(|t| *t = t.truncate().normalize_or_zero().extend(t.w));
     }
-    Ok(())
 }
 
 /// The per-vertex attributes that morph targets displace.
@@ -245,9 +256,10 @@ struct Vertices {
     tangents: Option<Vec<Vec4>>,
 }
 
-/// One glTF primitive as a triangle mesh, its morph targets applied with `weights`, or None
-/// (with a warning) when it has nothing to render.
-fn build_primitive(ctx: &Ctx, mi: usize, pi: usize, weights: &[f32]) -> SceneResult<Option<TriangleMesh>> {
+/// One glTF primitive as a triangle mesh, its morph targets applied with `weights`, with the
+/// targets' displacements (for animated weights); None (with a warning) when it has nothing to
+/// render.
+fn build_primitive(ctx: &Ctx, mi: usize, pi: usize, weights: &[f32]) -> SceneResult<Option<(TriangleMesh, Vec<MorphTarget>)>> {
     let mesh = &ctx.root.meshes[mi];
     let prim = &mesh.primitives[pi];
     let el = format!("meshes[{mi}].primitives[{pi}]");
@@ -323,7 +335,8 @@ fn build_primitive(ctx: &Ctx, mi: usize, pi: usize, weights: &[f32]) -> SceneRes
     let base = mesh.name.clone().unwrap_or_else(|| format!("mesh {mi}"));
     let name = if mesh.primitives.len() > 1 { format!("{base}[{pi}]") } else { base };
     let mut vertices = Vertices { positions, normals, tangents };
-    apply_morph_targets(ctx, &el, prim, weights, &mut vertices)?;
+    let targets = read_morph_targets(ctx, &el, prim, n)?;
+    apply_morph_targets(&targets, weights, &mut vertices);
     let mut tm = TriangleMesh::new(name, vertices.positions, tris);
     tm.normals = vertices.normals;
     tm.uvs = uvs;
@@ -336,7 +349,7 @@ fn build_primitive(ctx: &Ctx, mi: usize, pi: usize, weights: &[f32]) -> SceneRes
             ctx.warn(&el, format!("has no TEXCOORD_0, which the normalTexture of materials[{m}] needs; the normal map is not applied here"));
         }
     }
-    Ok(Some(tm))
+    Ok(Some((tm, targets)))
 }
 
 /// Walks the chosen scene and collects what it places.
@@ -366,7 +379,10 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_c
     let mut graph = NodeGraph::default();
     let mut visited = vec![false; n];
     let mut mesh_of: HashMap<(usize, usize, Vec<u32>), Option<usize>> = HashMap::new();
-    let mut warned_skins: HashSet<usize> = HashSet::new();
+    // The morph targets of each mesh in `out.meshes`, for the instances whose weights move.
+    let mut mesh_targets: Vec<Vec<MorphTarget>> = Vec::new();
+    let mut node_ids: Vec<Option<NodeId>> = vec![None; n];
+    let mut moving: Vec<Deforming> = Vec::new();
     let lights = root.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map(|l| &l.lights[..]).unwrap_or(&[]);
 
     let mut stack: Vec<(usize, Option<NodeId>)> = roots.iter().rev().map(|&r| (r, None)).collect();
@@ -376,36 +392,48 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_c
             return Err(ctx.err(&el, "is reached twice while walking the scene (the node hierarchy has a cycle)"));
         }
         let node = &root.nodes[ni];
-        let motion = node_motion(ctx, ni, node, tracks.remove(&ni))?;
+        let mut node_tracks = tracks.remove(&ni);
+        let weight_keys = node_tracks.as_mut().and_then(|t| t.weights.take());
+        let motion = node_motion(ctx, ni, node, node_tracks)?;
         let id = graph.add(motion, parent_id);
+        node_ids[ni] = Some(id);
         let node_name = node.name.clone();
+        if let (None, Some((_, cel))) = (node.mesh, &weight_keys) {
+            ctx.warn(cel, format!("animates the morph target weights of nodes[{ni}], which has no mesh; ignored"));
+        }
 
         if let Some(mi) = node.mesh {
             let mi = mi.value();
             let mesh = root.meshes.get(mi).ok_or_else(|| ctx.err(&el, format!("meshes[{mi}] does not exist")))?;
-            if let Some(s) = node.skin {
-                if warned_skins.insert(s.value()) {
-                    ctx.warn(&format!("skins[{}]", s.value()), "skinning is not supported yet; rendering the rest pose");
-                }
-            }
+            let skin = node.skin.map(|s| s.value());
             let motion = Motion::from_graph(&graph, id);
-            let singular = !motion.is_animated() && {
+            // A skinned mesh ignores its node's transform (the joints place it).
+            let singular = skin.is_none() && !motion.is_animated() && {
                 let det = motion.at(0.0).matrix3.determinant();
                 !(det != 0.0 && det.is_finite())
+            };
+            let weight_tracks = match weight_keys {
+                Some((keys, cel)) => animated_weights(ctx, &cel, mi, keys)?,
+                None => None,
             };
             if singular {
                 ctx.warn(&el, "its world transform is singular (a zero scale); its mesh is not rendered");
             } else {
-                // Nodes that give a mesh other morph weights get their own copy of it.
-                let weights = morph_weights(ctx, ni, mi);
+                // Nodes that give a mesh other morph weights get their own copy of it; animated
+                // weights start from the base mesh.
+                let weights = match &weight_tracks {
+                    Some(tracks) => vec![0.0; tracks.len()],
+                    None => morph_weights(ctx, ni, mi),
+                };
                 let weight_bits: Vec<u32> = weights.iter().map(|w| w.to_bits()).collect();
                 for pi in 0..mesh.primitives.len() {
                     let key = (mi, pi, weight_bits.clone());
                     let mesh_index = match mesh_of.get(&key) {
                         Some(&m) => m,
                         None => {
-                            let m = build_primitive(ctx, mi, pi, &weights)?.map(|tm| {
+                            let m = build_primitive(ctx, mi, pi, &weights)?.map(|(tm, targets)| {
                                 out.meshes.push(tm);
+                                mesh_targets.push(targets);
                                 out.meshes.len() - 1
                             });
                             mesh_of.insert(key, m);
@@ -420,12 +448,10 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_c
                             material_count
                         }
                     };
-                    out.instances.push(Instance {
-                        name: node_name.clone().unwrap_or_else(|| format!("node {ni}")),
-                        mesh: mesh_index,
-                        material,
-                        motion: motion.clone(),
-                    });
+                    if skin.is_some() || weight_tracks.is_some() {
+                        moving.push(Deforming { instance: out.instances.len(), node: ni, mi, pi, skin, weights: weight_tracks.clone() });
+                    }
+                    out.instances.push(Instance::new(node_name.clone().unwrap_or_else(|| format!("node {ni}")), mesh_index, material, motion.clone()));
                 }
             }
         }
@@ -522,5 +548,86 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_c
             stack.push((c.value(), Some(id)));
         }
     }
+    attach_deformations(ctx, &mut out, &moving, &mesh_targets, &graph, &node_ids)?;
     Ok(out)
+}
+
+/// An instance whose vertices move: skinned by `skin`, or with animated morph weights.
+struct Deforming {
+    instance: usize,
+    node: usize,
+    mi: usize,
+    pi: usize,
+    skin: Option<usize>,
+    weights: Option<Vec<Track<f32>>>,
+}
+
+/// The tracks of a `weights` channel on a node with mesh `mi`: one per morph target, which must
+/// be as many as the mesh has; `None` (with a warning) when the mesh has none.
+fn animated_weights(ctx: &Ctx, channel: &str, mi: usize, keys: WeightKeys) -> SceneResult<Option<Vec<Track<f32>>>> {
+    let targets = ctx.root.meshes[mi].primitives.iter().map(|p| p.targets.as_ref().map_or(0, |t| t.len())).max().unwrap_or(0);
+    if targets == 0 {
+        ctx.warn(channel, format!("animates morph target weights, but meshes[{mi}] has no morph targets; ignored"));
+        return Ok(None);
+    }
+    if keys.targets() != targets {
+        return Err(ctx.err(channel, format!("animates {} morph target weights per key, but meshes[{mi}] has {targets} morph targets", keys.targets())));
+    }
+    Ok(Some(keys.tracks()))
+}
+
+/// Gives each deforming instance its `Deformation`, once the walk has placed every node a skin
+/// may name as a joint. A skinned instance is placed by its joints alone (spec 3.7.3: the mesh
+/// node's own transform is ignored). A skin whose joints are not all in the scene, or a
+/// primitive without joint weights, is rendered unskinned with a warning.
+fn attach_deformations(
+    ctx: &Ctx,
+    out: &mut Walk,
+    moving: &[Deforming],
+    mesh_targets: &[Vec<MorphTarget>],
+    graph: &NodeGraph,
+    node_ids: &[Option<NodeId>],
+) -> SceneResult<()> {
+    let mut skins: HashMap<usize, Option<(Vec<Motion>, Vec<Affine3A>)>> = HashMap::new();
+    for d in moving {
+        let mesh = out.instances[d.instance].mesh;
+        let morph = d.weights.clone().map(|weights| Morph { targets: mesh_targets[mesh].clone(), weights });
+        let skin = match d.skin {
+            None => None,
+            Some(s) => {
+                if !skins.contains_key(&s) {
+                    let loaded = skins::load_skin(ctx, s)?;
+                    let motions: Option<Vec<Motion>> = loaded.joints.iter().map(|&j| node_ids[j].map(|id| Motion::from_graph(graph, id))).collect();
+                    if motions.is_none() {
+                        let missing = loaded.joints.iter().find(|&&j| node_ids[j].is_none()).copied().unwrap_or_default();
+                        ctx.warn(&format!("skins[{s}]"), format!("joint nodes[{missing}] is not in the scene; meshes it skins are rendered unskinned"));
+                    }
+                    skins.insert(s, motions.map(|m| (m, loaded.inverse_bind)));
+                }
+                let el = format!("meshes[{}].primitives[{}]", d.mi, d.pi);
+                let prim = &ctx.root.meshes[d.mi].primitives[d.pi];
+                match &skins[&s] {
+                    None => None,
+                    Some((joints, inverse_bind)) => {
+                        let vertices = out.meshes[mesh].positions.len();
+                        match skins::read_influences(ctx, &el, prim, vertices, s, joints.len())? {
+                            Some((influences, starts)) => Some(Skin { joints: joints.clone(), inverse_bind: inverse_bind.clone(), influences, starts }),
+                            None => {
+                                ctx.warn(&el, format!("is skinned by skins[{s}] (nodes[{}]) but has no JOINTS_0; rendered unskinned", d.node));
+                                None
+                            }
+                        }
+                    }
+                }
+            }
+        };
+        let instance = &mut out.instances[d.instance];
+        if skin.is_some() {
+            instance.motion = Motion::fixed(Affine3A::IDENTITY);
+        }
+        if morph.is_some() || skin.is_some() {
+            instance.deformation = Some(Arc::new(Deformation::new(morph, skin)));
+        }
+    }
+    Ok(())
 }

@@ -1,0 +1,468 @@
+//! Meshes whose vertices move with time: glTF skins and animated morph target weights.
+//!
+//! A deformation is evaluated exactly (as the glTF spec defines skinning and morphing) at key
+//! times on a fixed grid, every `KEY_STEP` = 1/240 s, so that the frame times of 24, 30, 48, 60,
+//! 120 and 240 fps all fall on keys. Between two keys each vertex moves on the straight line
+//! joining its two key positions, as Embree's and Cycles' motion steps do: a frame rendered
+//! without shutter sees the exact pose, and motion blur integrates the piecewise-linear motion
+//! (exact where the vertices move linearly, within ~h²·|acceleration| / 8 elsewhere: 10⁻⁴ m for
+//! a point 1 m from a joint that turns once a second).
+//!
+//! Keys come in blocks of `BLOCK_SEGMENTS` intervals. Each block holds its keys' vertices and a
+//! BVH over the triangles' bounds across those keys; it is built when a query first needs it,
+//! so memory follows the times rendered rather than the animation's length. What a block holds
+//! is a function of the deformation alone, whichever thread builds it, so renders stay
+//! deterministic.
+
+use std::sync::OnceLock;
+
+use super::bvh::Bvh;
+use super::mesh::{intersect_triangle, TriangleHit, TriangleMesh};
+use crate::animation::{Interpolation, Motion, Track};
+use crate::math::{Aabb, Affine3A, Vec3, Vec4};
+
+/// Seconds between the keys a deformation is evaluated at exactly.
+pub const KEY_STEP: f64 = 1.0 / 240.0;
+
+/// Key intervals per block (1/60 s): fewer blocks to build against looser boxes in each.
+const BLOCK_SEGMENTS: usize = 4;
+
+/// A time within this fraction of a key interval of a key is that key (frame times such as 7/30
+/// s land on keys only up to rounding).
+const KEY_SNAP: f64 = 1e-6;
+
+/// Linear blend skinning by a glTF skin: each vertex moves with the weighted sum of its joints'
+/// matrices (joint world transform × inverse bind matrix), in the skin's world space.
+#[derive(Clone, Debug)]
+pub struct Skin {
+    /// Each joint's world transform over time.
+    pub joints: Vec<Motion>,
+    pub inverse_bind: Vec<Affine3A>,
+    /// The (joint, weight) pairs of vertex v are `influences[starts[v]..starts[v + 1]]`, with
+    /// positive weights summing to 1. A vertex without any keeps its bind-space position.
+    pub influences: Vec<(u32, f32)>,
+    pub starts: Vec<u32>,
+}
+
+/// The displacements of one morph target (glTF 3.7.2.2); tangent displacements are xyz only.
+#[derive(Clone, Debug, Default)]
+pub struct MorphTarget {
+    pub positions: Option<Vec<Vec3>>,
+    pub normals: Option<Vec<Vec3>>,
+    pub tangents: Option<Vec<Vec3>>,
+}
+
+/// Morph targets with animated weights: one track per target.
+#[derive(Clone, Debug)]
+pub struct Morph {
+    pub targets: Vec<MorphTarget>,
+    pub weights: Vec<Track<f32>>,
+}
+
+/// The mesh's vertex attributes at one time (object space of the instance).
+#[derive(Clone, Debug)]
+pub struct VertexPose {
+    pub positions: Vec<Vec3>,
+    pub normals: Option<Vec<Vec3>>,
+    pub tangents: Option<Vec<Vec4>>,
+}
+
+/// A triangle's corners at one time, with their normals and tangents where the mesh has them
+/// (unnormalised blends of two keys').
+#[derive(Clone, Copy, Debug)]
+pub struct Corners {
+    pub positions: [Vec3; 3],
+    pub normals: Option<[Vec3; 3]>,
+    pub tangents: Option<[Vec4; 3]>,
+}
+
+/// How a mesh's vertices move: morphing first, then skinning, as glTF orders them.
+#[derive(Debug)]
+pub struct Deformation {
+    morph: Option<Morph>,
+    skin: Option<Skin>,
+    /// Key k is at time (first_key + k) · KEY_STEP.
+    first_key: i64,
+    keys: usize,
+    blocks: Vec<OnceLock<Block>>,
+}
+
+#[derive(Debug)]
+struct Block {
+    /// The poses of keys BLOCK_SEGMENTS · b ..= BLOCK_SEGMENTS · (b + 1), as far as they go.
+    keys: Vec<VertexPose>,
+    /// Over each triangle's bounds across the block's keys.
+    bvh: Bvh,
+}
+
+/// Where in the key grid a time falls: two consecutive keys of a block and the blend between them.
+#[derive(Clone, Copy)]
+struct Between {
+    block: usize,
+    /// The earlier key, as an index into the block's keys.
+    key: usize,
+    s: f32,
+}
+
+impl Deformation {
+    /// A deformation over the times where its tracks and joints move (it holds still before and
+    /// after them).
+    pub fn new(morph: Option<Morph>, skin: Option<Skin>) -> Deformation {
+        let mut times: Vec<f32> = Vec::new();
+        if let Some(m) = &morph {
+            m.weights.iter().for_each(|w| times.extend_from_slice(&w.times));
+        }
+        if let Some(s) = &skin {
+            s.joints.iter().for_each(|j| times.extend_from_slice(j.key_times()));
+        }
+        let lo = times.iter().copied().fold(f32::INFINITY, f32::min);
+        let hi = times.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        let (first_key, last_key) =
+            if lo <= hi { ((lo as f64 / KEY_STEP).floor() as i64, (hi as f64 / KEY_STEP).ceil() as i64) } else { (0, 0) };
+        let keys = (last_key - first_key + 1) as usize;
+        let segments = (keys - 1).max(1);
+        let blocks = (0..segments.div_ceil(BLOCK_SEGMENTS)).map(|_| OnceLock::new()).collect();
+        Deformation { morph, skin, first_key, keys, blocks }
+    }
+
+    pub fn skin(&self) -> Option<&Skin> {
+        self.skin.as_ref()
+    }
+
+    pub fn morph(&self) -> Option<&Morph> {
+        self.morph.as_ref()
+    }
+
+    /// The number of key times the deformation is evaluated at.
+    pub fn key_count(&self) -> usize {
+        self.keys
+    }
+
+    /// The time of key k.
+    pub fn key_time(&self, k: usize) -> f64 {
+        (self.first_key + k as i64) as f64 * KEY_STEP
+    }
+
+    /// The exact pose of `mesh`'s vertices at `time`: morph weights at that time added to the
+    /// rest attributes, then the skin's joints at that time; directions renormalised.
+    pub fn pose(&self, mesh: &TriangleMesh, time: f64) -> VertexPose {
+        let mut pose = VertexPose { positions: mesh.positions.clone(), normals: mesh.normals.clone(), tangents: mesh.tangents.clone() };
+        if let Some(m) = &self.morph {
+            for (target, track) in m.targets.iter().zip(&m.weights) {
+                let w = track.sample(time as f32);
+                if w == 0.0 {
+                    continue;
+                }
+                if let Some(d) = &target.positions {
+                    pose.positions.iter_mut().zip(d).for_each(|(p, d)| *p += w * *d);
+                }
+                if let (Some(n), Some(d)) = (pose.normals.as_mut(), &target.normals) {
+                    n.iter_mut().zip(d).for_each(|(n, d)| *n += w * *d);
+                }
+                if let (Some(t), Some(d)) = (pose.tangents.as_mut(), &target.tangents) {
+                    t.iter_mut().zip(d).for_each(|(t, d)| *t += (w * *d).extend(0.0));
+                }
+            }
+        }
+        if let Some(skin) = &self.skin {
+            let matrices: Vec<Affine3A> = skin.joints.iter().zip(&skin.inverse_bind).map(|(j, ib)| j.at(time) * *ib).collect();
+            for v in 0..pose.positions.len() {
+                let influences = &skin.influences[skin.starts[v] as usize..skin.starts[v + 1] as usize];
+                if influences.is_empty() {
+                    continue;
+                }
+                let m = blend(&matrices, influences);
+                pose.positions[v] = m.transform_point3(pose.positions[v]);
+                if let Some(n) = pose.normals.as_mut() {
+                    // Normals go with the inverse transpose (joints may scale unevenly).
+                    n[v] = m.matrix3.inverse().transpose() * n[v];
+                }
+                if let Some(t) = pose.tangents.as_mut() {
+                    t[v] = m.transform_vector3(t[v].truncate()).extend(t[v].w);
+                }
+            }
+        }
+        if let Some(n) = pose.normals.as_mut() {
+            n.iter_mut().for_each(|n| *n = n.normalize_or_zero());
+        }
+        if let Some(t) = pose.tangents.as_mut() {
+            t.iter_mut().for_each(|t| *t = t.truncate().normalize_or_zero().extend(t.w));
+        }
+        pose
+    }
+
+    /// Bounds of the mesh's vertices over all time, in the instance's object space: each
+    /// vertex's box over the range of its morph weights, carried by every joint that moves it
+    /// over that joint's whole motion. A skinned vertex is a convex blend of its joints'
+    /// carried points, so it stays within the union.
+    pub fn bounds(&self, mesh: &TriangleMesh) -> Aabb {
+        let mut boxes: Vec<Aabb> = mesh.positions.iter().map(|&p| Aabb::from_point(p)).collect();
+        if let Some(m) = &self.morph {
+            for (target, track) in m.targets.iter().zip(&m.weights) {
+                let Some(d) = &target.positions else { continue };
+                let (lo, hi) = weight_range(track);
+                for (b, d) in boxes.iter_mut().zip(d) {
+                    b.min += (lo * *d).min(hi * *d);
+                    b.max += (lo * *d).max(hi * *d);
+                }
+            }
+        }
+        let Some(skin) = &self.skin else { return boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(b)) };
+        let mut moved = vec![Aabb::EMPTY; skin.joints.len()];
+        let mut out = Aabb::EMPTY;
+        for (v, b) in boxes.iter().enumerate() {
+            let influences = &skin.influences[skin.starts[v] as usize..skin.starts[v + 1] as usize];
+            if influences.is_empty() {
+                out = out.union(b);
+            }
+            for &(j, _) in influences {
+                moved[j as usize] = moved[j as usize].union(b);
+            }
+        }
+        for (j, b) in moved.iter().enumerate().filter(|(_, b)| !b.is_empty()) {
+            out = out.union(&skin.joints[j].swept_bounds(&b.transformed(&skin.inverse_bind[j])));
+        }
+        out
+    }
+
+    /// The closest hit of the ray (object space) on the mesh as it is at `time`.
+    pub fn intersect(&self, mesh: &TriangleMesh, o: Vec3, d: Vec3, t_max: f32, time: f64) -> Option<(u32, TriangleHit)> {
+        let at = self.locate(time);
+        let block = self.block(mesh, at.block);
+        let mut best = None;
+        block.bvh.traverse(o, d, t_max, |prim, t_max| match intersect_triangle(block.positions(mesh, at, prim), o, d, t_max) {
+            Some(h) => {
+                best = Some((prim, h));
+                h.t
+            }
+            None => t_max,
+        });
+        best
+    }
+
+    /// Whether the mesh as it is at `time` blocks the open segment (0, t_max) of the ray.
+    pub fn occluded(&self, mesh: &TriangleMesh, o: Vec3, d: Vec3, t_max: f32, time: f64) -> bool {
+        let at = self.locate(time);
+        let block = self.block(mesh, at.block);
+        let blocked = |prim, t_max| if intersect_triangle(block.positions(mesh, at, prim), o, d, t_max).is_some() { -1.0 } else { t_max };
+        block.bvh.traverse(o, d, t_max, blocked) < 0.0
+    }
+
+    /// Triangle `prim` at `time`, as the ray queries see it (the same corners bit for bit, so
+    /// a hit's address poses where the ray met the surface).
+    pub fn corners(&self, mesh: &TriangleMesh, prim: u32, time: f64) -> Corners {
+        let at = self.locate(time);
+        let block = self.block(mesh, at.block);
+        let [i0, i1, i2] = mesh.indices[prim as usize].map(|i| i as usize);
+        let (a, b) = block.pair(at);
+        let normals = match (&a.normals, &b.normals) {
+            (Some(na), Some(nb)) => Some([i0, i1, i2].map(|i| na[i] * (1.0 - at.s) + nb[i] * at.s)),
+            _ => None,
+        };
+        let tangents = match (&a.tangents, &b.tangents) {
+            (Some(ta), Some(tb)) => Some([i0, i1, i2].map(|i| (ta[i].truncate() * (1.0 - at.s) + tb[i].truncate() * at.s).extend(ta[i].w))),
+            _ => None,
+        };
+        Corners { positions: block.positions(mesh, at, prim), normals, tangents }
+    }
+
+    fn locate(&self, time: f64) -> Between {
+        let last = self.keys - 1;
+        let mut k = time / KEY_STEP - self.first_key as f64;
+        if (k - k.round()).abs() < KEY_SNAP {
+            k = k.round();
+        }
+        let k = if k.is_nan() { 0.0 } else { k.clamp(0.0, last as f64) };
+        // The last key is the end of the last interval.
+        let j = (k.floor() as usize).min(last.saturating_sub(1));
+        Between { block: j / BLOCK_SEGMENTS, key: j % BLOCK_SEGMENTS, s: (k - j as f64) as f32 }
+    }
+
+    fn block(&self, mesh: &TriangleMesh, b: usize) -> &Block {
+        self.blocks[b].get_or_init(|| {
+            let first = b * BLOCK_SEGMENTS;
+            let last = (first + BLOCK_SEGMENTS).min(self.keys - 1);
+            let keys: Vec<VertexPose> = (first..=last).map(|k| self.pose(mesh, self.key_time(k))).collect();
+            let boxes: Vec<Aabb> = (0..mesh.triangle_count())
+                .map(|prim| {
+                    let [i0, i1, i2] = mesh.indices[prim].map(|i| i as usize);
+                    let b = keys.iter().fold(Aabb::EMPTY, |b, k| b.union(&Aabb::from_triangle([k.positions[i0], k.positions[i1], k.positions[i2]])));
+                    // The blend of two keys' corners rounds; the box must still hold it.
+                    b.padded(b.min.abs().max(b.max.abs()).max_element() * 4.0 * f32::EPSILON)
+                })
+                .collect();
+            Block { keys, bvh: Bvh::build(&boxes) }
+        })
+    }
+}
+
+impl Block {
+    #[inline]
+    fn pair(&self, at: Between) -> (&VertexPose, &VertexPose) {
+        (&self.keys[at.key], &self.keys[(at.key + 1).min(self.keys.len() - 1)])
+    }
+
+    /// The corners of `prim` blended between the two keys: exactly a key's at s = 0 and 1.
+    #[inline]
+    fn positions(&self, mesh: &TriangleMesh, at: Between, prim: u32) -> [Vec3; 3] {
+        let (a, b) = self.pair(at);
+        mesh.indices[prim as usize].map(|i| a.positions[i as usize] * (1.0 - at.s) + b.positions[i as usize] * at.s)
+    }
+}
+
+/// The weighted sum of joint matrices.
+fn blend(matrices: &[Affine3A], influences: &[(u32, f32)]) -> Affine3A {
+    let mut m = Affine3A::ZERO;
+    for &(j, w) in influences {
+        let a = &matrices[j as usize];
+        m.matrix3 += a.matrix3 * w;
+        m.translation += a.translation * w;
+    }
+    m
+}
+
+/// The least and greatest value a weight track takes (cubic segments sampled densely and padded
+/// by the largest step between samples, as `Motion::swept_bounds` does).
+fn weight_range(track: &Track<f32>) -> (f32, f32) {
+    let fold = |(lo, hi): (f32, f32), v: f32| (lo.min(v), hi.max(v));
+    match track.interpolation {
+        Interpolation::Step | Interpolation::Linear => track.values.iter().copied().fold((f32::INFINITY, f32::NEG_INFINITY), fold),
+        Interpolation::CubicSpline => {
+            const STEPS: usize = 32;
+            let (mut range, mut pad, mut prev) = ((f32::INFINITY, f32::NEG_INFINITY), 0.0f32, None::<f32>);
+            for w in track.times.windows(2) {
+                for i in 0..=STEPS {
+                    let v = track.sample(w[0] + (w[1] - w[0]) * i as f32 / STEPS as f32);
+                    if let Some(p) = prev {
+                        pad = pad.max((v - p).abs());
+                    }
+                    prev = Some(v);
+                    range = fold(range, v);
+                }
+            }
+            range = fold(range, track.sample(track.times[0]));
+            (range.0 - pad, range.1 + pad)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::animation::{NodeGraph, NodeMotion};
+    use crate::math::Quat;
+    use crate::rng::SequentialRng;
+
+    /// A strip of quads along +y, its upper half bound to a joint that turns about z at y = 1
+    /// (SimpleSkin's layout) and also morphed by a target that pushes it along +x.
+    fn strip() -> (TriangleMesh, Deformation) {
+        let rows = 9;
+        let positions: Vec<Vec3> = (0..rows).flat_map(|r| [Vec3::new(-0.5, r as f32 * 0.25, 0.0), Vec3::new(0.5, r as f32 * 0.25, 0.0)]).collect();
+        let indices = (0..rows as u32 - 1).flat_map(|r| [[2 * r, 2 * r + 1, 2 * r + 3], [2 * r, 2 * r + 3, 2 * r + 2]]).collect();
+        let mut mesh = TriangleMesh::new("strip", positions.clone(), indices);
+        mesh.normals = Some(vec![Vec3::Z; positions.len()]);
+        let mut graph = NodeGraph::default();
+        let root = graph.add(NodeMotion::fixed("root", Affine3A::from_translation(Vec3::Y)), None);
+        let mut arm = NodeMotion::fixed("arm", Affine3A::IDENTITY);
+        arm.rotation = Some(Track {
+            interpolation: Interpolation::Linear,
+            times: vec![0.0, 1.0],
+            values: vec![Quat::IDENTITY, Quat::from_rotation_z(std::f32::consts::FRAC_PI_2)],
+        });
+        let arm = graph.add(arm, Some(root));
+        let (mut influences, mut starts) = (Vec::new(), vec![0]);
+        for p in &positions {
+            let w = (p.y - 0.5).clamp(0.0, 1.0);
+            if w < 1.0 {
+                influences.push((0, 1.0 - w));
+            }
+            if w > 0.0 {
+                influences.push((1, w));
+            }
+            starts.push(influences.len() as u32);
+        }
+        let inverse_bind = vec![Affine3A::from_translation(-Vec3::Y); 2];
+        let skin = Skin { joints: vec![Motion::from_graph(&graph, root), Motion::from_graph(&graph, arm)], inverse_bind, influences, starts };
+        let push = MorphTarget { positions: Some(positions.iter().map(|p| Vec3::X * p.y * 0.1).collect()), ..Default::default() };
+        let weights = Track { interpolation: Interpolation::CubicSpline, times: vec![0.0, 0.6], values: vec![0.0, 0.0, 3.0, 0.0, 1.0, 0.0] };
+        let deformation = Deformation::new(Some(Morph { targets: vec![push], weights: vec![weights] }), Some(skin));
+        (mesh, deformation)
+    }
+
+    fn random_ray(rng: &mut SequentialRng) -> (Vec3, Vec3) {
+        let o = Vec3::new(rng.next_f32() * 4.0 - 2.0, rng.next_f32() * 4.0 - 1.0, 2.0);
+        let target = Vec3::new(rng.next_f32() * 3.0 - 1.5, rng.next_f32() * 3.0 - 0.5, 0.0);
+        (o, target - o)
+    }
+
+    /// Exact at keys, by hand: at 1 s the arm has turned 90° about (0, 1) and the morph weight
+    /// is back at 1 (its key value at 0.6 s); a vertex bound to both joints by halves lands
+    /// halfway between its two carried points.
+    #[test]
+    fn poses_at_keys_are_the_spec_formula() {
+        let (mesh, deformation) = strip();
+        assert_eq!(deformation.key_time(0), 0.0);
+        assert_eq!(deformation.key_count(), 241, "keys every 1/240 s over [0, 1]");
+        let pose = deformation.pose(&mesh, 1.0);
+        // Top corner (−0.5, 2): morphed to (−0.3, 2), fully on the arm: relative (−0.3, 1)
+        // turned 90° → (−1, −0.3), at (−1, 0.7).
+        assert!((pose.positions[16] - Vec3::new(-1.0, 0.7, 0.0)).length() < 1e-6, "{:?}", pose.positions[16]);
+        // (0.5, 1) of weight 0.5 each: morphed to (0.6, 1); the root leaves it there, the arm
+        // carries it to (0, 1.6): the blend is (0.3, 1.3).
+        assert!((pose.positions[9] - Vec3::new(0.3, 1.3, 0.0)).length() < 1e-6, "{:?}", pose.positions[9]);
+        // At rest (time 0, weight 0) the mesh is its bind pose.
+        assert_eq!(deformation.pose(&mesh, 0.0).positions, mesh.positions);
+    }
+
+    /// Ray queries see the mesh as `corners` poses it, blended between the two keys around the
+    /// time: every hit of the BVH walk is the closest of a brute-force test of every blended
+    /// triangle, misses miss them all, and the occlusion query agrees.
+    #[test]
+    fn queries_match_brute_force_on_blended_triangles() {
+        let (mesh, deformation) = strip();
+        let bounds = deformation.bounds(&mesh);
+        let mut rng = SequentialRng::new(3);
+        let mut hits = 0;
+        for i in 0..4000 {
+            let time = if i % 4 == 0 { (i / 4 % 241) as f64 / 240.0 } else { rng.next_f32() as f64 * 1.2 - 0.1 };
+            let (o, d) = random_ray(&mut rng);
+            let expect = (0..mesh.triangle_count() as u32)
+                .filter_map(|prim| intersect_triangle(deformation.corners(&mesh, prim, time).positions, o, d, f32::INFINITY).map(|h| (prim, h)))
+                .min_by(|a, b| a.1.t.total_cmp(&b.1.t));
+            let got = deformation.intersect(&mesh, o, d, f32::INFINITY, time);
+            assert_eq!(got.map(|(p, h)| (p, h.t)), expect.map(|(p, h)| (p, h.t)), "ray {i} at {time}");
+            assert_eq!(deformation.occluded(&mesh, o, d, f32::INFINITY, time), expect.is_some());
+            if let Some((prim, _)) = got {
+                hits += 1;
+                for p in deformation.corners(&mesh, prim, time).positions {
+                    assert!(bounds.min.cmple(p).all() && p.cmple(bounds.max).all(), "{p:?} outside {bounds:?}");
+                }
+            }
+        }
+        assert!(hits > 800, "only {hits} hits");
+    }
+
+    /// Between keys the corners are the linear blend of the two keys' exact poses, and they
+    /// follow the exact pose to within the blend's error for this motion (a quarter turn a
+    /// second at radius ≤ 1.1: ~1e-5 at h = 1/240 s).
+    #[test]
+    fn between_keys_vertices_move_on_chords() {
+        let (mesh, deformation) = strip();
+        let (t0, t1) = (deformation.key_time(100), deformation.key_time(101));
+        let (a, b) = (deformation.pose(&mesh, t0), deformation.pose(&mesh, t1));
+        let mut worst = 0.0f32;
+        for s in [0.25f32, 0.5, 0.9] {
+            let time = t0 + (t1 - t0) * s as f64;
+            let exact = deformation.pose(&mesh, time);
+            for prim in 0..mesh.triangle_count() as u32 {
+                let c = deformation.corners(&mesh, prim, time);
+                for (k, &v) in mesh.indices[prim as usize].iter().enumerate() {
+                    let chord = a.positions[v as usize] * (1.0 - s) + b.positions[v as usize] * s;
+                    assert!((c.positions[k] - chord).length() < 1e-6);
+                    worst = worst.max((c.positions[k] - exact.positions[v as usize]).length());
+                }
+            }
+        }
+        assert!(worst > 0.0 && worst < 3e-5, "largest distance to the exact pose {worst}");
+    }
+}

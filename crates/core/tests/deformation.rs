@@ -1,0 +1,200 @@
+//! Deforming meshes: glTF skins and animated morph weights, imported from
+//! tests/data/gltf/deforming.gltf (written by make_files.py there) and rendered with motion blur.
+//! Every expected number is worked out by hand from the keys in make_files.py.
+
+use std::sync::Arc;
+
+use pathsweep_core::animation::{Interpolation, Motion, Track};
+use pathsweep_core::camera::Lens;
+use pathsweep_core::geometry::accel::Instance;
+use pathsweep_core::geometry::deform::{Deformation, Morph, MorphTarget, KEY_STEP};
+use pathsweep_core::geometry::{Ray, TriangleMesh};
+use pathsweep_core::glam::Vec3;
+use pathsweep_core::material::MaterialDesc;
+use pathsweep_core::math::{Affine3A, Rgb};
+use pathsweep_core::render::{render_frame, RenderSettings};
+use pathsweep_core::scene::gltf_import::load_gltf;
+use pathsweep_core::scene::{CameraDesc, Scene, SceneDesc};
+use pathsweep_core::time::TimeDomain;
+
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/gltf");
+
+fn load(name: &str) -> SceneDesc {
+    let path = format!("{DATA}/{name}");
+    load_gltf(&path).unwrap_or_else(|e| panic!("{name} does not load: {e}"))
+}
+
+fn instance<'a>(d: &'a SceneDesc, name: &str) -> &'a Instance {
+    d.instances.iter().find(|i| i.name == name).unwrap_or_else(|| panic!("no instance {name}"))
+}
+
+/// The world positions of an instance's vertices at time t.
+fn world_vertices(d: &SceneDesc, name: &str, t: f64) -> Vec<Vec3> {
+    let inst = instance(d, name);
+    let pose = inst.deformation.as_ref().unwrap_or_else(|| panic!("{name} does not deform")).pose(&d.meshes[inst.mesh], t);
+    let m = inst.motion.at(t);
+    pose.positions.iter().map(|&p| m.transform_point3(p)).collect()
+}
+
+fn assert_vec(got: Vec3, want: Vec3, what: &str) {
+    assert!((got - want).length() < 1e-5, "{what}: got {got:?}, want {want:?}");
+}
+
+/// The strip: row 0 on "base" (at the origin), row 1 0.2 base + 0.8 "arm" (at (0, 1, 0),
+/// turning about z from 0° at 0 s to 90° at 1 s), row 2 on the arm, vertex 5 shared (bytes
+/// 128 and 127 of 255) with "lifter" at (0, 0, 1). The node's own translation (100, 0, 0) is
+/// ignored.
+#[test]
+fn a_skinned_strip_follows_its_joints() {
+    let d = load("deforming.gltf");
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+    let strip = instance(&d, "skinned");
+    assert!(!strip.motion.is_animated());
+    assert_eq!(strip.motion.at(0.5), Affine3A::IDENTITY, "the joints alone place a skinned mesh");
+    let skin = strip.deformation.as_ref().unwrap().skin().unwrap();
+    assert_eq!(skin.joints.len(), 3);
+
+    // At rest (the arm unturned) every vertex is where the mesh has it, except vertex 5, which
+    // the lifter raises by its weight.
+    let w_lift = 127.0 / 255.0;
+    let rest = world_vertices(&d, "skinned", 0.0);
+    for (v, &p) in rest.iter().enumerate().take(5) {
+        assert_vec(p, d.meshes[strip.mesh].positions[v], &format!("vertex {v} at rest"));
+    }
+    assert_vec(rest[5], Vec3::new(0.5, 2.0, w_lift), "vertex 5 at rest");
+
+    // At 1 s the arm has turned 90° about (0, 1): relative (x, y − 1) goes to (1 − y, x).
+    let at_1 = world_vertices(&d, "skinned", 1.0);
+    assert_vec(at_1[0], Vec3::new(-0.5, 0.0, 0.0), "vertex 0 (base)");
+    assert_vec(at_1[1], Vec3::new(0.5, 0.0, 0.0), "vertex 1 (base)");
+    // (−0.5, 1): 0.2 · (−0.5, 1) + 0.8 · (0, 0.5).
+    assert_vec(at_1[2], Vec3::new(-0.1, 0.6, 0.0), "vertex 2 (0.2 base + 0.8 arm)");
+    // (0.5, 1): 0.2 · (0.5, 1) + 0.8 · (0, 1.5).
+    assert_vec(at_1[3], Vec3::new(0.1, 1.4, 0.0), "vertex 3 (0.2 base + 0.8 arm)");
+    assert_vec(at_1[4], Vec3::new(-1.0, 0.5, 0.0), "vertex 4 (arm)");
+    // (0.5, 2): the arm takes it to (−1, 1.5, 0), the lifter to (0.5, 2, 1).
+    let want5 = Vec3::new(-1.0, 1.5, 0.0) * (1.0 - w_lift) + Vec3::new(0.5, 2.0, 1.0) * w_lift;
+    assert_vec(at_1[5], want5, "vertex 5 (arm and lifter, second weight set)");
+
+    // At 0.5 s the slerp is halfway: 45°.
+    let (c, s) = (std::f32::consts::FRAC_1_SQRT_2, std::f32::consts::FRAC_1_SQRT_2);
+    let at_half = world_vertices(&d, "skinned", 0.5);
+    assert_vec(at_half[4], Vec3::new(-0.5 * c - s, 1.0 - 0.5 * s + c, 0.0), "vertex 4 at 0.5 s");
+}
+
+/// The two triangles share a mesh (default weights 0.3, 0.3, which animated weights replace);
+/// target 0 moves vertex 2 by +x and tilts its normal, target 1 moves vertex 1 by −2 y. Their
+/// nodes' translations still place them.
+#[test]
+fn animated_morph_weights_follow_step_and_cubic_keys() {
+    let d = load("deforming.gltf");
+    let base = [Vec3::ZERO, Vec3::X, Vec3::Y];
+    let morphed = |w0: f32, w1: f32, z: f32| [base[0], base[1] + Vec3::new(0.0, -2.0, 0.0) * w1, base[2] + Vec3::X * w0].map(|p| p + Vec3::Z * z);
+    let check = |name: &str, t: f64, want: [Vec3; 3]| {
+        let got = world_vertices(&d, name, t);
+        for v in 0..3 {
+            assert_vec(got[v], want[v], &format!("{name} vertex {v} at {t} s"));
+        }
+    };
+    // The mesh holds the base shape: animated weights start from it, not from the defaults.
+    assert_eq!(d.meshes[instance(&d, "morph_step").mesh].positions, base.to_vec());
+    // STEP: (0, 0) until 1 s, then (1, 0.5).
+    check("morph_step", 0.0, morphed(0.0, 0.0, 5.0));
+    check("morph_step", 0.99, morphed(0.0, 0.0, 5.0));
+    check("morph_step", 1.0, morphed(1.0, 0.5, 5.0));
+    check("morph_step", 7.0, morphed(1.0, 0.5, 5.0));
+    // CUBICSPLINE over [0, 2] s, halfway (s = 0.5, Δt = 2): h00 = h01 = 0.5, h10 = 0.125,
+    // h11 = −0.125, so w0 = 0.125 · 2 · 1 + 0.5 · 1 = 0.75 and w1 = 0.5 · 1 = 0.5.
+    check("morph_cubic", 1.0, morphed(0.75, 0.5, -5.0));
+    check("morph_cubic", 2.0, morphed(1.0, 1.0, -5.0));
+    // The normal of vertex 2 turns with target 0: (0, 0, 1) + 0.75 (1, 0, 0), normalised.
+    let inst = instance(&d, "morph_cubic");
+    let pose = inst.deformation.as_ref().unwrap().pose(&d.meshes[inst.mesh], 1.0);
+    assert_vec(pose.normals.unwrap()[2], Vec3::new(0.75, 0.0, 1.0).normalize(), "normal of vertex 2 at 1 s");
+}
+
+/// Rays meet the skinned strip where its joints put it at the ray's time, and posing the hit
+/// gives the moved surface; the scene's bounds hold it at every time.
+#[test]
+fn rays_see_the_pose_at_their_time() {
+    let mut d = load("deforming.gltf");
+    d.instances.retain(|i| i.name == "skinned");
+    d.cameras.push(CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 0.8 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::IDENTITY) });
+    let scene = Scene::build(d, None).unwrap();
+    // At 1 s the arm's quad (vertices 2, 3, 5, 4 at (−0.1, 0.6), (0.1, 1.4), (−0.25, 1.75),
+    // (−1, 0.5)) covers (−0.6, 0.9); at rest nothing does.
+    let down = |x: f32, y: f32, time: f64| scene.intersect(&Ray::new(Vec3::new(x, y, 3.0), -Vec3::Z, time));
+    assert!(down(-0.6, 0.9, 0.0).is_none(), "at rest the strip spans |x| ≤ 0.5");
+    let hit = down(-0.6, 0.9, 1.0).expect("the turned arm covers (−0.6, 0.9)");
+    let sp = scene.pose_hit(&hit, 1.0);
+    // Vertex 5 is lifted to z ≈ 0.5, so the arm's triangles slope up towards it.
+    assert!((sp.p - Vec3::new(-0.6, 0.9, 3.0 - hit.t)).length() < 1e-5 && (0.0..0.5).contains(&sp.p.z), "{:?} at t {}", sp.p, hit.t);
+    // Between keys, too (at 0.7 s the arm has turned 63°: its quad spans (−0.28, 0.64),
+    // (0.28, 1.36), (−0.08, 1.95), (−1.12, 1.01)); and the strip's old place is empty there.
+    assert!(down(-0.6, 1.1, 0.7 + 0.4 * KEY_STEP).is_some());
+    assert!(down(-0.6, 1.1, 0.0).is_none());
+    assert!(down(0.3, 1.8, 0.7 + 0.4 * KEY_STEP).is_none());
+    assert!(down(0.3, 1.8, 0.0).is_some());
+    let b = scene.accel.world_bounds();
+    for t in [0.0, 0.3, 0.5, 1.0] {
+        let pb = scene.accel.instance_bounds(0, t);
+        assert!(b.min.cmple(pb.min).all() && pb.max.cmple(b.max).all(), "{pb:?} at {t} outside {b:?}");
+    }
+}
+
+/// An emissive quad whose right edge a morph target slides from x = −0.5 at 0 s to 0.5 at 1 s
+/// (weight LINEAR 0 → 1), seen through an orthographic camera of half height 1 on an 8 × 8
+/// film: pixel column i spans x ∈ [−1 + i/4, −0.75 + i/4]. With the shutter open over the
+/// whole frame, a pixel's value is the fraction of its area and of the second that the quad
+/// covers it: ∫₀¹ clamp((e(t) − x₀)/0.25, 0, 1) dt. Vertices move linearly, so the key blend
+/// is exact. Without shutter each frame sees the edge where it is at the frame's time.
+#[test]
+fn motion_blur_integrates_the_deformation() {
+    let positions = vec![Vec3::new(-1.0, -1.0, -1.0), Vec3::new(-0.5, -1.0, -1.0), Vec3::new(-0.5, 1.0, -1.0), Vec3::new(-1.0, 1.0, -1.0)];
+    let quad = TriangleMesh::new("quad", positions, vec![[0, 1, 2], [0, 2, 3]]);
+    let slide = MorphTarget { positions: Some(vec![Vec3::ZERO, Vec3::X, Vec3::X, Vec3::ZERO]), ..MorphTarget::default() };
+    let weights = Track { interpolation: Interpolation::Linear, times: vec![0.0, 1.0], values: vec![0.0, 1.0] };
+    let mut instance = Instance::new("quad", 0, 0, Motion::fixed(Affine3A::IDENTITY));
+    instance.deformation = Some(Arc::new(Deformation::new(Some(Morph { targets: vec![slide], weights: vec![weights] }), None)));
+    let glow = MaterialDesc { emission: Rgb::ONE, base_color: Rgb::ZERO, metallic: 0.0, specular: 0.0, ..MaterialDesc::default() };
+    let desc = SceneDesc {
+        source: "sliding-edge".into(),
+        meshes: vec![quad],
+        instances: vec![instance],
+        materials: vec![glow],
+        cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Orthographic { ymag: 1.0 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::IDENTITY) }],
+        ..SceneDesc::default()
+    };
+    let mut scene = Scene::build(desc, None).unwrap();
+    scene.set_resolution(8, 8);
+    let columns = |time: TimeDomain, frame: u32, spp: u32| -> Vec<(f64, f64)> {
+        let s = RenderSettings { width: 8, height: 8, spp_start: 0, spp_count: spp, max_depth: 2, seed: 9, nee: true, time };
+        let film = render_frame(&scene, frame, &s).film;
+        (0..8)
+            .map(|x| {
+                let v: Vec<f64> = (0..8).map(|y| film.sums[3 * (y * 8 + x)] / spp as f64).collect();
+                let m = v.iter().sum::<f64>() / 8.0;
+                (m, (v.iter().map(|a| (a - m).powi(2)).sum::<f64>() / 7.0 / 8.0).sqrt())
+            })
+            .collect()
+    };
+    let coverage = |x0: f64, t0: f64, t1: f64| {
+        let steps = 100_000;
+        (0..steps).map(|k| ((-0.5 + t0 + (t1 - t0) * (k as f64 + 0.5) / steps as f64 - x0) / 0.25).clamp(0.0, 1.0)).sum::<f64>() / steps as f64
+    };
+    // Whole-second shutter at 1 fps.
+    let blurred = columns(TimeDomain::new(1.0, 1.0), 0, 512);
+    for (i, &(m, se)) in blurred.iter().enumerate() {
+        let want = coverage(-1.0 + 0.25 * i as f64, 0.0, 1.0);
+        // Each sample is 0 or 1: the per-pixel spread gives the error of the column mean.
+        let se = se.max((want * (1.0 - want) / (512.0 * 8.0)).sqrt()).max(1e-9);
+        assert!((m - want).abs() <= 5.0 * se + 1e-9, "column {i}: {m} against {want} (se {se})");
+    }
+    // The blur is there: the columns the edge sweeps are neither 0 nor 1.
+    assert!(blurred[3].0 > 0.2 && blurred[3].0 < 0.9 && blurred[5].0 > 0.05 && blurred[5].0 < 0.5, "{blurred:?}");
+    // Instant shutter, frame 2 of 4 fps (t = 0.5 s): the edge is at x = 0, between columns 3 and 4.
+    let still = columns(TimeDomain::new(4.0, 0.0), 2, 16);
+    for (i, &(m, _)) in still.iter().enumerate() {
+        assert_eq!(m, if i < 4 { 1.0 } else { 0.0 }, "column {i} at 0.5 s: {still:?}");
+    }
+}
