@@ -209,3 +209,29 @@ def test_orthographic_camera_of_a_khronos_sample(run_cli, real_core, tmp_path):
     # and see the default environment of radiance 1 straight on; the centre sees the quad.
     np.testing.assert_array_equal(image[:, :3], 1.0)
     assert np.all(np.isfinite(image)) and not np.allclose(image[8, 8], 1.0)
+
+
+def test_skinned_khronos_sample_bends_over_time(run_cli, real_core, tmp_path):
+    # SimpleSkin: a strip x in [-0.5, 0.5], y in [0, 2] whose upper half joint 2 turns about
+    # (0, 1, 0): by 90 degrees at 1 s, which lays it over x in [-1, -0.25] around y = 1.
+    scene = REPO.parent / "shared" / "assets" / "gltf-samples" / "SimpleSkin.gltf"
+    if not scene.is_file():
+        pytest.skip(f"{scene} is not here")
+    result = run_cli("info", scene)
+    assert result.status == 0, result.err
+    assert "    mesh 0: 8 triangles, skinned by 2 joints" in result.out
+    assert "skin" not in result.err, result.err
+    out = tmp_path / "skin"
+    result = run_cli("render", scene, "--out", out, "--frames", "0:31:30", "--fps", "30", "--resolution", "32x32", "--spp", "4")
+    assert result.status == 0, result.err
+    rest, bent = (output.read_exr(out / "frames" / f"{k:04d}.exr") for k in (0, 30))
+    # The camera that frames the rest pose (centre (0, 1), half extent 1.214 at the strip)
+    # sees x = -0.8, y = 1 in column 5, rows 15 and 16: the default environment (radiance 1
+    # exactly) at rest, the bent strip at 1 s.
+    np.testing.assert_array_equal(rest[15:17, 5], 1.0)
+    assert np.all(np.abs(bent[15:17, 5] - 1.0) > 0.05), bent[15:17, 5]
+    # The lower half, on joint 1, does not move: both frames see it around (0, 0.2), and at 1 s
+    # nothing is left where the upper end was, around (0.3, 1.8).
+    assert np.all(np.abs(rest[26, 14:18] - 1.0) > 0.05) and np.all(np.abs(bent[26, 14:18] - 1.0) > 0.05)
+    assert np.all(np.abs(rest[5, 19:21] - 1.0) > 0.05)
+    np.testing.assert_array_equal(bent[5, 19:21], 1.0)

@@ -9,9 +9,11 @@
 //! - **Meshes**: one [`TriangleMesh`] per (mesh, primitive), shared by every node that uses it.
 //!   Triangle lists, strips and fans are read; points and lines are skipped with a warning.
 //!   NORMAL (normalised), TEXCOORD_0, TANGENT and COLOR_0 (RGB, multiplying the base colour;
-//!   alpha is dropped) are kept. Skinned meshes are rendered in their rest pose with the node's
-//!   transform; morph targets are applied with the node's (else the mesh's) default weights,
-//!   which animations do not change yet.
+//!   alpha is dropped) are kept. Morph targets are applied with the node's (else the mesh's)
+//!   default weights, unless a `weights` channel animates them.
+//! - **Skins and animated morph weights** make the instance a deforming one
+//!   (`geometry::deform`): JOINTS_n / WEIGHTS_n sets and inverseBindMatrices are read
+//!   (`gltf/skins.rs`), and a skinned mesh is placed by its joints, not by its node.
 //! - **Cameras**: perspective and orthographic cameras in node order (the first is the
 //!   default).
 //! - **Materials**: glTF material i is `materials[i]`; primitives without a material use the glTF
@@ -23,7 +25,7 @@
 //!   KHR_materials_clearcoat coats opaque materials (`material::clearcoat`).
 //! - **Lights**: KHR_lights_punctual point, spot and directional lights on nodes (colour ×
 //!   intensity: candela 1:1 as W/sr, lux 1:1 as W/m² for directional lights).
-//! - **Animation**: every translation/rotation/scale channel of every animation, all on one clock
+//! - **Animation**: every translation/rotation/scale/weights channel of every animation, all on one clock
 //!   starting at 0 s; the duration is the latest key time of any channel. Key times must be
 //!   finite, non-negative and non-decreasing, values finite.
 //! - **Optional properties** the `gltf` crate's types would refuse are accepted as the spec
