@@ -198,3 +198,64 @@ fn motion_blur_integrates_the_deformation() {
         assert_eq!(m, if i < 4 { 1.0 } else { 0.0 }, "column {i} at 0.5 s: {still:?}");
     }
 }
+
+/// A deforming emitter is sampled at its pose at the path's time: light points are chosen by
+/// the rest pose's triangle areas, and their density must use the posed areas. A square light
+/// over a white Lambertian floor has one corner pulled out by a morph target, so that at the
+/// frame's time one of its two triangles has three times its rest area and the other keeps its
+/// own. Next-event estimation with MIS and pure BSDF sampling must then agree; with the rest
+/// areas in the density, the pulled triangle's light would count a third (NEE 0.078 against
+/// 0.146 when tried).
+#[test]
+fn light_sampling_follows_a_deforming_emitter() {
+    let floor = TriangleMesh::new(
+        "floor",
+        vec![Vec3::new(-3.0, 0.0, 3.0), Vec3::new(3.0, 0.0, 3.0), Vec3::new(3.0, 0.0, -3.0), Vec3::new(-3.0, 0.0, -3.0)],
+        vec![[0, 1, 2], [0, 2, 3]],
+    );
+    // Facing down (clockwise seen from above); triangle 0 is (0, 1, 2), whose corner 1 moves.
+    let light = TriangleMesh::new(
+        "light",
+        vec![Vec3::new(-0.3, 1.0, -0.3), Vec3::new(0.3, 1.0, -0.3), Vec3::new(0.3, 1.0, 0.3), Vec3::new(-0.3, 1.0, 0.3)],
+        vec![[0, 1, 2], [0, 2, 3]],
+    );
+    // Corner 1 moves 0.6 along x per unit weight; the weight goes LINEAR from 0 to 2 over
+    // [0, 1] s and then holds: triangle 0's area grows from 0.18 to 0.18 + 0.5 · 1.2 · 0.6 = 0.54.
+    let pull = MorphTarget { positions: Some(vec![Vec3::ZERO, Vec3::X * 0.6, Vec3::ZERO, Vec3::ZERO]), ..MorphTarget::default() };
+    let weights = Track { interpolation: Interpolation::Linear, times: vec![0.0, 1.0], values: vec![0.0, 2.0] };
+    let mut light_instance = Instance::new("light", 1, 1, Motion::fixed(Affine3A::IDENTITY));
+    light_instance.deformation = Some(Arc::new(Deformation::new(Some(Morph { targets: vec![pull], weights: vec![weights] }), None)));
+    let white = MaterialDesc { base_color: Rgb::splat(0.8), metallic: 0.0, specular: 0.0, ..MaterialDesc::default() };
+    let glow = MaterialDesc { emission: Rgb::splat(5.0), base_color: Rgb::ZERO, metallic: 0.0, specular: 0.0, ..MaterialDesc::default() };
+    let camera = Affine3A::from_translation(Vec3::new(0.0, 2.0, 2.5)) * Affine3A::from_rotation_x(-0.6);
+    let desc = SceneDesc {
+        source: "pulled-light".into(),
+        meshes: vec![floor, light],
+        instances: vec![Instance::new("floor", 0, 0, Motion::fixed(Affine3A::IDENTITY)), light_instance],
+        materials: vec![white, glow],
+        cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 0.9 }, aspect: Some(1.0), motion: Motion::fixed(camera) }],
+        ..SceneDesc::default()
+    };
+    let mut scene = Scene::build(desc, None).unwrap();
+    scene.set_resolution(16, 16);
+    let area = |prim: u32, t: f64| scene.accel.pose(1, prim, 0.3, 0.3, t).triangle_area;
+    assert!((area(0, 1.5) / area(0, 0.0) - 3.0).abs() < 1e-4 && (area(1, 1.5) - area(1, 0.0)).abs() < 1e-6, "{} {} {} {}", area(0, 0.0), area(0, 1.5), area(1, 0.0), area(1, 1.5));
+    // Frame 3 at 2 fps is at 1.5 s: weight 2, triangle 0 three times its rest area.
+    // The image mean and its standard error over independent passes (seeds).
+    let mean = |nee: bool, spp: u32| -> (f64, f64) {
+        let passes: Vec<f64> = (0..8)
+            .map(|seed| {
+                let s = RenderSettings { width: 16, height: 16, spp_start: 0, spp_count: spp, max_depth: 2, seed, nee, time: TimeDomain::new(2.0, 0.0) };
+                let film = render_frame(&scene, 3, &s).film;
+                film.sums.chunks(3).map(|c| c[1]).sum::<f64>() / (spp as f64 * 256.0)
+            })
+            .collect();
+        let m = passes.iter().sum::<f64>() / 8.0;
+        (m, (passes.iter().map(|a| (a - m).powi(2)).sum::<f64>() / 7.0 / 8.0).sqrt())
+    };
+    let (with_nee, se_nee) = mean(true, 32);
+    let (without, se_bsdf) = mean(false, 256);
+    let se = (se_nee * se_nee + se_bsdf * se_bsdf).sqrt();
+    assert!((with_nee - without).abs() < 4.0 * se, "NEE {with_nee} ± {se_nee}, BSDF sampling {without} ± {se_bsdf}");
+    assert!(se < 0.01 * without, "too noisy to tell: se {se} of {without}");
+}
