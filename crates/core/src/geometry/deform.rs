@@ -8,13 +8,18 @@
 //! (exact where the vertices move linearly, within ~h²·|acceleration| / 8 elsewhere: 10⁻⁴ m for
 //! a point 1 m from a joint that turns once a second).
 //!
-//! Keys come in blocks of `BLOCK_SEGMENTS` intervals. Each block holds its keys' vertices and a
-//! BVH over the triangles' bounds across those keys; it is built when a query first needs it,
-//! so memory follows the times rendered rather than the animation's length. What a block holds
-//! is a function of the deformation alone, whichever thread builds it, so renders stay
-//! deterministic.
+//! Queries at a key time (every frame without shutter) use that key's pose with a BVH over it;
+//! queries between keys use a block of `BLOCK_SEGMENTS` intervals: its keys' vertices and a BVH
+//! over each triangle's bounds across them. Blocks are built when a query first needs them and
+//! kept up to `BLOCK_CACHE_BYTES` per deformation (the least recently made go first), so memory
+//! follows the times being rendered, not the animation's length; each thread keeps the last few
+//! blocks it used, so a ray takes no lock. What a block holds is a function of the deformation
+//! alone, whichever thread builds it, so renders stay deterministic.
 
-use std::sync::OnceLock;
+use std::cell::RefCell;
+use std::collections::{HashMap, VecDeque};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use super::bvh::Bvh;
 use super::mesh::{intersect_triangle, TriangleHit, TriangleMesh};
@@ -30,6 +35,12 @@ const BLOCK_SEGMENTS: usize = 4;
 /// A time within this fraction of a key interval of a key is that key (frame times such as 7/30
 /// s land on keys only up to rounding).
 const KEY_SNAP: f64 = 1e-6;
+
+/// The blocks of one deformation kept for reuse (estimated size).
+const BLOCK_CACHE_BYTES: usize = 256 << 20;
+
+/// The blocks each thread keeps at hand, over all deformations.
+const RECENT_BLOCKS: usize = 8;
 
 /// Linear blend skinning by a glTF skin: each vertex moves with the weighted sum of its joints'
 /// matrices (joint world transform × inverse bind matrix), in the skin's world space.
@@ -84,22 +95,50 @@ pub struct Deformation {
     /// Key k is at time (first_key + k) · KEY_STEP.
     first_key: i64,
     keys: usize,
-    blocks: Vec<OnceLock<Block>>,
+    /// Identifies this deformation in the threads' recent blocks.
+    id: u64,
+    cache: Mutex<BlockCache>,
+    cache_bytes: usize,
+}
+
+static NEXT_DEFORMATION_ID: AtomicU64 = AtomicU64::new(0);
+
+/// The keys a block holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Span {
+    /// Key k alone.
+    Key(usize),
+    /// Keys BLOCK_SEGMENTS · b ..= BLOCK_SEGMENTS · (b + 1), as far as they go.
+    Segments(usize),
 }
 
 #[derive(Debug)]
 struct Block {
-    /// The poses of keys BLOCK_SEGMENTS · b ..= BLOCK_SEGMENTS · (b + 1), as far as they go.
     keys: Vec<VertexPose>,
     /// Over each triangle's bounds across the block's keys.
     bvh: Bvh,
 }
 
-/// Where in the key grid a time falls: two consecutive keys of a block and the blend between them.
+type SharedBlock = Arc<OnceLock<Block>>;
+
+/// The blocks made so far, oldest first in `made` with their estimated sizes.
+#[derive(Debug, Default)]
+struct BlockCache {
+    blocks: HashMap<Span, SharedBlock>,
+    made: VecDeque<(Span, usize)>,
+    bytes: usize,
+}
+
+thread_local! {
+    /// This thread's last blocks: (deformation, span, block).
+    static RECENT: RefCell<VecDeque<(u64, Span, SharedBlock)>> = const { RefCell::new(VecDeque::new()) };
+}
+
+/// Where in the key grid a time falls: the block, its earlier key there and the blend towards
+/// the next one (0 for a key block).
 #[derive(Clone, Copy)]
 struct Between {
-    block: usize,
-    /// The earlier key, as an index into the block's keys.
+    span: Span,
     key: usize,
     s: f32,
 }
@@ -120,9 +159,14 @@ impl Deformation {
         let (first_key, last_key) =
             if lo <= hi { ((lo as f64 / KEY_STEP).floor() as i64, (hi as f64 / KEY_STEP).ceil() as i64) } else { (0, 0) };
         let keys = (last_key - first_key + 1) as usize;
-        let segments = (keys - 1).max(1);
-        let blocks = (0..segments.div_ceil(BLOCK_SEGMENTS)).map(|_| OnceLock::new()).collect();
-        Deformation { morph, skin, first_key, keys, blocks }
+        let id = NEXT_DEFORMATION_ID.fetch_add(1, Ordering::Relaxed);
+        Deformation { morph, skin, first_key, keys, id, cache: Mutex::default(), cache_bytes: BLOCK_CACHE_BYTES }
+    }
+
+    /// The same, keeping blocks up to `bytes` (estimated) instead of `BLOCK_CACHE_BYTES`.
+    pub fn with_cache_budget(mut self, bytes: usize) -> Deformation {
+        self.cache_bytes = bytes;
+        self
     }
 
     pub fn skin(&self) -> Option<&Skin> {
@@ -228,42 +272,45 @@ impl Deformation {
     /// The closest hit of the ray (object space) on the mesh as it is at `time`.
     pub fn intersect(&self, mesh: &TriangleMesh, o: Vec3, d: Vec3, t_max: f32, time: f64) -> Option<(u32, TriangleHit)> {
         let at = self.locate(time);
-        let block = self.block(mesh, at.block);
-        let mut best = None;
-        block.bvh.traverse(o, d, t_max, |prim, t_max| match intersect_triangle(block.positions(mesh, at, prim), o, d, t_max) {
-            Some(h) => {
-                best = Some((prim, h));
-                h.t
-            }
-            None => t_max,
-        });
-        best
+        self.with_block(mesh, at.span, |block| {
+            let mut best = None;
+            block.bvh.traverse(o, d, t_max, |prim, t_max| match intersect_triangle(block.positions(mesh, at, prim), o, d, t_max) {
+                Some(h) => {
+                    best = Some((prim, h));
+                    h.t
+                }
+                None => t_max,
+            });
+            best
+        })
     }
 
     /// Whether the mesh as it is at `time` blocks the open segment (0, t_max) of the ray.
     pub fn occluded(&self, mesh: &TriangleMesh, o: Vec3, d: Vec3, t_max: f32, time: f64) -> bool {
         let at = self.locate(time);
-        let block = self.block(mesh, at.block);
-        let blocked = |prim, t_max| if intersect_triangle(block.positions(mesh, at, prim), o, d, t_max).is_some() { -1.0 } else { t_max };
-        block.bvh.traverse(o, d, t_max, blocked) < 0.0
+        self.with_block(mesh, at.span, |block| {
+            let blocked = |prim, t_max| if intersect_triangle(block.positions(mesh, at, prim), o, d, t_max).is_some() { -1.0 } else { t_max };
+            block.bvh.traverse(o, d, t_max, blocked) < 0.0
+        })
     }
 
     /// Triangle `prim` at `time`, as the ray queries see it (the same corners bit for bit, so
     /// a hit's address poses where the ray met the surface).
     pub fn corners(&self, mesh: &TriangleMesh, prim: u32, time: f64) -> Corners {
         let at = self.locate(time);
-        let block = self.block(mesh, at.block);
-        let [i0, i1, i2] = mesh.indices[prim as usize].map(|i| i as usize);
-        let (a, b) = block.pair(at);
-        let normals = match (&a.normals, &b.normals) {
-            (Some(na), Some(nb)) => Some([i0, i1, i2].map(|i| na[i] * (1.0 - at.s) + nb[i] * at.s)),
-            _ => None,
-        };
-        let tangents = match (&a.tangents, &b.tangents) {
-            (Some(ta), Some(tb)) => Some([i0, i1, i2].map(|i| (ta[i].truncate() * (1.0 - at.s) + tb[i].truncate() * at.s).extend(ta[i].w))),
-            _ => None,
-        };
-        Corners { positions: block.positions(mesh, at, prim), normals, tangents }
+        self.with_block(mesh, at.span, |block| {
+            let [i0, i1, i2] = mesh.indices[prim as usize].map(|i| i as usize);
+            let (a, b) = block.pair(at);
+            let normals = match (&a.normals, &b.normals) {
+                (Some(na), Some(nb)) => Some([i0, i1, i2].map(|i| na[i] * (1.0 - at.s) + nb[i] * at.s)),
+                _ => None,
+            };
+            let tangents = match (&a.tangents, &b.tangents) {
+                (Some(ta), Some(tb)) => Some([i0, i1, i2].map(|i| (ta[i].truncate() * (1.0 - at.s) + tb[i].truncate() * at.s).extend(ta[i].w))),
+                _ => None,
+            };
+            Corners { positions: block.positions(mesh, at, prim), normals, tangents }
+        })
     }
 
     fn locate(&self, time: f64) -> Between {
@@ -273,27 +320,80 @@ impl Deformation {
             k = k.round();
         }
         let k = if k.is_nan() { 0.0 } else { k.clamp(0.0, last as f64) };
-        // The last key is the end of the last interval.
-        let j = (k.floor() as usize).min(last.saturating_sub(1));
-        Between { block: j / BLOCK_SEGMENTS, key: j % BLOCK_SEGMENTS, s: (k - j as f64) as f32 }
+        if k.fract() == 0.0 {
+            return Between { span: Span::Key(k as usize), key: 0, s: 0.0 };
+        }
+        let j = k.floor() as usize;
+        Between { span: Span::Segments(j / BLOCK_SEGMENTS), key: j % BLOCK_SEGMENTS, s: (k - j as f64) as f32 }
     }
 
-    fn block(&self, mesh: &TriangleMesh, b: usize) -> &Block {
-        self.blocks[b].get_or_init(|| {
-            let first = b * BLOCK_SEGMENTS;
-            let last = (first + BLOCK_SEGMENTS).min(self.keys - 1);
-            let keys: Vec<VertexPose> = (first..=last).map(|k| self.pose(mesh, self.key_time(k))).collect();
-            let boxes: Vec<Aabb> = (0..mesh.triangle_count())
-                .map(|prim| {
-                    let [i0, i1, i2] = mesh.indices[prim].map(|i| i as usize);
-                    let b = keys.iter().fold(Aabb::EMPTY, |b, k| b.union(&Aabb::from_triangle([k.positions[i0], k.positions[i1], k.positions[i2]])));
-                    // The blend of two keys' corners rounds; the box must still hold it.
-                    b.padded(b.min.abs().max(b.max.abs()).max_element() * 4.0 * f32::EPSILON)
-                })
-                .collect();
-            Block { keys, bvh: Bvh::build(&boxes) }
+    /// Runs `f` on the block of `span`, from this thread's recent blocks, else from the shared
+    /// cache (made there if it is not).
+    fn with_block<R>(&self, mesh: &TriangleMesh, span: Span, f: impl FnOnce(&Block) -> R) -> R {
+        RECENT.with(|recent| {
+            if let Ok(r) = recent.try_borrow() {
+                if let Some(block) = r.iter().find(|(id, s, _)| *id == self.id && *s == span).and_then(|(_, _, b)| b.get()) {
+                    return f(block);
+                }
+            }
+            let shared = self.shared_block(mesh, span);
+            let block = shared.get_or_init(|| self.build(mesh, span));
+            if let Ok(mut r) = recent.try_borrow_mut() {
+                r.retain(|(id, s, _)| !(*id == self.id && *s == span));
+                if r.len() == RECENT_BLOCKS {
+                    r.pop_front();
+                }
+                r.push_back((self.id, span, shared.clone()));
+            }
+            f(block)
         })
     }
+
+    /// The shared cache's block of `span`, entered (not yet made) if it is not there; entering
+    /// one drops the oldest beyond the budget (threads holding them keep them until done).
+    fn shared_block(&self, mesh: &TriangleMesh, span: Span) -> SharedBlock {
+        let mut cache = self.cache.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some(b) = cache.blocks.get(&span) {
+            return b.clone();
+        }
+        let block: SharedBlock = Arc::default();
+        let bytes = self.span_keys(span).count() * pose_bytes(mesh) + mesh.triangle_count() * 64;
+        cache.blocks.insert(span, block.clone());
+        cache.made.push_back((span, bytes));
+        cache.bytes += bytes;
+        while cache.bytes > self.cache_bytes && cache.made.len() > 1 {
+            let (old, size) = cache.made.pop_front().unwrap();
+            cache.blocks.remove(&old);
+            cache.bytes -= size;
+        }
+        block
+    }
+
+    fn span_keys(&self, span: Span) -> std::ops::RangeInclusive<usize> {
+        match span {
+            Span::Key(k) => k..=k,
+            Span::Segments(b) => b * BLOCK_SEGMENTS..=(b * BLOCK_SEGMENTS + BLOCK_SEGMENTS).min(self.keys - 1),
+        }
+    }
+
+    fn build(&self, mesh: &TriangleMesh, span: Span) -> Block {
+        let keys: Vec<VertexPose> = self.span_keys(span).map(|k| self.pose(mesh, self.key_time(k))).collect();
+        let boxes: Vec<Aabb> = (0..mesh.triangle_count())
+            .map(|prim| {
+                let [i0, i1, i2] = mesh.indices[prim].map(|i| i as usize);
+                let b = keys.iter().fold(Aabb::EMPTY, |b, k| b.union(&Aabb::from_triangle([k.positions[i0], k.positions[i1], k.positions[i2]])));
+                // The blend of two keys' corners rounds; the box must still hold it.
+                b.padded(b.min.abs().max(b.max.abs()).max_element() * 4.0 * f32::EPSILON)
+            })
+            .collect();
+        Block { keys, bvh: Bvh::build(&boxes) }
+    }
+}
+
+/// The bytes of one pose of `mesh`'s vertices.
+fn pose_bytes(mesh: &TriangleMesh) -> usize {
+    let per_vertex = 12 + if mesh.normals.is_some() { 12 } else { 0 } + if mesh.tangents.is_some() { 16 } else { 0 };
+    mesh.positions.len() * per_vertex
 }
 
 impl Block {
@@ -416,25 +516,35 @@ mod tests {
 
     /// Ray queries see the mesh as `corners` poses it, blended between the two keys around the
     /// time: every hit of the BVH walk is the closest of a brute-force test of every blended
-    /// triangle, misses miss them all, and the occlusion query agrees.
+    /// triangle, misses miss them all, and the occlusion query agrees. Also when the cache
+    /// keeps a single block, so that blocks are dropped and made again all the time.
     #[test]
     fn queries_match_brute_force_on_blended_triangles() {
         let (mesh, deformation) = strip();
-        let bounds = deformation.bounds(&mesh);
+        queries_match_brute_force(&mesh, &deformation);
+        assert!(deformation.cache.lock().unwrap().made.len() > 100);
+        let (mesh, deformation) = strip();
+        let deformation = deformation.with_cache_budget(1);
+        queries_match_brute_force(&mesh, &deformation);
+        assert_eq!(deformation.cache.lock().unwrap().made.len(), 1);
+    }
+
+    fn queries_match_brute_force(mesh: &TriangleMesh, deformation: &Deformation) {
+        let bounds = deformation.bounds(mesh);
         let mut rng = SequentialRng::new(3);
         let mut hits = 0;
         for i in 0..4000 {
             let time = if i % 4 == 0 { (i / 4 % 241) as f64 / 240.0 } else { rng.next_f32() as f64 * 1.2 - 0.1 };
             let (o, d) = random_ray(&mut rng);
             let expect = (0..mesh.triangle_count() as u32)
-                .filter_map(|prim| intersect_triangle(deformation.corners(&mesh, prim, time).positions, o, d, f32::INFINITY).map(|h| (prim, h)))
+                .filter_map(|prim| intersect_triangle(deformation.corners(mesh, prim, time).positions, o, d, f32::INFINITY).map(|h| (prim, h)))
                 .min_by(|a, b| a.1.t.total_cmp(&b.1.t));
-            let got = deformation.intersect(&mesh, o, d, f32::INFINITY, time);
+            let got = deformation.intersect(mesh, o, d, f32::INFINITY, time);
             assert_eq!(got.map(|(p, h)| (p, h.t)), expect.map(|(p, h)| (p, h.t)), "ray {i} at {time}");
-            assert_eq!(deformation.occluded(&mesh, o, d, f32::INFINITY, time), expect.is_some());
+            assert_eq!(deformation.occluded(mesh, o, d, f32::INFINITY, time), expect.is_some());
             if let Some((prim, _)) = got {
                 hits += 1;
-                for p in deformation.corners(&mesh, prim, time).positions {
+                for p in deformation.corners(mesh, prim, time).positions {
                     assert!(bounds.min.cmple(p).all() && p.cmple(bounds.max).all(), "{p:?} outside {bounds:?}");
                 }
             }
