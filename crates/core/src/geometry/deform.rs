@@ -8,8 +8,8 @@
 //! (exact where the vertices move linearly, within ~h²·|acceleration| / 8 elsewhere: 10⁻⁴ m for
 //! a point 1 m from a joint that turns once a second).
 //!
-//! Queries at a key time (every frame without shutter) use that key's pose with a BVH over it;
-//! queries between keys use a block of `BLOCK_SEGMENTS` intervals: its keys' vertices and a BVH
+//! Queries at a key time (every frame without shutter) use that key's pose with a BVH over it,
+//! packed as a rigid mesh's (`tri4`); queries between keys use a block of `BLOCK_SEGMENTS` intervals: its keys' vertices and a BVH
 //! over each triangle's bounds across them. Blocks are built when a query first needs them and
 //! kept up to `BLOCK_CACHE_BYTES` per deformation (the least recently made go first), so memory
 //! follows the times being rendered, not the animation's length; each thread keeps the last few
@@ -23,6 +23,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use super::bvh::Bvh;
 use super::mesh::{intersect_triangle, TriangleHit, TriangleMesh};
+use super::tri4::PackedBvh;
 use crate::animation::{Interpolation, Motion, Track};
 use crate::math::{Aabb, Affine3A, Vec3, Vec4};
 
@@ -115,8 +116,16 @@ enum Span {
 #[derive(Debug)]
 struct Block {
     keys: Vec<VertexPose>,
-    /// Over each triangle's bounds across the block's keys.
-    bvh: Bvh,
+    bvh: BlockBvh,
+}
+
+#[derive(Debug)]
+enum BlockBvh {
+    /// A key's triangles, packed as a rigid mesh's are (the same queries, bit for bit the same
+    /// answers as the scalar test).
+    Key(PackedBvh),
+    /// Over each triangle's bounds across the block's keys; leaves test blended corners.
+    Blended(Bvh),
 }
 
 type SharedBlock = Arc<OnceLock<Block>>;
@@ -272,25 +281,31 @@ impl Deformation {
     /// The closest hit of the ray (object space) on the mesh as it is at `time`.
     pub fn intersect(&self, mesh: &TriangleMesh, o: Vec3, d: Vec3, t_max: f32, time: f64) -> Option<(u32, TriangleHit)> {
         let at = self.locate(time);
-        self.with_block(mesh, at.span, |block| {
-            let mut best = None;
-            block.bvh.traverse(o, d, t_max, |prim, t_max| match intersect_triangle(block.positions(mesh, at, prim), o, d, t_max) {
-                Some(h) => {
-                    best = Some((prim, h));
-                    h.t
-                }
-                None => t_max,
-            });
-            best
+        self.with_block(mesh, at.span, |block| match &block.bvh {
+            BlockBvh::Key(packed) => packed.intersect(o, d, t_max),
+            BlockBvh::Blended(bvh) => {
+                let mut best = None;
+                bvh.traverse(o, d, t_max, |prim, t_max| match intersect_triangle(block.positions(mesh, at, prim), o, d, t_max) {
+                    Some(h) => {
+                        best = Some((prim, h));
+                        h.t
+                    }
+                    None => t_max,
+                });
+                best
+            }
         })
     }
 
     /// Whether the mesh as it is at `time` blocks the open segment (0, t_max) of the ray.
     pub fn occluded(&self, mesh: &TriangleMesh, o: Vec3, d: Vec3, t_max: f32, time: f64) -> bool {
         let at = self.locate(time);
-        self.with_block(mesh, at.span, |block| {
-            let blocked = |prim, t_max| if intersect_triangle(block.positions(mesh, at, prim), o, d, t_max).is_some() { -1.0 } else { t_max };
-            block.bvh.traverse(o, d, t_max, blocked) < 0.0
+        self.with_block(mesh, at.span, |block| match &block.bvh {
+            BlockBvh::Key(packed) => packed.occluded(o, d, t_max),
+            BlockBvh::Blended(bvh) => {
+                let blocked = |prim, t_max| if intersect_triangle(block.positions(mesh, at, prim), o, d, t_max).is_some() { -1.0 } else { t_max };
+                bvh.traverse(o, d, t_max, blocked) < 0.0
+            }
         })
     }
 
@@ -378,6 +393,11 @@ impl Deformation {
 
     fn build(&self, mesh: &TriangleMesh, span: Span) -> Block {
         let keys: Vec<VertexPose> = self.span_keys(span).map(|k| self.pose(mesh, self.key_time(k))).collect();
+        if let Span::Key(_) = span {
+            let p = &keys[0].positions;
+            let packed = PackedBvh::build(mesh.triangle_count(), |prim| mesh.indices[prim as usize].map(|i| p[i as usize]));
+            return Block { keys, bvh: BlockBvh::Key(packed) };
+        }
         let boxes: Vec<Aabb> = (0..mesh.triangle_count())
             .map(|prim| {
                 let [i0, i1, i2] = mesh.indices[prim].map(|i| i as usize);
@@ -386,7 +406,7 @@ impl Deformation {
                 b.padded(b.min.abs().max(b.max.abs()).max_element() * 4.0 * f32::EPSILON)
             })
             .collect();
-        Block { keys, bvh: Bvh::build(&boxes) }
+        Block { keys, bvh: BlockBvh::Blended(Bvh::build(&boxes)) }
     }
 }
 
