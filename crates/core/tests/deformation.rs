@@ -47,7 +47,6 @@ fn assert_vec(got: Vec3, want: Vec3, what: &str) {
 #[test]
 fn a_skinned_strip_follows_its_joints() {
     let d = load("deforming.gltf");
-    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
     let strip = instance(&d, "skinned");
     assert!(!strip.motion.is_animated());
     assert_eq!(strip.motion.at(0.5), Affine3A::IDENTITY, "the joints alone place a skinned mesh");
@@ -80,6 +79,21 @@ fn a_skinned_strip_follows_its_joints() {
     let (c, s) = (std::f32::consts::FRAC_1_SQRT_2, std::f32::consts::FRAC_1_SQRT_2);
     let at_half = world_vertices(&d, "skinned", 0.5);
     assert_vec(at_half[4], Vec3::new(-0.5 * c - s, 1.0 - 0.5 * s + c, 0.0), "vertex 4 at 0.5 s");
+}
+
+/// A skin whose joint is not in the scene, and a skinned node whose mesh has no joint weights,
+/// are warned about, and their meshes are placed by their nodes, unskinned.
+#[test]
+fn skins_that_cannot_apply_are_warned_about() {
+    let d = load("deforming.gltf");
+    assert_eq!(d.warnings.len(), 2, "{:?}", d.warnings);
+    assert!(d.warnings[0].ends_with("skins[1]: joint nodes[6] is not in the scene; meshes it skins are rendered unskinned"), "{}", d.warnings[0]);
+    assert!(d.warnings[1].ends_with("meshes[2].primitives[0]: is skinned by skins[0] (nodes[8]) but has no JOINTS_0; rendered unskinned"), "{}", d.warnings[1]);
+    for (name, z) in [("unplaced", 7.0), ("unweighted", 9.0)] {
+        let inst = instance(&d, name);
+        assert!(inst.deformation.is_none(), "{name}");
+        assert_eq!(inst.motion.at(0.0).transform_point3(Vec3::ZERO), Vec3::new(0.0, 0.0, z), "{name}");
+    }
 }
 
 /// The two triangles share a mesh (default weights 0.3, 0.3, which animated weights replace);

@@ -847,9 +847,10 @@ def deforming():
     # CUBICSPLINE over [0, 2] s, per key in-tangents, values, out-tangents of both targets:
     # key 0 value (0, 0) leaving with slope (1, 0); key 1 value (1, 1), flat.
     cubic = {"input": b.scalars([0.0, 2.0]), "output": b.scalars([0, 0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0]), "interpolation": "CUBICSPLINE"}
+    plain = {"attributes": {"POSITION": pos}, "indices": idx}
     d = doc(
         b,
-        scenes=[{"nodes": [0, 1, 3, 4, 5]}],
+        scenes=[{"nodes": [0, 1, 3, 4, 5, 7, 8]}],
         nodes=[
             # Its own transform is ignored: the joints place a skinned mesh.
             {"name": "skinned", "mesh": 0, "skin": 0, "translation": [100.0, 0.0, 0.0]},
@@ -858,9 +859,17 @@ def deforming():
             {"name": "lifter", "translation": [0.0, 0.0, 1.0]},
             {"name": "morph_step", "mesh": 1, "translation": [0.0, 0.0, 5.0]},
             {"name": "morph_cubic", "mesh": 1, "translation": [0.0, 0.0, -5.0]},
+            # Skins that cannot apply: a joint outside the scene, a mesh without joint weights.
+            {"name": "orphan_joint"},
+            {"name": "unplaced", "mesh": 0, "skin": 1, "translation": [0.0, 0.0, 7.0]},
+            {"name": "unweighted", "mesh": 2, "skin": 0, "translation": [0.0, 0.0, 9.0]},
         ],
-        meshes=[{"name": "strip", "primitives": [skinned]}, {"name": "morphing", "primitives": [morphing], "weights": [0.3, 0.3]}],
-        skins=[{"joints": [1, 2, 3], "inverseBindMatrices": ibm}],
+        meshes=[
+            {"name": "strip", "primitives": [skinned]},
+            {"name": "morphing", "primitives": [morphing], "weights": [0.3, 0.3]},
+            {"name": "plain strip", "primitives": [plain]},
+        ],
+        skins=[{"joints": [1, 2, 3], "inverseBindMatrices": ibm}, {"joints": [6]}],
         animations=[
             {
                 "samplers": [turn, step, cubic],

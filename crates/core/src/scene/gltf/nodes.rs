@@ -4,6 +4,7 @@
 //! chosen scene in the order the scene lists them; "the first camera" is the first one met
 //! in that order.
 
+use std::collections::hash_map::Entry;
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -588,27 +589,22 @@ fn attach_deformations(
     graph: &NodeGraph,
     node_ids: &[Option<NodeId>],
 ) -> SceneResult<()> {
-    let mut skins: HashMap<usize, Option<(Vec<Motion>, Vec<Affine3A>)>> = HashMap::new();
+    let mut skins: HashMap<usize, Option<skins::SkinJoints>> = HashMap::new();
     for d in moving {
         let mesh = out.instances[d.instance].mesh;
         let morph = d.weights.clone().map(|weights| Morph { targets: mesh_targets[mesh].clone(), weights });
         let skin = match d.skin {
             None => None,
             Some(s) => {
-                if !skins.contains_key(&s) {
-                    let loaded = skins::load_skin(ctx, s)?;
-                    let motions: Option<Vec<Motion>> = loaded.joints.iter().map(|&j| node_ids[j].map(|id| Motion::from_graph(graph, id))).collect();
-                    if motions.is_none() {
-                        let missing = loaded.joints.iter().find(|&&j| node_ids[j].is_none()).copied().unwrap_or_default();
-                        ctx.warn(&format!("skins[{s}]"), format!("joint nodes[{missing}] is not in the scene; meshes it skins are rendered unskinned"));
-                    }
-                    skins.insert(s, motions.map(|m| (m, loaded.inverse_bind)));
-                }
+                let joints = match skins.entry(s) {
+                    Entry::Occupied(e) => e.into_mut(),
+                    Entry::Vacant(e) => e.insert(skins::load_skin(ctx, s, graph, node_ids)?),
+                };
                 let el = format!("meshes[{}].primitives[{}]", d.mi, d.pi);
                 let prim = &ctx.root.meshes[d.mi].primitives[d.pi];
-                match &skins[&s] {
+                match joints {
                     None => None,
-                    Some((joints, inverse_bind)) => {
+                    Some(skins::SkinJoints { joints, inverse_bind }) => {
                         let vertices = out.meshes[mesh].positions.len();
                         match skins::read_influences(ctx, &el, prim, vertices, s, joints.len())? {
                             Some((influences, starts)) => Some(Skin { joints: joints.clone(), inverse_bind: inverse_bind.clone(), influences, starts }),

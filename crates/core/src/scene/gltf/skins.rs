@@ -8,18 +8,23 @@ use gltf::json::validation::Checked;
 
 use super::data::{decode, first_non_finite, read_floats, Ctx};
 use super::nodes::vertex_floats;
+use crate::animation::{Motion, NodeGraph, NodeId};
 use crate::error::SceneResult;
 use crate::math::{Affine3A, Mat4};
 
-/// A skin as the file gives it: its joint nodes and their inverse bind matrices.
+/// A skin's joints, as motions in the walked scene, and their inverse bind matrices.
 pub(super) struct SkinJoints {
-    pub joints: Vec<usize>,
+    pub joints: Vec<Motion>,
     pub inverse_bind: Vec<Affine3A>,
 }
 
+/// Each vertex's (joint, weight) pairs and where each vertex's begin (`geometry::deform::Skin`).
+pub(super) type Influences = (Vec<(u32, f32)>, Vec<u32>);
+
 /// Skin `s`: joints that exist, and one finite inverse bind matrix per joint (the identity
-/// without the accessor, as the spec says).
-pub(super) fn load_skin(ctx: &Ctx, s: usize) -> SceneResult<SkinJoints> {
+/// without the accessor, as the spec says). `None`, with a warning, when a joint is not in the
+/// scene the walk placed (`node_ids` maps the file's nodes to `graph`'s).
+pub(super) fn load_skin(ctx: &Ctx, s: usize, graph: &NodeGraph, node_ids: &[Option<NodeId>]) -> SceneResult<Option<SkinJoints>> {
     let el = format!("skins[{s}]");
     let skin = ctx.root.skins.get(s).ok_or_else(|| ctx.err(&el, "does not exist"))?;
     let mut joints = Vec::with_capacity(skin.joints.len());
@@ -59,7 +64,12 @@ pub(super) fn load_skin(ctx: &Ctx, s: usize) -> SceneResult<SkinJoints> {
             matrices
         }
     };
-    Ok(SkinJoints { joints, inverse_bind })
+    if let Some(&missing) = joints.iter().find(|&&j| node_ids[j].is_none()) {
+        ctx.warn(&el, format!("joint nodes[{missing}] is not in the scene; meshes it skins are rendered unskinned"));
+        return Ok(None);
+    }
+    let joints = joints.iter().filter_map(|&j| node_ids[j]).map(|id| Motion::from_graph(graph, id)).collect();
+    Ok(Some(SkinJoints { joints, inverse_bind }))
 }
 
 /// Each vertex's (joint, weight) pairs, in the layout of `geometry::deform::Skin` (pairs and
@@ -74,7 +84,7 @@ pub(super) fn read_influences(
     n: usize,
     skin: usize,
     joint_count: usize,
-) -> SceneResult<Option<(Vec<(u32, f32)>, Vec<u32>)>> {
+) -> SceneResult<Option<Influences>> {
     let mut per_vertex: Vec<Vec<(u32, f32)>> = vec![Vec::new(); n];
     let mut set = 0;
     while let Some(joints_acc) = prim.attributes.get(&Checked::Valid(Semantic::Joints(set))) {
