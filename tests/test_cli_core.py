@@ -191,12 +191,18 @@ def test_demo_scene_renders(run_cli, real_core, tmp_path):
     assert np.all(np.isfinite(image)) and np.all(image >= 0) and image.mean() > 0
 
 
+def khronos_sample(name: str) -> Path:
+    """A file of shared/assets/gltf-samples beside the repository (the test skips without it)."""
+    scene = REPO.parent / "shared" / "assets" / "gltf-samples" / name
+    if not scene.is_file():
+        pytest.skip(f"{scene} is not here")
+    return scene
+
+
 def test_orthographic_camera_of_a_khronos_sample(run_cli, real_core, tmp_path):
     # Cameras.gltf holds a perspective camera and an orthographic one (xmag = ymag = 1), both
     # unnamed, at (0.5, 0.5, 3) looking down -Z at a unit quad turned 45 degrees about X.
-    scene = REPO.parent / "shared" / "assets" / "gltf-samples" / "Cameras.gltf"
-    if not scene.is_file():
-        pytest.skip(f"{scene} is not here")
+    scene = khronos_sample("Cameras.gltf")
     result = run_cli("info", scene)
     assert result.status == 0, result.err
     assert "* camera 0: yfov 40.11 deg, aspect 1" in result.out
@@ -214,9 +220,7 @@ def test_orthographic_camera_of_a_khronos_sample(run_cli, real_core, tmp_path):
 def test_skinned_khronos_sample_bends_over_time(run_cli, real_core, tmp_path):
     # SimpleSkin: a strip x in [-0.5, 0.5], y in [0, 2] whose upper half joint 2 turns about
     # (0, 1, 0): by 90 degrees at 1 s, which lays it over x in [-1, -0.25] around y = 1.
-    scene = REPO.parent / "shared" / "assets" / "gltf-samples" / "SimpleSkin.gltf"
-    if not scene.is_file():
-        pytest.skip(f"{scene} is not here")
+    scene = khronos_sample("SimpleSkin.gltf")
     result = run_cli("info", scene)
     assert result.status == 0, result.err
     assert "    mesh 0: 8 triangles, skinned by 2 joints" in result.out

@@ -2,6 +2,8 @@
 //! tests/data/gltf/deforming.gltf (written by make_files.py there) and rendered with motion blur.
 //! Every expected number is worked out by hand from the keys in make_files.py.
 
+mod common;
+
 use std::sync::Arc;
 
 use pathsweep_core::animation::{Interpolation, Motion, Track};
@@ -13,20 +15,10 @@ use pathsweep_core::glam::Vec3;
 use pathsweep_core::material::MaterialDesc;
 use pathsweep_core::math::{Affine3A, Rgb};
 use pathsweep_core::render::{render_frame, RenderSettings};
-use pathsweep_core::scene::gltf_import::load_gltf;
 use pathsweep_core::scene::{CameraDesc, Scene, SceneDesc};
 use pathsweep_core::time::TimeDomain;
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/gltf");
-
-fn load(name: &str) -> SceneDesc {
-    let path = format!("{DATA}/{name}");
-    load_gltf(&path).unwrap_or_else(|e| panic!("{name} does not load: {e}"))
-}
-
-fn instance<'a>(d: &'a SceneDesc, name: &str) -> &'a Instance {
-    d.instances.iter().find(|i| i.name == name).unwrap_or_else(|| panic!("no instance {name}"))
-}
+use common::{instance, load_test_file as load};
 
 /// The world positions of an instance's vertices at time t.
 fn world_vertices(d: &SceneDesc, name: &str, t: f64) -> Vec<Vec3> {

@@ -3,23 +3,14 @@
 //! instances, primitive modes, materials, textures, lights, external files and .glb.
 //! Every expected number below is worked out by hand from the keys in make_files.py.
 
-use pathsweep_core::geometry::accel::Instance;
+mod common;
+
 use pathsweep_core::geometry::Accel;
 use pathsweep_core::glam::{Quat, Vec3, Vec4};
 use pathsweep_core::material::texture::Wrap;
-use pathsweep_core::scene::gltf_import::load_gltf;
 use pathsweep_core::scene::{PunctualKind, SceneDesc};
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/gltf");
-
-fn load(name: &str) -> SceneDesc {
-    let path = format!("{DATA}/{name}");
-    load_gltf(&path).unwrap_or_else(|e| panic!("{name} does not load: {e}"))
-}
-
-fn instance<'a>(d: &'a SceneDesc, name: &str) -> &'a Instance {
-    d.instances.iter().find(|i| i.name == name).unwrap_or_else(|| panic!("no instance {name}"))
-}
+use common::{instance, load_test_file as load};
 
 fn position(d: &SceneDesc, name: &str, t: f64) -> Vec3 {
     instance(d, name).motion.at(t).transform_point3(Vec3::ZERO)

@@ -79,6 +79,34 @@ pub struct VertexPose {
     pub tangents: Option<Vec<Vec4>>,
 }
 
+impl VertexPose {
+    /// Adds `w` times the target's displacements (glTF 3.7.2.2; directions are left
+    /// unnormalised); returns whether the normals and the tangents moved.
+    pub fn add_target(&mut self, target: &MorphTarget, w: f32) -> (bool, bool) {
+        if w == 0.0 {
+            return (false, false);
+        }
+        if let Some(d) = &target.positions {
+            self.positions.iter_mut().zip(d).for_each(|(p, d)| *p += w * *d);
+        }
+        let normals = match (self.normals.as_mut(), &target.normals) {
+            (Some(n), Some(d)) => {
+                n.iter_mut().zip(d).for_each(|(n, d)| *n += w * *d);
+                true
+            }
+            _ => false,
+        };
+        let tangents = match (self.tangents.as_mut(), &target.tangents) {
+            (Some(t), Some(d)) => {
+                t.iter_mut().zip(d).for_each(|(t, d)| *t += (w * *d).extend(0.0));
+                true
+            }
+            _ => false,
+        };
+        (normals, tangents)
+    }
+}
+
 /// A triangle's corners at one time, with their normals and tangents where the mesh has them
 /// (unnormalised blends of two keys').
 #[derive(Clone, Copy, Debug)]
@@ -202,19 +230,7 @@ impl Deformation {
         let mut pose = VertexPose { positions: mesh.positions.clone(), normals: mesh.normals.clone(), tangents: mesh.tangents.clone() };
         if let Some(m) = &self.morph {
             for (target, track) in m.targets.iter().zip(&m.weights) {
-                let w = track.sample(time as f32);
-                if w == 0.0 {
-                    continue;
-                }
-                if let Some(d) = &target.positions {
-                    pose.positions.iter_mut().zip(d).for_each(|(p, d)| *p += w * *d);
-                }
-                if let (Some(n), Some(d)) = (pose.normals.as_mut(), &target.normals) {
-                    n.iter_mut().zip(d).for_each(|(n, d)| *n += w * *d);
-                }
-                if let (Some(t), Some(d)) = (pose.tangents.as_mut(), &target.tangents) {
-                    t.iter_mut().zip(d).for_each(|(t, d)| *t += (w * *d).extend(0.0));
-                }
+                pose.add_target(target, track.sample(time as f32));
             }
         }
         if let Some(skin) = &self.skin {

@@ -1,4 +1,4 @@
-//! Scenes built in code for the integrator tests.
+//! Scenes built in code for the integrator tests, and the hand-made glTF files' loader.
 #![allow(dead_code)]
 
 use pathsweep_core::camera::Lens;
@@ -7,7 +7,22 @@ use pathsweep_core::geometry::accel::Instance;
 use pathsweep_core::geometry::TriangleMesh;
 use pathsweep_core::material::MaterialDesc;
 use pathsweep_core::math::{Affine3A, Rgb, Vec3};
+use pathsweep_core::scene::gltf_import::load_gltf;
 use pathsweep_core::scene::{CameraDesc, Scene, SceneDesc};
+
+/// The hand-made glTF files in tests/data/gltf (written by make_files.py there).
+const TEST_FILES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/gltf");
+
+/// Imports one of the files in tests/data/gltf.
+pub fn load_test_file(name: &str) -> SceneDesc {
+    let path = format!("{TEST_FILES}/{name}");
+    load_gltf(&path).unwrap_or_else(|e| panic!("{name} does not load: {e}"))
+}
+
+/// The instance called `name`.
+pub fn instance<'a>(d: &'a SceneDesc, name: &str) -> &'a Instance {
+    d.instances.iter().find(|i| i.name == name).unwrap_or_else(|| panic!("no instance {name}"))
+}
 
 /// A UV sphere of radius r whose front faces (counter-clockwise winding) point inwards.
 pub fn inward_sphere(r: f32, rings: u32, segments: u32) -> TriangleMesh {

@@ -22,7 +22,7 @@ use crate::animation::{Motion, NodeGraph, NodeId, NodeMotion, Track};
 use crate::camera::Lens;
 use crate::error::SceneResult;
 use crate::geometry::accel::Instance;
-use crate::geometry::deform::{Deformation, Morph, MorphTarget, Skin};
+use crate::geometry::deform::{Deformation, Morph, MorphTarget, Skin, VertexPose};
 use crate::geometry::{tangents, TriangleMesh};
 use crate::math::{Affine3A, Mat4, Quat, Rgb, Vec2, Vec3, Vec4};
 use crate::scene::{CameraDesc, PunctualKind, PunctualLightDesc};
@@ -221,26 +221,14 @@ fn read_morph_targets(ctx: &Ctx, el: &str, prim: &json::mesh::Primitive, n: usiz
 
 /// Adds `weights` times the displacements of each morph target to the positions, normals and
 /// tangents (spec 3.7.2.2), renormalising the directions.
-fn apply_morph_targets(targets: &[MorphTarget], weights: &[f32], vertices: &mut Vertices) {
+fn apply_morph_targets(targets: &[MorphTarget], weights: &[f32], vertices: &mut VertexPose) {
     // Directions are renormalised only where a target moved them: the rest stay bit for bit as
     // read.
     let (mut normals_moved, mut tangents_moved) = (false, false);
     for (k, target) in targets.iter().enumerate() {
-        let w = weights.get(k).copied().unwrap_or(0.0);
-        if w == 0.0 {
-            continue;
-        }
-        if let Some(dp) = &target.positions {
-            vertices.positions.iter_mut().zip(dp).for_each(|(p, d)| *p += w * *d);
-        }
-        if let (Some(normals), Some(dn)) = (vertices.normals.as_mut(), &target.normals) {
-            normals.iter_mut().zip(dn).for_each(|(v, d)| *v += w * *d);
-            normals_moved = true;
-        }
-        if let (Some(tangents), Some(dt)) = (vertices.tangents.as_mut(), &target.tangents) {
-            tangents.iter_mut().zip(dt).for_each(|(t, d)| *t += (w * *d).extend(0.0));
-            tangents_moved = true;
-        }
+        let (n, t) = vertices.add_target(target, weights.get(k).copied().unwrap_or(0.0));
+        normals_moved |= n;
+        tangents_moved |= t;
     }
     if let (Some(normals), true) = (vertices.normals.as_mut(), normals_moved) {
         normals.iter_mut().for_each(|v| *v = v.normalize_or_zero());
@@ -248,13 +236,6 @@ fn apply_morph_targets(targets: &[MorphTarget], weights: &[f32], vertices: &mut 
     if let (Some(tangents), true) = (vertices.tangents.as_mut(), tangents_moved) {
         tangents.iter_mut().for_each(|t| *t = t.truncate().normalize_or_zero().extend(t.w));
     }
-}
-
-/// The per-vertex attributes that morph targets displace.
-struct Vertices {
-    positions: Vec<Vec3>,
-    normals: Option<Vec<Vec3>>,
-    tangents: Option<Vec<Vec4>>,
 }
 
 /// One glTF primitive as a triangle mesh, its morph targets applied with `weights`, with the
@@ -335,7 +316,7 @@ fn build_primitive(ctx: &Ctx, mi: usize, pi: usize, weights: &[f32]) -> SceneRes
     }
     let base = mesh.name.clone().unwrap_or_else(|| format!("mesh {mi}"));
     let name = if mesh.primitives.len() > 1 { format!("{base}[{pi}]") } else { base };
-    let mut vertices = Vertices { positions, normals, tangents };
+    let mut vertices = VertexPose { positions, normals, tangents };
     let targets = read_morph_targets(ctx, &el, prim, n)?;
     apply_morph_targets(&targets, weights, &mut vertices);
     let mut tm = TriangleMesh::new(name, vertices.positions, tris);
