@@ -6,7 +6,9 @@
 //! copy too much geometry): rays then skip the per-instance transforms and the overlapping
 //! instance boxes. Hits still report (instance, primitive, barycentrics), so the address stays
 //! the truth: flattened instances pose on the same world triangles (`WorldMesh`), the others
-//! through the object-space mesh and the instance transform at the address's time.
+//! through the object-space mesh and the instance transform at the address's time. A deforming
+//! instance (`deform::Deformation`) counts as moving: its queries and poses go through its
+//! deformation at the ray's or the address's time.
 
 use std::sync::Arc;
 

@@ -9,11 +9,12 @@
 //! a point 1 m from a joint that turns once a second).
 //!
 //! Queries at a key time (every frame without shutter) use that key's pose with a BVH over it,
-//! packed as a rigid mesh's (`tri4`); queries between keys use a block of `BLOCK_SEGMENTS` intervals: its keys' vertices and a BVH
-//! over each triangle's bounds across them. Blocks are built when a query first needs them and
-//! kept up to `BLOCK_CACHE_BYTES` per deformation (the least recently made go first), so memory
-//! follows the times being rendered, not the animation's length; each thread keeps the last few
-//! blocks it used, so a ray takes no lock. What a block holds is a function of the deformation
+//! packed as a rigid mesh's (`tri4`); queries between keys use a block of `BLOCK_SEGMENTS`
+//! intervals: its keys' vertices and a BVH over each triangle's bounds across them. Blocks are
+//! built when a query first needs them and kept up to `BLOCK_CACHE_BYTES` per deformation (the
+//! earliest made go first), so memory follows the times being rendered, not the animation's
+//! length; each thread keeps the last few blocks it used, so a ray that finds its block there
+//! takes no lock. What a block holds is a function of the deformation
 //! alone, whichever thread builds it, so renders stay deterministic.
 
 use std::cell::RefCell;

@@ -186,14 +186,14 @@ fn build_lights(
 fn deformation_note(accel: &Accel, mesh: usize) -> String {
     let mut notes: Vec<String> = Vec::new();
     for d in accel.instances.iter().filter(|i| i.mesh == mesh).filter_map(|i| i.deformation.as_deref()) {
-        if let Some(skin) = d.skin() {
-            notes.push(format!("skinned by {} joints", skin.joints.len()));
-        }
-        if let Some(morph) = d.morph() {
-            notes.push(format!("morph weights animated ({} targets)", morph.targets.len()));
+        let skin = d.skin().map(|skin| format!("skinned by {} joints", skin.joints.len()));
+        let morph = d.morph().map(|morph| format!("morph weights animated ({} targets)", morph.targets.len()));
+        for note in [skin, morph].into_iter().flatten() {
+            if !notes.contains(&note) {
+                notes.push(note);
+            }
         }
     }
-    notes.dedup();
     notes.join(", ")
 }
 
