@@ -14,7 +14,7 @@ use pathsweep_core::geometry::{Ray, TriangleMesh};
 use pathsweep_core::glam::Vec3;
 use pathsweep_core::material::MaterialDesc;
 use pathsweep_core::math::{Affine3A, Rgb};
-use pathsweep_core::render::{render_frame, RenderSettings};
+use pathsweep_core::render::{render_frame, with_threads, RenderSettings};
 use pathsweep_core::scene::{CameraDesc, Scene, SceneDesc};
 use pathsweep_core::time::TimeDomain;
 
@@ -153,26 +153,31 @@ fn rays_see_the_pose_at_their_time() {
 /// film: pixel column i spans x ∈ [−1 + i/4, −0.75 + i/4]. With the shutter open over the
 /// whole frame, a pixel's value is the fraction of its area and of the second that the quad
 /// covers it: ∫₀¹ clamp((e(t) − x₀)/0.25, 0, 1) dt. Vertices move linearly, so the key blend
-/// is exact. Without shutter each frame sees the edge where it is at the frame's time.
+/// is exact. Without shutter each frame sees the edge where it is at the frame's time. The
+/// image does not depend on the number of threads that build and share the posed blocks.
 #[test]
 fn motion_blur_integrates_the_deformation() {
-    let positions = vec![Vec3::new(-1.0, -1.0, -1.0), Vec3::new(-0.5, -1.0, -1.0), Vec3::new(-0.5, 1.0, -1.0), Vec3::new(-1.0, 1.0, -1.0)];
-    let quad = TriangleMesh::new("quad", positions, vec![[0, 1, 2], [0, 2, 3]]);
-    let slide = MorphTarget { positions: Some(vec![Vec3::ZERO, Vec3::X, Vec3::X, Vec3::ZERO]), ..MorphTarget::default() };
-    let weights = Track { interpolation: Interpolation::Linear, times: vec![0.0, 1.0], values: vec![0.0, 1.0] };
-    let mut instance = Instance::new("quad", 0, 0, Motion::fixed(Affine3A::IDENTITY));
-    instance.deformation = Some(Arc::new(Deformation::new(Some(Morph { targets: vec![slide], weights: vec![weights] }), None)));
-    let glow = MaterialDesc { emission: Rgb::ONE, base_color: Rgb::ZERO, metallic: 0.0, specular: 0.0, ..MaterialDesc::default() };
-    let desc = SceneDesc {
-        source: "sliding-edge".into(),
-        meshes: vec![quad],
-        instances: vec![instance],
-        materials: vec![glow],
-        cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Orthographic { ymag: 1.0 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::IDENTITY) }],
-        ..SceneDesc::default()
+    let sliding_edge = || {
+        let positions = vec![Vec3::new(-1.0, -1.0, -1.0), Vec3::new(-0.5, -1.0, -1.0), Vec3::new(-0.5, 1.0, -1.0), Vec3::new(-1.0, 1.0, -1.0)];
+        let quad = TriangleMesh::new("quad", positions, vec![[0, 1, 2], [0, 2, 3]]);
+        let slide = MorphTarget { positions: Some(vec![Vec3::ZERO, Vec3::X, Vec3::X, Vec3::ZERO]), ..MorphTarget::default() };
+        let weights = Track { interpolation: Interpolation::Linear, times: vec![0.0, 1.0], values: vec![0.0, 1.0] };
+        let mut instance = Instance::new("quad", 0, 0, Motion::fixed(Affine3A::IDENTITY));
+        instance.deformation = Some(Arc::new(Deformation::new(Some(Morph { targets: vec![slide], weights: vec![weights] }), None)));
+        let glow = MaterialDesc { emission: Rgb::ONE, base_color: Rgb::ZERO, metallic: 0.0, specular: 0.0, ..MaterialDesc::default() };
+        let desc = SceneDesc {
+            source: "sliding-edge".into(),
+            meshes: vec![quad],
+            instances: vec![instance],
+            materials: vec![glow],
+            cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Orthographic { ymag: 1.0 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::IDENTITY) }],
+            ..SceneDesc::default()
+        };
+        let mut scene = Scene::build(desc, None).unwrap();
+        scene.set_resolution(8, 8);
+        scene
     };
-    let mut scene = Scene::build(desc, None).unwrap();
-    scene.set_resolution(8, 8);
+    let scene = sliding_edge();
     let columns = |time: TimeDomain, frame: u32, spp: u32| -> Vec<(f64, f64)> {
         let s = RenderSettings { width: 8, height: 8, spp_start: 0, spp_count: spp, max_depth: 2, seed: 9, nee: true, time };
         let film = render_frame(&scene, frame, &s).film;
@@ -198,6 +203,11 @@ fn motion_blur_integrates_the_deformation() {
     }
     // The blur is there: the columns the edge sweeps are neither 0 nor 1.
     assert!(blurred[3].0 > 0.2 && blurred[3].0 < 0.9 && blurred[5].0 > 0.05 && blurred[5].0 < 0.5, "{blurred:?}");
+    // The same image on fresh scenes (empty block caches) with one thread and with three.
+    let s = RenderSettings { width: 8, height: 8, spp_start: 0, spp_count: 64, max_depth: 2, seed: 4, nee: true, time: TimeDomain::new(1.0, 1.0) };
+    let one = with_threads(1, || render_frame(&sliding_edge(), 0, &s).film.sums);
+    let three = with_threads(3, || render_frame(&sliding_edge(), 0, &s).film.sums);
+    assert_eq!(one, three);
     // Instant shutter, frame 2 of 4 fps (t = 0.5 s): the edge is at x = 0, between columns 3 and 4.
     let still = columns(TimeDomain::new(4.0, 0.0), 2, 16);
     for (i, &(m, _)) in still.iter().enumerate() {
