@@ -18,11 +18,12 @@ pub(super) struct SkinJoints {
     pub inverse_bind: Vec<Affine3A>,
 }
 
-/// Each vertex's (joint, weight) pairs and where each vertex's begin (`geometry::deform::Skin`).
+/// Each vertex's (joint, weight) pairs, and where each vertex's pairs begin
+/// (`geometry::deform::Skin`).
 pub(super) type Influences = (Vec<(u32, f32)>, Vec<u32>);
 
 /// Skin `s`: joints that exist, and one finite inverse bind matrix per joint (the identity
-/// without the accessor, as the spec says). `None`, with a warning, when a joint is not in the
+/// without the accessor, as the spec says; a singular one is warned about). `None`, with a warning, when a joint is not in the
 /// scene the walk placed (`node_ids` maps the file's nodes to `graph`'s).
 pub(super) fn load_skin(ctx: &Ctx, s: usize, graph: &NodeGraph, node_ids: &[Option<NodeId>]) -> SceneResult<Option<SkinJoints>> {
     let el = format!("skins[{s}]");
@@ -59,7 +60,7 @@ pub(super) fn load_skin(ctx: &Ctx, s: usize, graph: &NodeGraph, node_ids: &[Opti
                 })
                 .collect();
             if let Some(i) = matrices.iter().position(|m| m.matrix3.determinant() == 0.0) {
-                return Err(ctx.err(&el, format!("inverseBindMatrices (accessors[{acc}]) matrix {i} is singular")));
+                ctx.warn(&el, format!("inverseBindMatrices (accessors[{acc}]) matrix {i} is singular; what joint {i} carries collapses"));
             }
             matrices
         }
