@@ -5,6 +5,8 @@
 //! (glTF spec, Appendix C). Rotations take the shortest arc and are renormalised; CUBICSPLINE
 //! tangents are scaled by the key interval; times outside the keys clamp to the end values.
 
+use std::ops::{Add, Mul};
+
 use crate::math::{Aabb, Affine3A, Quat, Vec3};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,8 +30,7 @@ impl Keyable for Vec3 {
         a.lerp(b, s)
     }
     fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, s: f32, dt: f32) -> Self {
-        let (h00, h10, h01, h11) = hermite_basis(s);
-        p0 * h00 + m0 * (h10 * dt) + p1 * h01 + m1 * (h11 * dt)
+        hermite_sum(p0, m0, p1, m1, s, dt)
     }
 }
 
@@ -38,8 +39,7 @@ impl Keyable for f32 {
         a + (b - a) * s
     }
     fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, s: f32, dt: f32) -> Self {
-        let (h00, h10, h01, h11) = hermite_basis(s);
-        p0 * h00 + m0 * (h10 * dt) + p1 * h01 + m1 * (h11 * dt)
+        hermite_sum(p0, m0, p1, m1, s, dt)
     }
 }
 
@@ -48,11 +48,8 @@ impl Keyable for Quat {
         slerp_shortest(a, b, s)
     }
     fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, s: f32, dt: f32) -> Self {
-        let (h00, h10, h01, h11) = hermite_basis(s);
-        let v = Quat::from_vec4(
-            glam::Vec4::from(p0) * h00 + glam::Vec4::from(m0) * (h10 * dt) + glam::Vec4::from(p1) * h01 + glam::Vec4::from(m1) * (h11 * dt),
-        );
-        v
+        let [p0, m0, p1, m1] = [p0, m0, p1, m1].map(glam::Vec4::from);
+        Quat::from_vec4(hermite_sum(p0, m0, p1, m1, s, dt))
     }
     fn finish(self) -> Self {
         let l = self.length();
@@ -64,10 +61,13 @@ impl Keyable for Quat {
     }
 }
 
-fn hermite_basis(s: f32) -> (f32, f32, f32, f32) {
+/// The cubic Hermite spline through p0 and p1 with tangents m0 and m1 (per second, hence the
+/// key interval dt) at s in [0, 1] (glTF spec, Appendix C).
+fn hermite_sum<T: Copy + Mul<f32, Output = T> + Add<Output = T>>(p0: T, m0: T, p1: T, m1: T, s: f32, dt: f32) -> T {
     let s2 = s * s;
     let s3 = s2 * s;
-    (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2)
+    let (h00, h10, h01, h11) = (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2);
+    p0 * h00 + m0 * (h10 * dt) + p1 * h01 + m1 * (h11 * dt)
 }
 
 /// Spherical linear interpolation along the shorter of the two arcs.

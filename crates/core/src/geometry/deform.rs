@@ -106,6 +106,17 @@ impl VertexPose {
         };
         (normals, tangents)
     }
+
+    /// Makes the normals (if `normals`) and the tangents' directions (if `tangents`) unit
+    /// length again; zero where they vanished.
+    pub fn renormalise(&mut self, normals: bool, tangents: bool) {
+        if let (Some(n), true) = (self.normals.as_mut(), normals) {
+            n.iter_mut().for_each(|n| *n = n.normalize_or_zero());
+        }
+        if let (Some(t), true) = (self.tangents.as_mut(), tangents) {
+            t.iter_mut().for_each(|t| *t = t.truncate().normalize_or_zero().extend(t.w));
+        }
+    }
 }
 
 /// A triangle's corners at one time, with their normals and tangents where the mesh has them
@@ -252,12 +263,7 @@ impl Deformation {
                 }
             }
         }
-        if let Some(n) = pose.normals.as_mut() {
-            n.iter_mut().for_each(|n| *n = n.normalize_or_zero());
-        }
-        if let Some(t) = pose.tangents.as_mut() {
-            t.iter_mut().for_each(|t| *t = t.truncate().normalize_or_zero().extend(t.w));
-        }
+        pose.renormalise(true, true);
         pose
     }
 

@@ -4,6 +4,8 @@
 //! re-poses the same address at another moment. Only instances that never move keep world-space
 //! copies of their triangles to pose on (`world_mesh::WorldMesh`).
 
+use std::ops::{Add, Mul};
+
 use super::accel::{Accel, Hit};
 use super::deform::Corners;
 use super::mesh::TriangleMesh;
@@ -178,10 +180,8 @@ fn pose_on_mesh<T: Posed>(mesh: &TriangleMesh, pl: &Placement, at: Address) -> T
 
 /// Posing on a deformed mesh's triangle as it is at the address's time (`Deformation::corners`).
 fn pose_deformed<T: Posed>(mesh: &TriangleMesh, pl: &Placement, corners: Corners, at: Address) -> T {
-    let (b0, b1, b2) = (1.0 - at.b1 - at.b2, at.b1, at.b2);
-    let blend3 = |[a, b, c]: [Vec3; 3]| Vec3A::from(a * b0 + b * b1 + c * b2);
-    let ns = corners.normals.filter(|_| T::SHADING).map(blend3);
-    let tangent = corners.tangents.filter(|_| T::SHADING).map(|[a, b, c]| a * b0 + b * b1 + c * b2);
+    let ns = corners.normals.filter(|_| T::SHADING).map(|n| barycentric(n.map(Vec3A::from), at.b1, at.b2));
+    let tangent = corners.tangents.filter(|_| T::SHADING).map(|t| barycentric(t, at.b1, at.b2));
     pose_on_triangle::<T>(mesh, pl, corners.positions.map(Vec3A::from), ns, tangent, at)
 }
 
@@ -189,10 +189,7 @@ fn pose_deformed<T: Posed>(mesh: &TriangleMesh, pl: &Placement, corners: Corners
 /// tangents and the point is shaded.
 #[inline(always)]
 fn mesh_tangent<T: Posed>(mesh: &TriangleMesh, at: Address) -> Option<Vec4> {
-    mesh.tangents.as_deref().filter(|_| T::SHADING).map(|t| {
-        let [i0, i1, i2] = mesh.indices[at.prim as usize].map(|i| i as usize);
-        t[i0] * (1.0 - at.b1 - at.b2) + t[i1] * at.b1 + t[i2] * at.b2
-    })
+    mesh.tangents.as_deref().filter(|_| T::SHADING).map(|t| barycentric(mesh.indices[at.prim as usize].map(|i| t[i as usize]), at.b1, at.b2))
 }
 
 /// Posing on an object-space triangle with corners `[p0, p1, p2]`, its interpolated shading
@@ -216,8 +213,14 @@ fn pose_on_triangle<T: Posed>(mesh: &TriangleMesh, pl: &Placement, [p0, p1, p2]:
 
 /// The vertex values `v` at barycentrics (b1, b2) of the triangle with vertices `idx`.
 #[inline(always)]
-pub(crate) fn interpolate<T: Copy + Into<Vec3A>>(v: &[T], [i0, i1, i2]: [u32; 3], b1: f32, b2: f32) -> Vec3A {
-    v[i0 as usize].into() * (1.0 - b1 - b2) + v[i1 as usize].into() * b1 + v[i2 as usize].into() * b2
+pub(crate) fn interpolate<T: Copy + Into<Vec3A>>(v: &[T], idx: [u32; 3], b1: f32, b2: f32) -> Vec3A {
+    barycentric(idx.map(|i| v[i as usize].into()), b1, b2)
+}
+
+/// The corner values `[a, b, c]` blended at barycentrics (b1, b2).
+#[inline(always)]
+fn barycentric<T: Copy + Mul<f32, Output = T> + Add<Output = T>>([a, b, c]: [T; 3], b1: f32, b2: f32) -> T {
+    a * (1.0 - b1 - b2) + b * b1 + c * b2
 }
 
 /// The rest of posing, whichever route placed the point and interpolated the world shading

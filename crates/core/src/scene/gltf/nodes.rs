@@ -174,12 +174,17 @@ fn has_normal_texture(ctx: &Ctx, m: usize) -> bool {
     ctx.root.materials.get(m).is_some_and(|m| m.normal_texture.is_some())
 }
 
+/// The number of morph targets of glTF mesh `mi` (the most any of its primitives has).
+fn morph_target_count(ctx: &Ctx, mi: usize) -> usize {
+    ctx.root.meshes[mi].primitives.iter().map(|p| p.targets.as_ref().map_or(0, |t| t.len())).max().unwrap_or(0)
+}
+
 /// The morph target weights of node `ni`'s mesh `mi`: the node's, else the mesh's, else zeros,
 /// one per target of the mesh's primitives (a list of another length is warned about and cut
 /// or padded with zeros).
 fn morph_weights(ctx: &Ctx, ni: usize, mi: usize) -> Vec<f32> {
     let mesh = &ctx.root.meshes[mi];
-    let targets = mesh.primitives.iter().map(|p| p.targets.as_ref().map_or(0, |t| t.len())).max().unwrap_or(0);
+    let targets = morph_target_count(ctx, mi);
     let node = &ctx.root.nodes[ni];
     let (given, el) = match (&node.weights, &mesh.weights) {
         (Some(w), _) => (w, format!("nodes[{ni}]")),
@@ -230,12 +235,7 @@ fn apply_morph_targets(targets: &[MorphTarget], weights: &[f32], vertices: &mut 
         normals_moved |= n;
         tangents_moved |= t;
     }
-    if let (Some(normals), true) = (vertices.normals.as_mut(), normals_moved) {
-        normals.iter_mut().for_each(|v| *v = v.normalize_or_zero());
-    }
-    if let (Some(tangents), true) = (vertices.tangents.as_mut(), tangents_moved) {
-        tangents.iter_mut().for_each(|t| *t = t.truncate().normalize_or_zero().extend(t.w));
-    }
+    vertices.renormalise(normals_moved, tangents_moved);
 }
 
 /// One glTF primitive as a triangle mesh, its morph targets applied with `weights`, with the
@@ -547,7 +547,7 @@ struct Deforming {
 /// The tracks of a `weights` channel on a node with mesh `mi`: one per morph target, which must
 /// be as many as the mesh has; `None` (with a warning) when the mesh has none.
 fn animated_weights(ctx: &Ctx, channel: &str, mi: usize, keys: WeightKeys) -> SceneResult<Option<Vec<Track<f32>>>> {
-    let targets = ctx.root.meshes[mi].primitives.iter().map(|p| p.targets.as_ref().map_or(0, |t| t.len())).max().unwrap_or(0);
+    let targets = morph_target_count(ctx, mi);
     if targets == 0 {
         ctx.warn(channel, format!("animates morph target weights, but meshes[{mi}] has no morph targets; ignored"));
         return Ok(None);
