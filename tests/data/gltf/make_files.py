@@ -779,6 +779,64 @@ def clearcoat():
     write("clearcoat.gltf", d)
 
 
+# --- sheen.gltf: KHR_materials_sheen. The clearcoat file's floor and camera with a black
+# (pure Lambert) base under an orange sheen of roughness 0.5, lit by the default environment of
+# radiance 1; a cushion whose sheen colour (sRGB) and roughness (alpha) come from a 2 x 1
+# texture; the velvet under a clear coat; a sheen on glass (not supported: warned) and a sheen
+# colour that is not three numbers.
+def sheen():
+    b = Buf()
+    half = 10.0
+    idx = b.indices([0, 2, 1, 0, 3, 2])  # counter-clockwise seen from +Y
+    floor = b.vec3([(-half, 0.0, -half), (half, 0.0, -half), (half, 0.0, half), (-half, 0.0, half)])
+    uv = b.acc([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)], "f", 5126, "VEC2", 2)
+    png = png_bytes(2, 1, [[(188, 64, 0, 128), (255, 255, 255, 255)]])
+    black_lambert = {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0}
+    no_specular = {"KHR_materials_specular": {"specularFactor": 0.0}}
+    velvet = {"sheenColorFactor": [1.0, 0.5, 0.25], "sheenRoughnessFactor": 0.5}
+    d = doc(
+        b,
+        scenes=[{"nodes": [0, 1]}],
+        nodes=[
+            {"name": "floor", "mesh": 0},
+            {"name": "camera", "camera": 0, "translation": [0, 1, 1], "rotation": q_axis((1, 0, 0), -45)},
+        ],
+        meshes=[{"name": "floor", "primitives": [{"attributes": {"POSITION": floor, "TEXCOORD_0": uv}, "indices": idx, "material": 0}]}],
+        materials=[
+            {"name": "velvet", "pbrMetallicRoughness": black_lambert, "extensions": {"KHR_materials_sheen": velvet, **no_specular}},
+            {
+                "name": "cushion",
+                "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1], "metallicFactor": 0.0},
+                "extensions": {
+                    "KHR_materials_sheen": {
+                        "sheenColorFactor": [1.0, 1.0, 0.5],
+                        "sheenColorTexture": {"index": 0},
+                        "sheenRoughnessFactor": 0.8,
+                        "sheenRoughnessTexture": {"index": 0},
+                    }
+                },
+            },
+            {
+                "name": "varnished_velvet",
+                "pbrMetallicRoughness": black_lambert,
+                "extensions": {"KHR_materials_sheen": velvet, "KHR_materials_clearcoat": {"clearcoatFactor": 1.0}},
+            },
+            {
+                "name": "sheer_glass",
+                "pbrMetallicRoughness": {"metallicFactor": 0.0},
+                "extensions": {"KHR_materials_sheen": velvet, "KHR_materials_transmission": {"transmissionFactor": 1.0}},
+            },
+            {"name": "bad_sheen", "extensions": {"KHR_materials_sheen": {"sheenColorFactor": "red"}}},
+        ],
+        textures=[{"source": 0, "sampler": 0}],
+        samplers=[{"wrapS": 33071, "wrapT": 33071}],
+        images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
+        cameras=[{"type": "perspective", "perspective": {"yfov": 0.2, "znear": 0.01, "aspectRatio": 1.0}}],
+        extensionsUsed=["KHR_materials_sheen", "KHR_materials_clearcoat", "KHR_materials_specular", "KHR_materials_transmission"],
+    )
+    write("sheen.gltf", d)
+
+
 # --- morph.gltf: morph targets at their default weights. A 2 x 2 quad in the XZ plane facing
 # +Y; target 0 lifts corner 0 by 1 and tips every normal by +X, target 1 moves corner 2 by 2
 # along +Z. The mesh's weights are (0.5, 0.25); node "override" gives (1, 0), node "short"
@@ -997,6 +1055,7 @@ if __name__ == "__main__":
     cutout()
     blend()
     clearcoat()
+    sheen()
     morph()
     deforming()
     bad()

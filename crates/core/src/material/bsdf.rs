@@ -69,6 +69,17 @@ pub trait Bsdf {
     fn propagate_specular(&self, component: Component, wo: Vec3, mode: TransportMode) -> Option<(Vec3, Rgb)>;
 }
 
+/// What a layer on top (a clear coat, a sheen) needs to know of the opaque BSDF under it.
+pub trait OpaqueBase: Bsdf + Copy {
+    /// An estimate of the directional albedo towards `wo`, to choose between layers with.
+    fn albedo_hint(&self, wo: Vec3) -> f32;
+    /// Whether it has the mirror lobe (a `SpecularReflection` component).
+    fn is_delta(&self) -> bool;
+    /// The mirror lobe's coefficient towards `wo` (above the surface) and the probability with
+    /// which `sample` picks it; zeros without a mirror lobe.
+    fn mirror(&self, wo: Vec3) -> (Rgb, f32);
+}
+
 /// The sample of a smooth reflection lobe that drew `wi`, with the whole BSDF's density and
 /// value there (a mixture's sample carries its mixture density); `None` below the surface or
 /// where the density vanishes.

@@ -1,4 +1,4 @@
-//! KHR_materials_clearcoat over the opaque glTF model: a smooth or GGX-rough dielectric coat
+//! KHR_materials_clearcoat over the opaque glTF model (or over a sheen on it, `Coated<Sheened>`): a smooth or GGX-rough dielectric coat
 //! (ior 1.5, so F0 = 0.04) layered with the extension's `fresnel_coat`:
 //!
 //! ```text
@@ -14,7 +14,7 @@
 //!
 //! One-sided like the base: zero / `None` when `wo.z <= 0` or `wi.z <= 0`.
 
-use super::bsdf::{reflect, smooth_reflection_sample, Bsdf, BsdfSample, Component, TransportMode};
+use super::bsdf::{reflect, smooth_reflection_sample, Bsdf, BsdfSample, Component, OpaqueBase, TransportMode};
 use super::fresnel::schlick_f;
 use super::metallic_roughness::MetallicRoughness;
 use super::microfacet::{alpha_from_roughness, reflect_about, Ggx};
@@ -24,17 +24,17 @@ use crate::math::{Rgb, Vec2, Vec3};
 pub const COAT_F0: f32 = 0.04;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Coated {
-    pub base: MetallicRoughness,
+pub struct Coated<B = MetallicRoughness> {
+    pub base: B,
     /// clearcoatFactor (× clearcoatTexture's R), in [0, 1].
     pub weight: f32,
     /// The coat's GGX α (≥ `MIN_ALPHA`), or exactly 0 for clearcoatRoughness 0: a delta lobe.
     pub alpha: f32,
 }
 
-impl Coated {
+impl<B: OpaqueBase> Coated<B> {
     /// `roughness == 0` gives the delta coat; any positive roughness GGX with α = roughness².
-    pub fn new(base: MetallicRoughness, weight: f32, roughness: f32) -> Self {
+    pub fn new(base: B, weight: f32, roughness: f32) -> Self {
         let alpha = if roughness <= 0.0 { 0.0 } else { alpha_from_roughness(roughness) };
         Coated { base, weight: weight.clamp(0.0, 1.0), alpha }
     }
@@ -73,15 +73,6 @@ impl Coated {
         (k, p)
     }
 
-    /// The base's mirror coefficient and selection probability at `wo` (zero for a rough base).
-    #[inline]
-    fn base_mirror(&self, wo: Vec3) -> (Rgb, f32) {
-        if !self.base.is_delta() {
-            return (Rgb::ZERO, 0.0);
-        }
-        (self.base.coefficients(wo.z).1, self.base.delta_prob(Component::SpecularReflection, wo))
-    }
-
     /// The discrete probability with which `sample` picks delta component `c`.
     pub fn delta_prob(&self, c: Component, wo: Vec3) -> f32 {
         if c != Component::SpecularReflection || wo.z <= 0.0 {
@@ -89,12 +80,12 @@ impl Coated {
         }
         let blend = self.blend(wo);
         let coat_prob = self.coat_prob(wo, blend);
-        let (_, base_prob) = self.base_mirror(wo);
+        let (_, base_prob) = self.base.mirror(wo);
         self.mirror(blend, coat_prob, Rgb::ZERO, base_prob).1
     }
 }
 
-impl Bsdf for Coated {
+impl<B: OpaqueBase> Bsdf for Coated<B> {
     fn eval(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return Rgb::ZERO;
@@ -127,7 +118,7 @@ impl Bsdf for Coated {
         let coat_prob = self.coat_prob(wo, blend);
         let (wi, component) = if u_lobe < coat_prob {
             if self.is_coat_delta() {
-                let (base_k, base_p) = self.base_mirror(wo);
+                let (base_k, base_p) = self.base.mirror(wo);
                 let (k, p) = self.mirror(blend, coat_prob, base_k, base_p);
                 return Some(BsdfSample { wi: reflect(wo), weight: k / p, pdf: p, component: Component::SpecularReflection, eta: 1.0 });
             }

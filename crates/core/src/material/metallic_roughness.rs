@@ -16,7 +16,7 @@
 //! One-sided: zero / `None` when `wo.z <= 0` or `wi.z <= 0`. Double-sided materials are handled
 //! by the integrator flipping the shading frame.
 
-use super::bsdf::{reflect, smooth_reflection_sample, Bsdf, BsdfSample, Component, TransportMode};
+use super::bsdf::{reflect, smooth_reflection_sample, Bsdf, BsdfSample, Component, OpaqueBase, TransportMode};
 use super::fresnel::{f0_from_ior, schlick};
 use super::microfacet::{alpha_from_roughness, reflect_about, Ggx};
 use crate::math::{luminance, max_component, Rgb, Vec2, Vec3};
@@ -164,5 +164,22 @@ impl Bsdf for MetallicRoughness {
         }
         let (_, ks) = self.coefficients(wo.z);
         Some((reflect(wo), ks))
+    }
+}
+
+impl OpaqueBase for MetallicRoughness {
+    fn albedo_hint(&self, wo: Vec3) -> f32 {
+        MetallicRoughness::albedo_hint(self, wo)
+    }
+
+    fn is_delta(&self) -> bool {
+        MetallicRoughness::is_delta(self)
+    }
+
+    fn mirror(&self, wo: Vec3) -> (Rgb, f32) {
+        if !self.is_delta() {
+            return (Rgb::ZERO, 0.0);
+        }
+        (self.coefficients(wo.z).1, self.delta_prob(Component::SpecularReflection, wo))
     }
 }

@@ -12,6 +12,7 @@ pub mod metallic_roughness;
 pub mod microfacet;
 pub mod mixture;
 pub mod normal_map;
+pub mod sheen;
 pub mod texture;
 
 #[cfg(test)]
@@ -62,6 +63,12 @@ pub struct MaterialDesc {
     pub clearcoat_texture: Option<TextureRef>,
     pub clearcoat_roughness: f32,
     pub clearcoat_roughness_texture: Option<TextureRef>,
+    /// KHR_materials_sheen: sheenColorFactor, its texture (RGB, sRGB), sheenRoughnessFactor and
+    /// its texture (A). A black colour is no sheen.
+    pub sheen_color: Rgb,
+    pub sheen_color_texture: Option<TextureRef>,
+    pub sheen_roughness: f32,
+    pub sheen_roughness_texture: Option<TextureRef>,
 }
 
 /// glTF alphaMode.
@@ -155,6 +162,10 @@ impl Default for MaterialDesc {
             clearcoat_texture: None,
             clearcoat_roughness: 0.0,
             clearcoat_roughness_texture: None,
+            sheen_color: Rgb::ZERO,
+            sheen_color_texture: None,
+            sheen_roughness: 0.0,
+            sheen_roughness_texture: None,
         }
     }
 }
@@ -189,6 +200,10 @@ impl MaterialDesc {
     pub fn has_volume(&self) -> bool {
         self.transmission > 0.0 && self.thickness > 0.0
     }
+    /// Whether a sheen layer covers the base (KHR_materials_sheen with a colour that is not black).
+    pub fn has_sheen(&self) -> bool {
+        self.sheen_color.cmpgt(Rgb::ZERO).any()
+    }
     /// Beer's-law extinction per world unit inside the volume.
     pub fn extinction(&self) -> Rgb {
         if !self.has_volume() || !self.attenuation_distance.is_finite() {
@@ -205,6 +220,7 @@ pub use dielectric::{Dielectric, ThinDielectric};
 pub use lambert::Lambert;
 pub use metallic_roughness::MetallicRoughness;
 pub use mixture::{Interface, Mixture};
+pub use sheen::Sheened;
 
 /// The BSDF of one surface point (static dispatch over the closed set of models).
 ///
@@ -223,6 +239,8 @@ pub enum SurfaceBsdf {
     ThinDielectric(ThinDielectric),
     Mixture(Mixture),
     Coated(Coated),
+    Sheened(Sheened),
+    CoatedSheen(Coated<Sheened>),
 }
 
 macro_rules! dispatch {
@@ -234,6 +252,8 @@ macro_rules! dispatch {
             SurfaceBsdf::ThinDielectric($b) => $e,
             SurfaceBsdf::Mixture($b) => $e,
             SurfaceBsdf::Coated($b) => $e,
+            SurfaceBsdf::Sheened($b) => $e,
+            SurfaceBsdf::CoatedSheen($b) => $e,
         }
     };
 }
@@ -339,8 +359,9 @@ pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: R
 ///   mixed with the opaque model ([`Mixture`]) when metallic > 0 or transmission < 1.
 /// * transmission > 0, no thickness: a thin wall, [`ThinDielectric`], mixed likewise.
 /// * otherwise the glTF metallic-roughness BRDF ([`MetallicRoughness`]), or exactly [`Lambert`]
-///   when specularFactor is 0 and metallic is 0; under a clear coat (KHR_materials_clearcoat,
-///   opaque materials only), that BRDF layered with it ([`Coated`]).
+///   when specularFactor is 0 and metallic is 0; under a sheen (KHR_materials_sheen, opaque
+///   materials only), that BRDF layered with it ([`Sheened`]); under a clear coat
+///   (KHR_materials_clearcoat, opaque materials only), either layered with it ([`Coated`]).
 pub fn bsdf_at(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> SurfaceBsdf {
     bsdf_tinted(desc, textures, uv, Rgb::ONE)
 }
@@ -366,11 +387,21 @@ pub fn bsdf_tinted(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: Rg
         }
         return SurfaceBsdf::Mixture(Mixture::new(opaque, interface, p.transmission));
     }
+    // Layered even where a texture takes a layer's weight to 0: the delta lobes of a material
+    // are the same at all its points.
+    let sheened = desc.has_sheen().then(|| {
+        let (color, roughness) = sheen_params(desc, textures, uv);
+        Sheened::new(opaque, color, roughness)
+    });
     if desc.clearcoat > 0.0 {
-        // Coated even where the texture takes the weight to 0: the delta lobes of a material
-        // are the same at all its points.
         let (weight, roughness) = coat_params(desc, textures, uv);
-        return SurfaceBsdf::Coated(Coated::new(opaque, weight, roughness));
+        return match sheened {
+            Some(sheened) => SurfaceBsdf::CoatedSheen(Coated::new(sheened, weight, roughness)),
+            None => SurfaceBsdf::Coated(Coated::new(opaque, weight, roughness)),
+        };
+    }
+    if let Some(sheened) = sheened {
+        return SurfaceBsdf::Sheened(sheened);
     }
     if p.metallic == 0.0 && s == 0.0 {
         return SurfaceBsdf::Lambert(Lambert { albedo: p.base_color });
@@ -397,11 +428,26 @@ fn coat_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> (f32, f32
     (weight, roughness)
 }
 
+/// The sheen's colour (sheenColorFactor × its texture's RGB) and roughness
+/// (sheenRoughnessFactor × its texture's A).
+fn sheen_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> (Rgb, f32) {
+    let mut color = desc.sheen_color;
+    if let Some(t) = lookup(textures, &desc.sheen_color_texture, uv) {
+        color *= Vec3::new(t.x, t.y, t.z);
+    }
+    let mut roughness = clamp01(desc.sheen_roughness);
+    if let Some(t) = lookup(textures, &desc.sheen_roughness_texture, uv) {
+        roughness *= clamp01(t.w);
+    }
+    (color, roughness)
+}
+
 /// The BSDF of a material whose parameters no texture modulates: the same at every point, so
 /// a scene computes it once instead of at every hit.
 pub fn uniform_bsdf(desc: &MaterialDesc) -> Option<SurfaceBsdf> {
     let coat_textured = desc.clearcoat > 0.0 && (desc.clearcoat_texture.is_some() || desc.clearcoat_roughness_texture.is_some());
-    if desc.base_color_texture.is_some() || desc.metallic_roughness_texture.is_some() || coat_textured {
+    let sheen_textured = desc.has_sheen() && (desc.sheen_color_texture.is_some() || desc.sheen_roughness_texture.is_some());
+    if desc.base_color_texture.is_some() || desc.metallic_roughness_texture.is_some() || coat_textured || sheen_textured {
         return None;
     }
     Some(bsdf_at(desc, &[], Vec2::ZERO))
@@ -432,16 +478,20 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
     check01("roughnessFactor", desc.roughness, &mut issues);
     check01("transmissionFactor", desc.transmission, &mut issues);
     check01("specularFactor", desc.specular, &mut issues);
-    for (name, r) in [("baseColorTexture", &desc.base_color_texture), ("metallicRoughnessTexture", &desc.metallic_roughness_texture)] {
+    let texture_slots = [
+        ("baseColorTexture", &desc.base_color_texture),
+        ("metallicRoughnessTexture", &desc.metallic_roughness_texture),
+        ("emissiveTexture", &desc.emissive_texture),
+        ("clearcoatTexture", &desc.clearcoat_texture),
+        ("clearcoatRoughnessTexture", &desc.clearcoat_roughness_texture),
+        ("sheenColorTexture", &desc.sheen_color_texture),
+        ("sheenRoughnessTexture", &desc.sheen_roughness_texture),
+    ];
+    for (name, r) in texture_slots {
         if let Some(r) = r {
             if r.tex_coord != 0 {
                 issues.push(format!("{name} uses TEXCOORD_{}: only TEXCOORD_0 is supported, used instead", r.tex_coord));
             }
-        }
-    }
-    if let Some(r) = &desc.emissive_texture {
-        if r.tex_coord != 0 {
-            issues.push(format!("emissiveTexture uses TEXCOORD_{}: only TEXCOORD_0 is supported, used instead", r.tex_coord));
         }
     }
     let m = clamp01(desc.metallic);
@@ -518,10 +568,25 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
     } else {
         String::new()
     };
+    let sheen_note = if desc.has_sheen() {
+        let c = desc.sheen_color;
+        let r = clamp01(desc.sheen_roughness);
+        let used = sheen::CharlieSheen::new(r).roughness;
+        let r_text = if used != r { format!("{} (taken as {})", num(r), num(used)) } else { num(r) };
+        let tex = match (desc.sheen_color_texture.is_some(), desc.sheen_roughness_texture.is_some()) {
+            (true, true) => " (textured: sheenColor, sheenRoughness)",
+            (true, false) => " (textured: sheenColor)",
+            (false, true) => " (textured: sheenRoughness)",
+            (false, false) => "",
+        };
+        format!(", under a Charlie sheen colour ({}, {}, {}) roughness {r_text}{tex}", num(c.x), num(c.y), num(c.z))
+    } else {
+        String::new()
+    };
     let mask_note = match desc.alpha_mode {
         AlphaMode::Mask { cutoff } => format!(", cut out where alpha < {} (alphaMode MASK)", num(cutoff)),
         AlphaMode::Blend if desc.has_cutouts() => ", covering the fraction alpha of each point (alphaMode BLEND)".to_string(),
         _ => String::new(),
     };
-    (text + &tex_note + &coat_note + &mask_note, issues)
+    (text + &tex_note + &sheen_note + &coat_note + &mask_note, issues)
 }

@@ -11,7 +11,7 @@ use crate::sampling::uniform_sphere;
 use std::f64::consts::PI;
 
 /// Šidák family size: an upper bound on the number of χ² tests in this module (conservative).
-const CHI2_FAMILY: usize = 120;
+const CHI2_FAMILY: usize = 160;
 const ALPHA: f64 = 0.01;
 
 const R: TransportMode = TransportMode::Radiance;
@@ -909,4 +909,173 @@ fn metallic_roughness_eval_matches_gltf_spec_formula() {
         n += 1;
     }
     assert!(n > 19_000);
+}
+
+fn sheened(base: MetallicRoughness, color: Rgb, roughness: f32) -> Sheened {
+    Sheened::new(base, color, roughness)
+}
+
+/// The Charlie sheen lobe written out independently in f64 from the extension's notes
+/// (D, the Λ fit, V) with α = roughness², without colour and cosine.
+fn charlie_reference(roughness: f64, wo: Vec3, wi: Vec3) -> f64 {
+    let a = roughness * roughness;
+    let fit = |x: f64| {
+        let t = (1.0 - a) * (1.0 - a);
+        let m = |p: f64, q: f64| p * (1.0 - t) + q * t;
+        m(21.5473, 25.3245) / (1.0 + m(3.82987, 3.32435) * x.powf(m(0.19823, 0.16801))) + m(-1.97760, -1.27393) * x + m(-4.32054, -4.85967)
+    };
+    let lambda = |c: f64| if c < 0.5 { fit(c).exp() } else { (2.0 * fit(0.5) - fit(1.0 - c)).exp() };
+    let (wo, wi) = (wo.as_dvec3(), wi.as_dvec3());
+    let h = (wo + wi).normalize();
+    let d = (2.0 + 1.0 / a) * (1.0 - h.z * h.z).max(0.0).powf(0.5 / a) / (2.0 * PI);
+    d / ((1.0 + lambda(wo.z) + lambda(wi.z)) * 4.0 * wo.z * wi.z)
+}
+
+/// The reference lobe's directional albedo towards `wo` by adaptive quadrature.
+fn charlie_albedo_reference(roughness: f64, wo: Vec3) -> f64 {
+    let cfg = Chi2Config { tolerance: 1e-7, ..Default::default() };
+    integrate_sphere(&|wi: Vec3| if wi.z > 0.0 { charlie_reference(roughness, wo, wi) * wi.z as f64 } else { 0.0 }, &cfg)
+}
+
+/// D is a distribution of normals: ∫ D(h) cos θh dωh = 1 over the hemisphere.
+#[test]
+fn charlie_distribution_is_normalised() {
+    let cfg = Chi2Config { tolerance: 1e-8, ..Default::default() };
+    for &r in &[0.1f32, 0.3, 0.6, 1.0] {
+        let lobe = sheen::CharlieSheen::new(r);
+        let total = integrate_sphere(&|h: Vec3| if h.z > 0.0 { (lobe.d(h.z) * h.z) as f64 } else { 0.0 }, &cfg);
+        assert!((total - 1.0).abs() < 2e-3, "roughness {r}: ∫ D cos θh = {total}");
+    }
+}
+
+/// The sheened BRDF against the formula: sheenColor · D·V + base · min(1 − c·E(μo), 1 − c·E(μi)),
+/// with D·V and E written out and integrated independently; and the tabulated E against that
+/// integral away from the nodes.
+#[test]
+fn sheen_matches_the_extension_formula_and_its_albedo_table() {
+    let mut rng = SequentialRng::new(33);
+    let mut failures = Vec::new();
+    let mut worst_table = 0.0f64;
+    for k in 0..40 {
+        let r = 0.15 + 0.85 * rng.next_f32();
+        let color = Rgb::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+        let base = mr_of(Rgb::new(rng.next_f32(), rng.next_f32(), rng.next_f32()), rng.next_f32(), 0.2 + 0.8 * rng.next_f32(), 1.0);
+        let b = sheened(base, color, r);
+        let dir = |rng: &mut SequentialRng| {
+            let w = uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32()));
+            Vec3::new(w.x, w.y, w.z.abs().max(0.1)).normalize()
+        };
+        let (wo, wi) = (dir(&mut rng), dir(&mut rng));
+        let (eo, ei) = (charlie_albedo_reference(r as f64, wo), charlie_albedo_reference(r as f64, wi));
+        for (e, w) in [(eo, wo), (ei, wi)] {
+            let table = b.lobe.albedo(w.z) as f64;
+            worst_table = worst_table.max((table - e).abs());
+            if (table - e).abs() > 5e-3 {
+                failures.push(format!("case {k}: E({:.4}) at roughness {r}: table {table:.5}, integral {e:.5}", w.z));
+            }
+        }
+        let cmax = color.max_element() as f64;
+        let scaling = (1.0 - cmax * eo).min(1.0 - cmax * ei).max(0.0);
+        let lobe = charlie_reference(r as f64, wo, wi);
+        let got = b.eval(wo, wi, R);
+        let base_f = base.eval(wo, wi, R);
+        for c in 0..3 {
+            let (sheen_part, base_part) = (color[c] as f64 * lobe, base_f[c] as f64 * scaling);
+            let tol = 1e-3 * sheen_part + 1e-2 * base_f[c] as f64 + 1e-6;
+            if (got[c] as f64 - sheen_part - base_part).abs() > tol {
+                failures.push(format!("case {k} ch {c}: eval {} vs sheen {sheen_part:.6} + base {base_part:.6}", got[c]));
+            }
+        }
+    }
+    eprintln!("worst tabulated albedo error at μ ≥ 0.1: {worst_table:.5}");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Sheen over rough and smooth bases, under rough and smooth coats: sampling against pdf.
+#[test]
+fn chi2_sheen() {
+    let base = Rgb::new(0.8, 0.4, 0.2);
+    let color = Rgb::new(0.9, 0.6, 0.3);
+    let mut cases = Vec::new();
+    for &t in &ANGLES {
+        let wo = sph(t, 0.3);
+        cases.push(case(format!("sheen r .5 over MR r .6 m .3 θo {t}"), SurfaceBsdf::Sheened(sheened(mr_of(base, 0.3, 0.6, 1.0), color, 0.5)), wo, R));
+        cases.push(case(format!("sheen r .2 over smooth metal θo {t}"), SurfaceBsdf::Sheened(sheened(mr_of(base, 1.0, 0.0, 1.0), color, 0.2)), wo, I));
+        cases.push(case(format!("white sheen r 1 over Lambert θo {t}"), SurfaceBsdf::Sheened(sheened(mr_of(base, 0.0, 0.7, 0.0), Rgb::ONE, 1.0)), wo, R));
+        let under = sheened(mr_of(base, 0.0, 0.6, 1.0), color, 0.4);
+        cases.push(case(format!("coat r .3 over sheen r .4 θo {t}"), SurfaceBsdf::CoatedSheen(Coated::new(under, 1.0, 0.3)), wo, R));
+        let smooth_under = sheened(mr_of(base, 0.5, 0.0, 1.0), color, 0.7);
+        cases.push(case(format!("smooth coat over sheen over a smooth base θo {t}"), SurfaceBsdf::CoatedSheen(Coated::new(smooth_under, 0.6, 0.0)), wo, R));
+    }
+    run_chi2(&cases, 1_000_000);
+}
+
+/// Over a black base the sheen is all there is: its albedo is sheenColor · E(μo) by sampling and
+/// by quadrature. Over white Lambert the layered albedo stays at most 1 where E ≤ 1, and over a
+/// white mirror the mirror keeps exactly 1 − E(μo), so that the whole reflects 1.
+#[test]
+fn sheen_albedo_scaling_conserves_energy() {
+    let black = mr_of(Rgb::ZERO, 0.0, 0.5, 0.0);
+    let white_lambert = mr_of(Rgb::ONE, 0.0, 0.5, 0.0);
+    let mirror = mr_of(Rgb::ONE, 1.0, 0.0, 1.0);
+    let mut failures = Vec::new();
+    let mut seed = 500;
+    for &r in &[0.3f32, 0.6, 1.0] {
+        for &t in &[0.0f32, 50.0, 80.0] {
+            let wo = sph(t, 0.1);
+            let e = charlie_albedo_reference(r as f64, wo);
+            seed += 1;
+            let over_black = SurfaceBsdf::Sheened(sheened(black, Rgb::splat(0.8), r));
+            let (mc, se) = mc_albedo(&over_black, wo, R, 200_000, seed);
+            let q = quad_albedo_channels(&over_black, wo, R, 1)[0];
+            if (mc[0] - 0.8 * e).abs() > 4.0 * se[0] + 1e-6 || (q - 0.8 * e).abs() > 2e-3 {
+                failures.push(format!("over black r {r} θo {t}: sampled {:.5} ± {:.5}, quadrature {q:.5}, want {:.5}", mc[0], se[0], 0.8 * e));
+            }
+            let over_white = SurfaceBsdf::Sheened(sheened(white_lambert, Rgb::ONE, r));
+            let (mc, se) = mc_albedo(&over_white, wo, R, 200_000, seed + 100);
+            let q = quad_albedo_channels(&over_white, wo, R, 1)[0];
+            if (mc[0] - q).abs() > 4.0 * se[0] + 2e-4 || q > 1.0 + 1e-3 || q < e {
+                failures.push(format!("over white Lambert r {r} θo {t}: sampled {:.5} ± {:.5}, quadrature {q:.5}, sheen alone {e:.5}", mc[0], se[0]));
+            }
+            let over_mirror = sheened(mirror, Rgb::ONE, r);
+            let (_, k) = over_mirror.propagate_specular(Component::SpecularReflection, wo, R).expect("the mirror stays");
+            let want = 1.0 - over_mirror.lobe.albedo(wo.z);
+            if (k - Rgb::splat(want)).abs().max_element() > 1e-6 {
+                failures.push(format!("over a mirror r {r} θo {t}: mirror coefficient {k}, want {want}"));
+            }
+            let (mc, se) = mc_albedo(&SurfaceBsdf::Sheened(over_mirror), wo, R, 200_000, seed + 200);
+            if (mc[0] - 1.0).abs() > 4.0 * se[0] + 5e-3 {
+                failures.push(format!("over a mirror r {r} θo {t}: albedo {:.5} ± {:.5}, want 1 (table error allowed 5e-3)", mc[0], se[0]));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// KHR_materials_sheen in `bsdf_at`: a black sheen colour is no layer, a coloured one layers the
+/// base, under a coat when there is one; textures multiply colour (RGB) and roughness (A).
+#[test]
+fn bsdf_at_maps_sheen() {
+    let plain = MaterialDesc { metallic: 0.0, roughness: 0.5, ..Default::default() };
+    assert!(matches!(bsdf_at(&plain, &[], Vec2::ZERO), SurfaceBsdf::MetallicRoughness(_)));
+    let velvet = MaterialDesc { sheen_color: Rgb::new(0.8, 0.2, 0.4), sheen_roughness: 0.5, ..plain.clone() };
+    match bsdf_at(&velvet, &[], Vec2::ZERO) {
+        SurfaceBsdf::Sheened(s) => assert!(s.color == velvet.sheen_color && s.lobe.roughness == 0.5 && s.base.alpha == 0.25),
+        other => panic!("{other:?}"),
+    }
+    assert!(uniform_bsdf(&velvet).is_some());
+    let (text, issues) = mapping_description(&velvet);
+    assert!(text.ends_with(", under a Charlie sheen colour (0.8, 0.2, 0.4) roughness 0.5"), "{text}");
+    assert!(issues.is_empty(), "{issues:?}");
+    let coated_velvet = MaterialDesc { clearcoat: 0.5, clearcoat_roughness: 0.2, sheen_roughness: 0.0, ..velvet.clone() };
+    assert!(matches!(bsdf_at(&coated_velvet, &[], Vec2::ZERO), SurfaceBsdf::CoatedSheen(c) if c.weight == 0.5 && c.base.lobe.roughness == sheen::MIN_SHEEN_ROUGHNESS));
+    let text = mapping_description(&coated_velvet).0;
+    assert!(text.contains("sheen colour (0.8, 0.2, 0.4) roughness 0 (taken as 0.07), under a clear coat 0.5"), "{text}");
+    let textures = vec![tex("sheen", Vec4::new(0.5, 1.0, 0.25, 0.5))];
+    let textured = MaterialDesc { sheen_color_texture: Some(TextureRef::new(0)), sheen_roughness_texture: Some(TextureRef::new(0)), ..velvet.clone() };
+    assert!(uniform_bsdf(&textured).is_none());
+    match bsdf_at(&textured, &textures, Vec2::ZERO) {
+        SurfaceBsdf::Sheened(s) => assert!((s.color - Rgb::new(0.4, 0.2, 0.1)).abs().max_element() < 1e-6 && (s.lobe.roughness - 0.25).abs() < 1e-6, "{s:?}"),
+        other => panic!("{other:?}"),
+    }
 }

@@ -22,7 +22,8 @@
 //!   KHR_texture_transform. A primitive whose material has a normalTexture but no TANGENT gets
 //!   MikkTSpace tangents (`geometry::tangents`). alphaMode MASK cuts surfaces out and BLEND
 //!   lets rays cross them with probability 1 − coverage (`Scene::intersect`).
-//!   KHR_materials_clearcoat coats opaque materials (`material::clearcoat`).
+//!   KHR_materials_sheen (`material::sheen`) and KHR_materials_clearcoat
+//!   (`material::clearcoat`) layer opaque materials, the coat over the sheen.
 //! - **Lights**: KHR_lights_punctual point, spot and directional lights on nodes (colour ×
 //!   intensity: candela 1:1 as W/sr, lux 1:1 as W/m² for directional lights).
 //! - **Animation**: every translation/rotation/scale/weights channel of every animation, all on one clock

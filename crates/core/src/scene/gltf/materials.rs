@@ -23,6 +23,7 @@ const MATERIAL_EXTENSIONS: &[&str] = &[
     "KHR_materials_specular",
     "KHR_materials_emissive_strength",
     "KHR_materials_clearcoat",
+    "KHR_materials_sheen",
 ];
 
 /// Decodes each (texture, colour space) once.
@@ -342,52 +343,101 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
             ctx.warn(mel, "KHR_materials_volume thicknessTexture is not supported; only thicknessFactor is used");
         }
     }
-    if let Some(coat) = raw.and_then(|r| r.get("extensions")).and_then(|e| e.get("KHR_materials_clearcoat")) {
-        load_clearcoat(ctx, textures, mel, coat, &mut d);
+    let raw_ext = |name: &'static str| Some(RawExtension { ctx, mel, name, obj: raw?.get("extensions")?.get(name)? });
+    if let Some(sheen) = raw_ext("KHR_materials_sheen") {
+        load_sheen(textures, &sheen, &mut d);
+    }
+    if let Some(coat) = raw_ext("KHR_materials_clearcoat") {
+        load_clearcoat(textures, &coat, &mut d);
     }
     unsupported_extensions(ctx, i, mel);
     d
 }
 
-/// KHR_materials_clearcoat, read from the raw JSON (the typed document does not keep it).
-fn load_clearcoat(ctx: &Ctx, textures: &mut Textures, mel: &str, coat: &json::Value, d: &mut MaterialDesc) {
-    let factor = |key: &str| match coat.get(key) {
-        None => 0.0,
-        Some(v) => match v.as_f64() {
-            Some(x) => finite_factor(ctx, mel, &format!("KHR_materials_clearcoat {key}"), x as f32, 0.0, 1.0, 0.0),
-            None => {
-                ctx.warn(mel, format!("KHR_materials_clearcoat {key} {v} is not a number; using 0"));
-                0.0
+/// A material extension the typed document does not keep, read from the raw JSON.
+struct RawExtension<'a> {
+    ctx: &'a Ctx,
+    mel: &'a str,
+    name: &'static str,
+    obj: &'a json::Value,
+}
+
+impl RawExtension<'_> {
+    /// The number `key` in [0, `hi`] (`default` when absent; clamped or defaulted with a warning).
+    fn factor(&self, key: &str, hi: f32, default: f32) -> f32 {
+        match self.obj.get(key) {
+            None => default,
+            Some(v) => match v.as_f64() {
+                Some(x) => finite_factor(self.ctx, self.mel, &format!("{} {key}", self.name), x as f32, 0.0, hi, default),
+                None => {
+                    self.ctx.warn(self.mel, format!("{} {key} {v} is not a number; using {default}", self.name));
+                    default
+                }
+            },
+        }
+    }
+
+    /// The colour `key`, each channel in [0, 1] (`default` when absent or malformed, with a warning).
+    fn rgb(&self, key: &str, default: Rgb) -> Rgb {
+        let Some(v) = self.obj.get(key) else { return default };
+        match v.as_array().map(|a| a.iter().filter_map(|x| x.as_f64()).map(|x| x as f32).collect::<Vec<_>>()) {
+            Some(c) if c.len() == 3 => finite_rgb(self.ctx, self.mel, &format!("{} {key}", self.name), [c[0], c[1], c[2]], 1.0, 0.0),
+            _ => {
+                self.ctx.warn(self.mel, format!("{} {key} {v} is not three numbers; using {default}", self.name));
+                default
             }
-        },
-    };
-    d.clearcoat = factor("clearcoatFactor");
-    d.clearcoat_roughness = factor("clearcoatRoughnessFactor");
+        }
+    }
+
+    /// The texture in slot `key`, decoded (sRGB to linear where `srgb`), or None.
+    fn texture(&self, textures: &mut Textures, key: &str, srgb: bool) -> Option<TextureRef> {
+        let info = self.obj.get(key)?;
+        let slot = format!("{} {key}", self.name);
+        let Some(index) = info.get("index").and_then(|i| i.as_u64()) else {
+            self.ctx.warn(self.mel, format!("{slot} has no texture index; it is ignored"));
+            return None;
+        };
+        let tex_coord = info.get("texCoord").and_then(|v| v.as_u64()).map_or(0, |v| v.min(u32::MAX as u64) as u32);
+        textures.get(self.ctx, self.mel, &slot, Some(info), index.min(usize::MAX as u64) as usize, tex_coord, srgb)
+    }
+}
+
+/// KHR_materials_clearcoat.
+fn load_clearcoat(textures: &mut Textures, coat: &RawExtension, d: &mut MaterialDesc) {
+    d.clearcoat = coat.factor("clearcoatFactor", 1.0, 0.0);
+    d.clearcoat_roughness = coat.factor("clearcoatRoughnessFactor", 1.0, 0.0);
     if d.clearcoat == 0.0 {
         return;
     }
     if d.transmission > 0.0 {
-        ctx.warn(mel, "KHR_materials_clearcoat is not supported on transmissive materials; the coat is ignored");
+        coat.ctx.warn(coat.mel, "KHR_materials_clearcoat is not supported on transmissive materials; the coat is ignored");
         d.clearcoat = 0.0;
         return;
     }
-    // Only a coat that is rendered has its textures decoded.
-    let mut texture = |slot: &str| {
-        let info = coat.get(slot)?;
-        let Some(index) = info.get("index").and_then(|i| i.as_u64()) else {
-            ctx.warn(mel, format!("KHR_materials_clearcoat {slot} has no texture index; it is ignored"));
-            return None;
-        };
-        let tex_coord = info.get("texCoord").and_then(|v| v.as_u64()).map_or(0, |v| v.min(u32::MAX as u64) as u32);
-        textures.get(ctx, mel, &format!("KHR_materials_clearcoat {slot}"), Some(info), index.min(usize::MAX as u64) as usize, tex_coord, false)
-    };
-    d.clearcoat_texture = texture("clearcoatTexture");
-    d.clearcoat_roughness_texture = texture("clearcoatRoughnessTexture");
-    if coat.get("clearcoatNormalTexture").is_some() {
-        ctx.warn(mel, "KHR_materials_clearcoat clearcoatNormalTexture is not supported; the coat follows the base's shading normal");
+    // Only a layer that is rendered has its textures decoded.
+    d.clearcoat_texture = coat.texture(textures, "clearcoatTexture", false);
+    d.clearcoat_roughness_texture = coat.texture(textures, "clearcoatRoughnessTexture", false);
+    if coat.obj.get("clearcoatNormalTexture").is_some() {
+        coat.ctx.warn(coat.mel, "KHR_materials_clearcoat clearcoatNormalTexture is not supported; the coat follows the base's shading normal");
     } else if d.normal_texture.is_some() {
-        ctx.warn(mel, "KHR_materials_clearcoat over a normal map is approximated: the coat follows the normal-mapped shading normal, not the unmapped one");
+        coat.ctx.warn(coat.mel, "KHR_materials_clearcoat over a normal map is approximated: the coat follows the normal-mapped shading normal, not the unmapped one");
     }
+}
+
+/// KHR_materials_sheen: colour (its texture in sRGB) and roughness (its texture's alpha).
+fn load_sheen(textures: &mut Textures, sheen: &RawExtension, d: &mut MaterialDesc) {
+    d.sheen_color = sheen.rgb("sheenColorFactor", Rgb::ZERO);
+    d.sheen_roughness = sheen.factor("sheenRoughnessFactor", 1.0, 0.0);
+    if !d.has_sheen() {
+        return;
+    }
+    if d.transmission > 0.0 {
+        sheen.ctx.warn(sheen.mel, "KHR_materials_sheen is not supported on transmissive materials; the sheen is ignored");
+        d.sheen_color = Rgb::ZERO;
+        return;
+    }
+    d.sheen_color_texture = sheen.texture(textures, "sheenColorTexture", true);
+    d.sheen_roughness_texture = sheen.texture(textures, "sheenRoughnessTexture", false);
 }
 
 /// All materials of the file in order (so glTF material i is `materials[i]`).
