@@ -86,3 +86,17 @@ fn a_sheen_over_black_reflects_its_albedo_of_the_environment() {
         assert!((got[c] - want[c]).abs() < 1e-2 * want[c], "channel {c}: image sum {}, want {}", got[c], want[c]);
     }
 }
+
+#[test]
+fn a_file_that_uses_only_the_sheen_gets_no_warning_about_it() {
+    let dir = std::env::temp_dir().join(format!("pathsweep-sheen-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("velvet.gltf");
+    let json = r#"{"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_materials_sheen"],
+        "materials": [{"name": "velvet", "extensions": {"KHR_materials_sheen": {"sheenColorFactor": [1, 1, 1]}}}]}"#;
+    std::fs::write(&path, json).unwrap();
+    let d = load_gltf(path.to_str().unwrap()).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(d.materials[0].has_sheen());
+    assert!(d.warnings.iter().all(|w| !w.contains("KHR_materials_sheen")), "{:?}", d.warnings);
+}

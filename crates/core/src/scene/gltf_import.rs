@@ -129,7 +129,7 @@ fn load(path: &str) -> SceneResult<SceneDesc> {
     }
 
     for ext in &ctx.root.extensions_required {
-        if !data::KNOWN_EXTENSIONS.contains(&ext.as_str()) {
+        if !data::is_known_extension(ext) {
             ctx.warn("extensionsRequired", format!("{ext} is not supported; rendering without it (the result may be wrong)"));
         }
     }
@@ -157,7 +157,7 @@ fn load(path: &str) -> SceneResult<SceneDesc> {
 
     // Extensions the file uses that no element has warned about yet.
     for ext in &ctx.root.extensions_used {
-        let known = data::KNOWN_EXTENSIONS.contains(&ext.as_str());
+        let known = data::is_known_extension(ext);
         let required = ctx.root.extensions_required.contains(ext);
         let mentioned = ctx.warnings.borrow().iter().any(|w| w.contains(ext.as_str()));
         if !known && !required && !mentioned {

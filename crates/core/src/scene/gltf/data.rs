@@ -50,19 +50,18 @@ fn json_list<'a>(v: &'a json::Value, key: &str) -> &'a [json::Value] {
     v.get(key).and_then(|l| l.as_array()).map_or(&[], |l| l.as_slice())
 }
 
-/// Extensions this importer reads (for `extensionsRequired`).
-pub(super) const KNOWN_EXTENSIONS: &[&str] = &[
+/// Extensions this importer reads besides the material ones (`materials::MATERIAL_EXTENSIONS`).
+const KNOWN_EXTENSIONS: &[&str] = &[
     "KHR_lights_punctual",
-    "KHR_materials_transmission",
-    "KHR_materials_ior",
-    "KHR_materials_volume",
-    "KHR_materials_specular",
-    "KHR_materials_emissive_strength",
-    "KHR_materials_clearcoat",
     "KHR_texture_transform",
     // Integer vertex attributes are dequantized on read.
     "KHR_mesh_quantization",
 ];
+
+/// Whether extension `ext` is read (the material extensions are listed with the materials).
+pub(super) fn is_known_extension(ext: &str) -> bool {
+    KNOWN_EXTENSIONS.contains(&ext) || super::materials::MATERIAL_EXTENSIONS.contains(&ext)
+}
 
 /// The parsed document with its buffers, shared by all import stages.
 pub(super) struct Ctx {

@@ -16,7 +16,7 @@ use crate::material::{self, MaterialDesc, Texture, TextureRef};
 use crate::math::{Affine2, Rgb, Vec2, Vec4};
 
 /// Material extensions that are mapped (everything else on a material gets a warning).
-const MATERIAL_EXTENSIONS: &[&str] = &[
+pub(super) const MATERIAL_EXTENSIONS: &[&str] = &[
     "KHR_materials_transmission",
     "KHR_materials_ior",
     "KHR_materials_volume",
