@@ -258,6 +258,36 @@ fn material_extensions_map_one_to_one() {
     assert!(!d.material_mappings[0].is_empty());
 }
 
+/// specularTexture (A), specularColorTexture (RGB, sRGB) and transmissionTexture (R) multiply
+/// their factors point by point; a transmissive material stays one where the texture is low.
+#[test]
+fn specular_and_transmission_textures_modulate_their_factors() {
+    use pathsweep_core::glam::Vec2;
+    use pathsweep_core::material::{bsdf_at, uniform_bsdf, SurfaceBsdf};
+    let d = load("factor_textures.gltf");
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+    let srgb = |c: f32| ((c / 255.0 + 0.055) / 1.055).powf(2.4);
+    let at = |m: usize, u: f32| bsdf_at(&d.materials[m], &d.textures, Vec2::new(u, 0.5));
+    let f0 = 0.04f32;
+    for (u, s, color) in [(0.25, 0.8 * 128.0 / 255.0, Vec3::new(srgb(188.0), srgb(64.0), 0.0)), (0.75, 0.8, Vec3::new(1.0, 1.0, 2.0))] {
+        match at(0, u) {
+            SurfaceBsdf::MetallicRoughness(m) => {
+                assert!((m.specular - s).abs() < 1e-5, "u {u}: specular {}", m.specular);
+                assert_vec(m.f0, color * f0, &format!("u {u}: F0"));
+            }
+            other => panic!("u {u}: {other:?}"),
+        }
+    }
+    match at(1, 0.25) {
+        SurfaceBsdf::Mixture(m) => assert!((m.weight - 188.0 / 255.0).abs() < 1e-5, "{}", m.weight),
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(at(1, 0.75), SurfaceBsdf::ThinDielectric(_)));
+    assert!(uniform_bsdf(&d.materials[0]).is_none() && uniform_bsdf(&d.materials[1]).is_none());
+    assert!(d.material_mappings[0].ends_with("(textured: specular, specularColor)"), "{}", d.material_mappings[0]);
+    assert!(d.material_mappings[1].ends_with("(textured: transmission)"), "{}", d.material_mappings[1]);
+}
+
 #[test]
 fn punctual_lights_on_nodes() {
     let d = load("lights.gltf");

@@ -344,7 +344,9 @@ fn transmission_validator_file_with_an_empty_texture() {
     assert_eq!(d.materials.len(), 1);
     assert_eq!(d.materials[0].transmission, 0.5);
     assert!(d.textures.is_empty());
-    assert!(has_warning(&d, "materials[0]", "transmissionTexture is not supported"), "{:?}", d.warnings);
+    // The texture has no image: warned about and ignored, the factor stays.
+    assert!(has_warning(&d, "materials[0]", "has no image source (used as KHR_materials_transmission transmissionTexture"), "{:?}", d.warnings);
+    assert!(d.materials[0].transmission_texture.is_none());
 }
 
 #[test]

@@ -837,6 +837,48 @@ def sheen():
     write("sheen.gltf", d)
 
 
+# --- factor_textures.gltf: the textures of KHR_materials_specular (specularTexture's alpha,
+# specularColorTexture in sRGB) and KHR_materials_transmission (transmissionTexture's red) on
+# the clearcoat file's floor, all from one 2 x 1 texture: RGBA (188, 64, 0, 128), then white.
+def factor_textures():
+    b = Buf()
+    half = 10.0
+    idx = b.indices([0, 2, 1, 0, 3, 2])
+    floor = b.vec3([(-half, 0.0, -half), (half, 0.0, -half), (half, 0.0, half), (-half, 0.0, half)])
+    uv = b.acc([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)], "f", 5126, "VEC2", 2)
+    png = png_bytes(2, 1, [[(188, 64, 0, 128), (255, 255, 255, 255)]])
+    d = doc(
+        b,
+        scenes=[{"nodes": [0]}],
+        nodes=[{"name": "floor", "mesh": 0}],
+        meshes=[{"name": "floor", "primitives": [{"attributes": {"POSITION": floor, "TEXCOORD_0": uv}, "indices": idx, "material": 0}]}],
+        materials=[
+            {
+                "name": "tinted_specular",
+                "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.5},
+                "extensions": {
+                    "KHR_materials_specular": {
+                        "specularFactor": 0.8,
+                        "specularTexture": {"index": 0},
+                        "specularColorFactor": [1.0, 1.0, 2.0],
+                        "specularColorTexture": {"index": 0},
+                    }
+                },
+            },
+            {
+                "name": "stained_glass",
+                "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.0},
+                "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0, "transmissionTexture": {"index": 0}}},
+            },
+        ],
+        textures=[{"source": 0, "sampler": 0}],
+        samplers=[{"wrapS": 33071, "wrapT": 33071}],
+        images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
+        extensionsUsed=["KHR_materials_specular", "KHR_materials_transmission"],
+    )
+    write("factor_textures.gltf", d)
+
+
 # --- morph.gltf: morph targets at their default weights. A 2 x 2 quad in the XZ plane facing
 # +Y; target 0 lifts corner 0 by 1 and tips every normal by +X, target 1 moves corner 2 by 2
 # along +Z. The mesh's weights are (0.5, 0.25); node "override" gives (1, 0), node "short"
@@ -1056,6 +1098,7 @@ if __name__ == "__main__":
     blend()
     clearcoat()
     sheen()
+    factor_textures()
     morph()
     deforming()
     bad()

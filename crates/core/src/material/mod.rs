@@ -37,13 +37,18 @@ pub struct MaterialDesc {
     pub metallic_roughness_texture: Option<TextureRef>,
     pub normal_texture: Option<TextureRef>,
     pub normal_scale: f32,
-    /// KHR_materials_specular.
+    /// KHR_materials_specular: specularFactor, its texture (A), specularColorFactor and its
+    /// texture (RGB, sRGB).
     pub specular: f32,
+    pub specular_texture: Option<TextureRef>,
     pub specular_color: Rgb,
+    pub specular_color_texture: Option<TextureRef>,
     /// KHR_materials_ior (default 1.5).
     pub ior: f32,
-    /// KHR_materials_transmission.
+    /// KHR_materials_transmission: transmissionFactor and its texture (R). A factor above 0
+    /// makes the material transmissive at all its points, even where the texture is 0.
     pub transmission: f32,
+    pub transmission_texture: Option<TextureRef>,
     /// KHR_materials_volume: thickness > 0 makes a closed solid; otherwise a thin wall.
     pub thickness: f32,
     pub attenuation_color: Rgb,
@@ -147,9 +152,12 @@ impl Default for MaterialDesc {
             normal_texture: None,
             normal_scale: 1.0,
             specular: 1.0,
+            specular_texture: None,
             specular_color: Rgb::ONE,
+            specular_color_texture: None,
             ior: 1.5,
             transmission: 0.0,
+            transmission_texture: None,
             thickness: 0.0,
             attenuation_color: Rgb::ONE,
             attenuation_distance: f32::INFINITY,
@@ -324,10 +332,14 @@ pub struct PointParams {
     /// are fixed by the material, not by a texel).
     pub roughness: f32,
     pub transmission: f32,
+    /// KHR_materials_specular's specular weight and colour.
+    pub specular: f32,
+    pub specular_color: Rgb,
 }
 
-/// Evaluates baseColorTexture (RGB multiplies baseColorFactor) and metallicRoughnessTexture
-/// (G multiplies roughnessFactor, B metallicFactor). Missing or malformed textures are ignored.
+/// Evaluates baseColorTexture (RGB multiplies baseColorFactor), metallicRoughnessTexture (G
+/// multiplies roughnessFactor, B metallicFactor), transmissionTexture (R), specularTexture (A)
+/// and specularColorTexture (RGB). Missing or malformed textures are ignored.
 pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: Rgb) -> PointParams {
     let mut base = desc.base_color;
     if let Some(t) = lookup(textures, &desc.base_color_texture, uv) {
@@ -349,7 +361,19 @@ pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: R
     } else {
         roughness = 0.0;
     }
-    PointParams { base_color: base, metallic, roughness, transmission: clamp01(desc.transmission) }
+    let mut transmission = clamp01(desc.transmission);
+    if let Some(t) = lookup(textures, &desc.transmission_texture, uv) {
+        transmission *= clamp01(t.x);
+    }
+    let mut specular = clamp01(desc.specular);
+    if let Some(t) = lookup(textures, &desc.specular_texture, uv) {
+        specular *= clamp01(t.w);
+    }
+    let mut specular_color = if desc.specular_color.is_finite() { desc.specular_color.max(Rgb::ZERO) } else { Rgb::ONE };
+    if let Some(t) = lookup(textures, &desc.specular_color_texture, uv) {
+        specular_color *= Vec3::new(t.x, t.y, t.z).max(Rgb::ZERO);
+    }
+    PointParams { base_color: base, metallic, roughness, transmission, specular, specular_color }
 }
 
 /// Evaluates a material's textures at a surface point and returns its BSDF there.
@@ -369,10 +393,8 @@ pub fn bsdf_at(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> SurfaceBs
 /// [`bsdf_at`] with the base colour multiplied by `tint` (the mesh's vertex colour there).
 pub fn bsdf_tinted(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: Rgb) -> SurfaceBsdf {
     let p = point_params(desc, textures, uv, tint);
-    let s = clamp01(desc.specular);
-    let spec_color = if desc.specular_color.is_finite() { desc.specular_color.max(Rgb::ZERO) } else { Rgb::ONE };
-    let opaque = MetallicRoughness::new(p.base_color, p.metallic, p.roughness, s, spec_color, opaque_ior(desc.ior));
-    if p.transmission > 0.0 {
+    let opaque = MetallicRoughness::new(p.base_color, p.metallic, p.roughness, p.specular, p.specular_color, opaque_ior(desc.ior));
+    if clamp01(desc.transmission) > 0.0 {
         let eta = dielectric::sanitize_ior(desc.ior);
         let interface = if desc.thickness > 0.0 {
             Interface::Solid(if opaque.is_delta() { Dielectric::smooth(eta, p.base_color) } else { Dielectric::rough(eta, opaque.alpha, p.base_color) })
@@ -403,7 +425,7 @@ pub fn bsdf_tinted(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: Rg
     if let Some(sheened) = sheened {
         return SurfaceBsdf::Sheened(sheened);
     }
-    if p.metallic == 0.0 && s == 0.0 {
+    if p.metallic == 0.0 && clamp01(desc.specular) == 0.0 {
         return SurfaceBsdf::Lambert(Lambert { albedo: p.base_color });
     }
     SurfaceBsdf::MetallicRoughness(opaque)
@@ -447,7 +469,8 @@ fn sheen_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> (Rgb, f3
 pub fn uniform_bsdf(desc: &MaterialDesc) -> Option<SurfaceBsdf> {
     let coat_textured = desc.clearcoat > 0.0 && (desc.clearcoat_texture.is_some() || desc.clearcoat_roughness_texture.is_some());
     let sheen_textured = desc.has_sheen() && (desc.sheen_color_texture.is_some() || desc.sheen_roughness_texture.is_some());
-    if desc.base_color_texture.is_some() || desc.metallic_roughness_texture.is_some() || coat_textured || sheen_textured {
+    let factor_textures = [&desc.base_color_texture, &desc.metallic_roughness_texture, &desc.specular_texture, &desc.specular_color_texture, &desc.transmission_texture];
+    if factor_textures.iter().any(|t| t.is_some()) || coat_textured || sheen_textured {
         return None;
     }
     Some(bsdf_at(desc, &[], Vec2::ZERO))
@@ -482,6 +505,9 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
         ("baseColorTexture", &desc.base_color_texture),
         ("metallicRoughnessTexture", &desc.metallic_roughness_texture),
         ("emissiveTexture", &desc.emissive_texture),
+        ("specularTexture", &desc.specular_texture),
+        ("specularColorTexture", &desc.specular_color_texture),
+        ("transmissionTexture", &desc.transmission_texture),
         ("clearcoatTexture", &desc.clearcoat_texture),
         ("clearcoatRoughnessTexture", &desc.clearcoat_roughness_texture),
         ("sheenColorTexture", &desc.sheen_color_texture),
@@ -508,6 +534,11 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
     }
     if desc.normal_texture.is_some() {
         textured.push("normal");
+    }
+    for (name, t) in [("specular", &desc.specular_texture), ("specularColor", &desc.specular_color_texture), ("transmission", &desc.transmission_texture)] {
+        if t.is_some() {
+            textured.push(name);
+        }
     }
     let tex_note = if textured.is_empty() { String::new() } else { format!(" (textured: {})", textured.join(", ")) };
     let opaque_desc = || {

@@ -18,8 +18,9 @@
 //!   default).
 //! - **Materials**: glTF material i is `materials[i]`; primitives without a material use the glTF
 //!   default material, appended after the file's materials. Textures: baseColor,
-//!   metallicRoughness, emissive and normal, through TEXCOORD_0 and each one's
-//!   KHR_texture_transform. A primitive whose material has a normalTexture but no TANGENT gets
+//!   metallicRoughness, emissive, normal and those of the extensions read (specular,
+//!   specularColor, transmission, clearcoat, clearcoatRoughness, sheenColor, sheenRoughness),
+//!   through TEXCOORD_0 and each one's KHR_texture_transform. A primitive whose material has a normalTexture but no TANGENT gets
 //!   MikkTSpace tangents (`geometry::tangents`). alphaMode MASK cuts surfaces out and BLEND
 //!   lets rays cross them with probability 1 − coverage (`Scene::intersect`).
 //!   KHR_materials_sheen (`material::sheen`) and KHR_materials_clearcoat

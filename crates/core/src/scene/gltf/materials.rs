@@ -299,6 +299,7 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
     d.double_sided = m.double_sided;
 
     let ext = m.extensions.as_ref();
+    let raw_ext = |name: &'static str| Some(RawExtension { ctx, mel, name, obj: raw?.get("extensions")?.get(name)? });
     // KHR_materials_emissive_strength (an empty object means 1).
     let strength = ext.and_then(|e| e.emissive_strength.as_ref()).map_or(1.0, |s| s.emissive_strength.0);
     let strength = finite_factor(ctx, mel, "KHR_materials_emissive_strength emissiveStrength", strength, 0.0, f32::MAX, 1.0);
@@ -307,8 +308,9 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
     if let Some(s) = ext.and_then(|e| e.specular.as_ref()) {
         d.specular = finite_factor(ctx, mel, "KHR_materials_specular specularFactor", s.specular_factor.0, 0.0, 1.0, 1.0);
         d.specular_color = finite_rgb(ctx, mel, "KHR_materials_specular specularColorFactor", s.specular_color_factor.0, f32::MAX, 1.0);
-        if s.specular_texture.is_some() || s.specular_color_texture.is_some() {
-            ctx.warn(mel, "KHR_materials_specular textures are not supported; only the factors are used");
+        if let Some(raw) = raw_ext("KHR_materials_specular") {
+            d.specular_texture = raw.texture(textures, "specularTexture", false);
+            d.specular_color_texture = raw.texture(textures, "specularColorTexture", true);
         }
     }
     if let Some(ior) = ext.and_then(|e| e.ior.as_ref()) {
@@ -325,8 +327,8 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
     }
     if let Some(t) = ext.and_then(|e| e.transmission.as_ref()) {
         d.transmission = finite_factor(ctx, mel, "KHR_materials_transmission transmissionFactor", t.transmission_factor.0, 0.0, 1.0, 0.0);
-        if t.transmission_texture.is_some() {
-            ctx.warn(mel, "KHR_materials_transmission transmissionTexture is not supported; only transmissionFactor is used");
+        if let (Some(raw), true) = (raw_ext("KHR_materials_transmission"), d.transmission > 0.0) {
+            d.transmission_texture = raw.texture(textures, "transmissionTexture", false);
         }
     }
     if let Some(v) = ext.and_then(|e| e.volume.as_ref()) {
@@ -343,7 +345,6 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
             ctx.warn(mel, "KHR_materials_volume thicknessTexture is not supported; only thicknessFactor is used");
         }
     }
-    let raw_ext = |name: &'static str| Some(RawExtension { ctx, mel, name, obj: raw?.get("extensions")?.get(name)? });
     if let Some(sheen) = raw_ext("KHR_materials_sheen") {
         load_sheen(textures, &sheen, &mut d);
     }
