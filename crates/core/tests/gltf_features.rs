@@ -258,14 +258,16 @@ fn material_extensions_map_one_to_one() {
     assert!(!d.material_mappings[0].is_empty());
 }
 
-/// specularTexture (A), specularColorTexture (RGB, sRGB) and transmissionTexture (R) multiply
-/// their factors point by point; a transmissive material stays one where the texture is low.
+/// specularTexture (A), specularColorTexture (RGB, sRGB), transmissionTexture (R) and
+/// anisotropyTexture (RG direction, B strength) modulate their factors point by point; a
+/// transmissive material stays one where the texture is low.
 #[test]
-fn specular_and_transmission_textures_modulate_their_factors() {
+fn extension_textures_modulate_their_factors() {
     use pathsweep_core::glam::Vec2;
     use pathsweep_core::material::{bsdf_at, uniform_bsdf, SurfaceBsdf};
     let d = load("factor_textures.gltf");
-    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+    let glass = "materials[2] (\"brushed_glass\"): KHR_materials_anisotropy is not supported on transmissive materials";
+    assert!(d.warnings.len() == 1 && d.warnings[0].contains(glass), "{:?}", d.warnings);
     let srgb = |c: f32| ((c / 255.0 + 0.055) / 1.055).powf(2.4);
     let at = |m: usize, u: f32| bsdf_at(&d.materials[m], &d.textures, Vec2::new(u, 0.5));
     let f0 = 0.04f32;
@@ -278,14 +280,31 @@ fn specular_and_transmission_textures_modulate_their_factors() {
             other => panic!("u {u}: {other:?}"),
         }
     }
-    match at(1, 0.25) {
+    match at(3, 0.25) {
         SurfaceBsdf::Mixture(m) => assert!((m.weight - 188.0 / 255.0).abs() < 1e-5, "{}", m.weight),
         other => panic!("{other:?}"),
     }
-    assert!(matches!(at(1, 0.75), SurfaceBsdf::ThinDielectric(_)));
-    assert!(uniform_bsdf(&d.materials[0]).is_none() && uniform_bsdf(&d.materials[1]).is_none());
+    assert!(matches!(at(3, 0.75), SurfaceBsdf::ThinDielectric(_)));
+    assert!([0, 1, 3].iter().all(|&m| uniform_bsdf(&d.materials[m]).is_none()));
     assert!(d.material_mappings[0].ends_with("(textured: specular, specularColor)"), "{}", d.material_mappings[0]);
-    assert!(d.material_mappings[1].ends_with("(textured: transmission)"), "{}", d.material_mappings[1]);
+    assert!(d.material_mappings[3].ends_with("(textured: transmission)"), "{}", d.material_mappings[3]);
+    // The brushed plate: the white texel's direction (1, 1) turned by −90° is −45° from the
+    // tangent, at strength 0.6; the left texel's blue 0 takes the strength to 0, leaving α 0.25
+    // both ways.
+    let turn = |x: f32, y: f32| Vec2::new(x, y).normalize().rotate(Vec2::from_angle(-std::f32::consts::FRAC_PI_2));
+    for (u, direction, along) in [(0.75, turn(1.0, 1.0), 0.25 * 0.64 + 0.36), (0.25, turn(2.0 * 188.0 / 255.0 - 1.0, 2.0 * 64.0 / 255.0 - 1.0), 0.25)] {
+        match at(1, u) {
+            SurfaceBsdf::Anisotropic(a) => {
+                assert!((a.direction - direction).length() < 1e-4, "u {u}: direction {} vs {direction}", a.direction);
+                assert!((a.ggx.alpha - along).abs() < 1e-5 && (a.ggx.alpha_y - 0.25).abs() < 1e-6, "u {u}: {:?}", a.ggx);
+            }
+            other => panic!("u {u}: {other:?}"),
+        }
+    }
+    assert!(matches!(at(2, 0.5), SurfaceBsdf::Dielectric(_) | SurfaceBsdf::ThinDielectric(_)), "the glass keeps an isotropic lobe");
+    // The plate has no TANGENT: the importer made them for the anisotropy, the floor has none.
+    let tangents = |name: &str| d.meshes[instance(&d, name).mesh as usize].tangents.is_some();
+    assert!(tangents("brushed plate") && !tangents("floor"));
 }
 
 #[test]

@@ -839,7 +839,10 @@ def sheen():
 
 # --- factor_textures.gltf: the textures of KHR_materials_specular (specularTexture's alpha,
 # specularColorTexture in sRGB) and KHR_materials_transmission (transmissionTexture's red) on
-# the clearcoat file's floor, all from one 2 x 1 texture: RGBA (188, 64, 0, 128), then white.
+# the clearcoat file's floor, and a brushed metal plate above it (KHR_materials_anisotropy,
+# turned by -90 degrees, its direction and strength from the texture; no TANGENT, so the
+# importer makes them), all from one 2 x 1 texture: RGBA (188, 64, 0, 128), then white. An
+# anisotropic glass is not supported (warned).
 def factor_textures():
     b = Buf()
     half = 10.0
@@ -849,9 +852,12 @@ def factor_textures():
     png = png_bytes(2, 1, [[(188, 64, 0, 128), (255, 255, 255, 255)]])
     d = doc(
         b,
-        scenes=[{"nodes": [0]}],
-        nodes=[{"name": "floor", "mesh": 0}],
-        meshes=[{"name": "floor", "primitives": [{"attributes": {"POSITION": floor, "TEXCOORD_0": uv}, "indices": idx, "material": 0}]}],
+        scenes=[{"nodes": [0, 1]}],
+        nodes=[{"name": "floor", "mesh": 0}, {"name": "brushed plate", "mesh": 1, "translation": [0, 1, 0]}],
+        meshes=[
+            {"name": "floor", "primitives": [{"attributes": {"POSITION": floor, "TEXCOORD_0": uv}, "indices": idx, "material": 0}]},
+            {"name": "plate", "primitives": [{"attributes": {"POSITION": floor, "TEXCOORD_0": uv}, "indices": idx, "material": 1}]},
+        ],
         materials=[
             {
                 "name": "tinted_specular",
@@ -866,6 +872,16 @@ def factor_textures():
                 },
             },
             {
+                "name": "brushed",
+                "pbrMetallicRoughness": {"metallicFactor": 1.0, "roughnessFactor": 0.5},
+                "extensions": {"KHR_materials_anisotropy": {"anisotropyStrength": 0.6, "anisotropyRotation": -1.5707963, "anisotropyTexture": {"index": 0}}},
+            },
+            {
+                "name": "brushed_glass",
+                "pbrMetallicRoughness": {"metallicFactor": 0.0},
+                "extensions": {"KHR_materials_anisotropy": {"anisotropyStrength": 0.6}, "KHR_materials_transmission": {"transmissionFactor": 1.0}},
+            },
+            {
                 "name": "stained_glass",
                 "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.0},
                 "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0, "transmissionTexture": {"index": 0}}},
@@ -874,7 +890,7 @@ def factor_textures():
         textures=[{"source": 0, "sampler": 0}],
         samplers=[{"wrapS": 33071, "wrapT": 33071}],
         images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
-        extensionsUsed=["KHR_materials_specular", "KHR_materials_transmission"],
+        extensionsUsed=["KHR_materials_specular", "KHR_materials_transmission", "KHR_materials_anisotropy"],
     )
     write("factor_textures.gltf", d)
 

@@ -108,8 +108,19 @@ impl MetallicRoughness {
     }
 }
 
-impl Bsdf for MetallicRoughness {
-    fn eval(&self, wo: Vec3, wi: Vec3, _mode: TransportMode) -> Rgb {
+/// What [`MetallicRoughness::draw_with`] drew: a direction from a smooth lobe, whose value and
+/// density the caller completes (`smooth_reflection_sample`), or the whole mirror sample.
+pub enum Drawn {
+    Smooth(Vec3, Component),
+    Mirror(BsdfSample),
+}
+
+/// The model's value, density and sampling with the specular lobe's distribution `g` given:
+/// `self.ggx()` for the glTF model, an anisotropic one for KHR_materials_anisotropy (whose
+/// caller has turned the directions into the anisotropy's frame).
+impl MetallicRoughness {
+    #[inline(always)]
+    pub fn eval_with(&self, g: Ggx, wo: Vec3, wi: Vec3) -> Rgb {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return Rgb::ZERO;
         }
@@ -120,38 +131,55 @@ impl Bsdf for MetallicRoughness {
         let h = (wo + wi).normalize();
         let c = wo.dot(h);
         let (kd, ks) = self.coefficients(c);
-        kd * FRAC_1_PI + ks * self.ggx().specular_brdf(wo, wi)
+        kd * FRAC_1_PI + ks * g.specular_brdf(wo, wi)
     }
 
-    fn pdf(&self, wo: Vec3, wi: Vec3, _mode: TransportMode) -> f32 {
+    #[inline(always)]
+    pub fn pdf_with(&self, g: Ggx, wo: Vec3, wi: Vec3) -> f32 {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return 0.0;
         }
         let Some((pd, ps)) = self.probs(wo) else { return 0.0 };
         let mut p = pd * cosine_hemisphere_pdf(wi.z);
         if !self.is_delta() && ps > 0.0 {
-            p += ps * self.ggx().reflection_pdf(wo, wi);
+            p += ps * g.reflection_pdf(wo, wi);
         }
         p
     }
 
+    /// Chooses a lobe and draws from it.
     #[inline(always)]
-    fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2, mode: TransportMode) -> Option<BsdfSample> {
+    pub fn draw_with(&self, g: Ggx, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<Drawn> {
         if wo.z <= 0.0 {
             return None;
         }
         let (pd, ps) = self.probs(wo)?;
-        let wi = if u_lobe < pd || ps == 0.0 {
-            cosine_hemisphere(u)
+        Some(if u_lobe < pd || ps == 0.0 {
+            Drawn::Smooth(cosine_hemisphere(u), Component::DiffuseReflection)
         } else if self.is_delta() {
             let (_, ks) = self.coefficients(wo.z);
-            return Some(BsdfSample { wi: reflect(wo), weight: ks / ps, pdf: ps, component: Component::SpecularReflection, eta: 1.0 });
+            Drawn::Mirror(BsdfSample { wi: reflect(wo), weight: ks / ps, pdf: ps, component: Component::SpecularReflection, eta: 1.0 })
         } else {
-            let m = self.ggx().sample_visible(wo, u);
-            reflect_about(wo, m)
-        };
-        let component = if u_lobe < pd || ps == 0.0 { Component::DiffuseReflection } else { Component::GlossyReflection };
-        smooth_reflection_sample(self, wo, wi, component, mode)
+            Drawn::Smooth(reflect_about(wo, g.sample_visible(wo, u)), Component::GlossyReflection)
+        })
+    }
+}
+
+impl Bsdf for MetallicRoughness {
+    fn eval(&self, wo: Vec3, wi: Vec3, _mode: TransportMode) -> Rgb {
+        self.eval_with(self.ggx(), wo, wi)
+    }
+
+    fn pdf(&self, wo: Vec3, wi: Vec3, _mode: TransportMode) -> f32 {
+        self.pdf_with(self.ggx(), wo, wi)
+    }
+
+    #[inline(always)]
+    fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2, mode: TransportMode) -> Option<BsdfSample> {
+        match self.draw_with(self.ggx(), wo, u_lobe, u)? {
+            Drawn::Smooth(wi, component) => smooth_reflection_sample(self, wo, wi, component, mode),
+            Drawn::Mirror(sample) => Some(sample),
+        }
     }
 
     fn has_smooth(&self) -> bool {

@@ -1,6 +1,7 @@
-//! The isotropic GGX (Trowbridge–Reitz) microfacet distribution: D, Smith's Λ, G1 and the
-//! height-correlated G2, and visible-normal sampling (Heitz 2018, "Sampling the GGX
-//! Distribution of Visible Normals") with its density.
+//! The GGX (Trowbridge–Reitz) microfacet distribution, isotropic or with its own α along x and
+//! y (KHR_materials_anisotropy): D, Smith's Λ, G1 and the height-correlated G2, and
+//! visible-normal sampling (Heitz 2018, "Sampling the GGX Distribution of Visible Normals")
+//! with its density.
 //!
 //! α = roughness² (glTF); rough lobes clamp α to at least [`MIN_ALPHA`]. Roughness exactly 0 is a
 //! delta lobe and never reaches this module.
@@ -19,12 +20,26 @@ pub fn alpha_from_roughness(roughness: f32) -> f32 {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ggx {
+    /// α along x (the only α of an isotropic distribution).
     pub alpha: f32,
+    /// α along y.
+    pub alpha_y: f32,
+    // α_x/α_y and α_y/α_x, exactly 1 when isotropic: the anisotropic formulas below then do
+    // the isotropic arithmetic operation for operation (the same bits).
+    x_over_y: f32,
+    y_over_x: f32,
 }
 
 impl Ggx {
     pub fn new(alpha: f32) -> Self {
-        Ggx { alpha: alpha.clamp(MIN_ALPHA, 1.0) }
+        let a = alpha.clamp(MIN_ALPHA, 1.0);
+        Ggx { alpha: a, alpha_y: a, x_over_y: 1.0, y_over_x: 1.0 }
+    }
+
+    /// α_x along the local x axis, α_y along y, each clamped like `new`'s.
+    pub fn anisotropic(alpha_x: f32, alpha_y: f32) -> Self {
+        let (ax, ay) = (alpha_x.clamp(MIN_ALPHA, 1.0), alpha_y.clamp(MIN_ALPHA, 1.0));
+        Ggx { alpha: ax, alpha_y: ay, x_over_y: ax / ay, y_over_x: ay / ax }
     }
 
     /// Normal distribution D(m) for a unit microfacet normal m (zero below the surface).
@@ -33,9 +48,9 @@ impl Ggx {
         if m.z <= 0.0 {
             return 0.0;
         }
-        let a2 = self.alpha * self.alpha;
-        // α² / (π (sin²θ + α² cos²θ)²): no cancellation near the pole.
-        let t = m.x * m.x + m.y * m.y + a2 * m.z * m.z;
+        let a2 = self.alpha * self.alpha_y;
+        // α_x α_y / (π (x² α_y/α_x + y² α_x/α_y + α_x α_y z²)²): no cancellation near the pole.
+        let t = m.x * m.x * self.y_over_x + m.y * m.y * self.x_over_y + a2 * m.z * m.z;
         a2 / (PI * t * t)
     }
 
@@ -46,8 +61,9 @@ impl Ggx {
         if z2 == 0.0 {
             return f32::INFINITY;
         }
-        let tan2 = (w.x * w.x + w.y * w.y) / z2;
-        0.5 * ((1.0 + self.alpha * self.alpha * tan2).sqrt() - 1.0)
+        // α_x α_y (x² α_x/α_y + y² α_y/α_x) / z² = (α_x² x² + α_y² y²) / z².
+        let tan2 = (w.x * w.x * self.x_over_y + w.y * w.y * self.y_over_x) / z2;
+        0.5 * ((1.0 + self.alpha * self.alpha_y * tan2).sqrt() - 1.0)
     }
 
     #[inline]
@@ -80,9 +96,9 @@ impl Ggx {
     /// upper side if below). Heitz 2018.
     pub fn sample_visible(&self, w: Vec3, u: Vec2) -> Vec3 {
         let w = if w.z < 0.0 { -w } else { w };
-        let a = self.alpha;
+        let (ax, ay) = (self.alpha, self.alpha_y);
         // Stretch to the hemisphere configuration.
-        let vh = Vec3::new(a * w.x, a * w.y, w.z).normalize();
+        let vh = Vec3::new(ax * w.x, ay * w.y, w.z).normalize();
         let lensq = vh.x * vh.x + vh.y * vh.y;
         let t1 = if lensq > 0.0 { Vec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt() } else { Vec3::X };
         let t2 = vh.cross(t1);
@@ -95,7 +111,7 @@ impl Ggx {
         p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * p2;
         let nh = t1 * p1 + t2 * p2 + vh * (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt();
         // Unstretch.
-        Vec3::new(a * nh.x, a * nh.y, nh.z.max(1e-7)).normalize()
+        Vec3::new(ax * nh.x, ay * nh.y, nh.z.max(1e-7)).normalize()
     }
 
     /// Density of the reflected direction `wi` when m is sampled with `sample_visible(wo)` and

@@ -3,6 +3,7 @@
 //! [`MaterialDesc`] holds the parameters as the file gives them; [`Material::bsdf_at`] evaluates
 //! textures at a surface point and returns a concrete [`bsdf::SurfaceBsdf`] in the shading frame.
 
+pub mod anisotropic;
 pub mod bsdf;
 pub mod clearcoat;
 pub mod dielectric;
@@ -74,6 +75,12 @@ pub struct MaterialDesc {
     pub sheen_color_texture: Option<TextureRef>,
     pub sheen_roughness: f32,
     pub sheen_roughness_texture: Option<TextureRef>,
+    /// KHR_materials_anisotropy: anisotropyStrength, anisotropyRotation (radians,
+    /// counter-clockwise from the tangent) and the texture (RG direction, B strength). A
+    /// strength of 0 is no anisotropy.
+    pub anisotropy_strength: f32,
+    pub anisotropy_rotation: f32,
+    pub anisotropy_texture: Option<TextureRef>,
 }
 
 /// glTF alphaMode.
@@ -174,6 +181,9 @@ impl Default for MaterialDesc {
             sheen_color_texture: None,
             sheen_roughness: 0.0,
             sheen_roughness_texture: None,
+            anisotropy_strength: 0.0,
+            anisotropy_rotation: 0.0,
+            anisotropy_texture: None,
         }
     }
 }
@@ -212,6 +222,10 @@ impl MaterialDesc {
     pub fn has_sheen(&self) -> bool {
         self.sheen_color.cmpgt(Rgb::ZERO).any()
     }
+    /// Whether the specular lobes are anisotropic (KHR_materials_anisotropy with a strength).
+    pub fn has_anisotropy(&self) -> bool {
+        self.anisotropy_strength > 0.0
+    }
     /// Beer's-law extinction per world unit inside the volume.
     pub fn extinction(&self) -> Rgb {
         if !self.has_volume() || !self.attenuation_distance.is_finite() {
@@ -228,6 +242,7 @@ pub use dielectric::{Dielectric, ThinDielectric};
 pub use lambert::Lambert;
 pub use metallic_roughness::MetallicRoughness;
 pub use mixture::{Interface, Mixture};
+pub use anisotropic::Anisotropic;
 pub use sheen::Sheened;
 
 /// The BSDF of one surface point (static dispatch over the closed set of models).
@@ -249,6 +264,8 @@ pub enum SurfaceBsdf {
     Coated(Coated),
     Sheened(Sheened),
     CoatedSheen(Coated<Sheened>),
+    Anisotropic(Anisotropic),
+    CoatedAnisotropic(Coated<Anisotropic>),
 }
 
 macro_rules! dispatch {
@@ -262,6 +279,8 @@ macro_rules! dispatch {
             SurfaceBsdf::Coated($b) => $e,
             SurfaceBsdf::Sheened($b) => $e,
             SurfaceBsdf::CoatedSheen($b) => $e,
+            SurfaceBsdf::Anisotropic($b) => $e,
+            SurfaceBsdf::CoatedAnisotropic($b) => $e,
         }
     };
 }
@@ -384,8 +403,10 @@ pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: R
 /// * transmission > 0, no thickness: a thin wall, [`ThinDielectric`], mixed likewise.
 /// * otherwise the glTF metallic-roughness BRDF ([`MetallicRoughness`]), or exactly [`Lambert`]
 ///   when specularFactor is 0 and metallic is 0; under a sheen (KHR_materials_sheen, opaque
-///   materials only), that BRDF layered with it ([`Sheened`]); under a clear coat
-///   (KHR_materials_clearcoat, opaque materials only), either layered with it ([`Coated`]).
+///   materials only), that BRDF layered with it ([`Sheened`]); with KHR_materials_anisotropy
+///   (opaque materials without a sheen), its specular lobes anisotropic ([`Anisotropic`]);
+///   under a clear coat (KHR_materials_clearcoat, opaque materials only), any of these layered
+///   with it ([`Coated`]).
 pub fn bsdf_at(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> SurfaceBsdf {
     bsdf_tinted(desc, textures, uv, Rgb::ONE)
 }
@@ -415,15 +436,23 @@ pub fn bsdf_tinted(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: Rg
         let (color, roughness) = sheen_params(desc, textures, uv);
         Sheened::new(opaque, color, roughness)
     });
+    let anisotropic = (desc.has_anisotropy() && sheened.is_none()).then(|| {
+        let (strength, direction) = anisotropy_params(desc, textures, uv);
+        Anisotropic::new(opaque, p.roughness, strength, direction)
+    });
     if desc.clearcoat > 0.0 {
         let (weight, roughness) = coat_params(desc, textures, uv);
-        return match sheened {
-            Some(sheened) => SurfaceBsdf::CoatedSheen(Coated::new(sheened, weight, roughness)),
-            None => SurfaceBsdf::Coated(Coated::new(opaque, weight, roughness)),
+        return match (sheened, anisotropic) {
+            (Some(sheened), _) => SurfaceBsdf::CoatedSheen(Coated::new(sheened, weight, roughness)),
+            (_, Some(anisotropic)) => SurfaceBsdf::CoatedAnisotropic(Coated::new(anisotropic, weight, roughness)),
+            _ => SurfaceBsdf::Coated(Coated::new(opaque, weight, roughness)),
         };
     }
     if let Some(sheened) = sheened {
         return SurfaceBsdf::Sheened(sheened);
+    }
+    if let Some(anisotropic) = anisotropic {
+        return SurfaceBsdf::Anisotropic(anisotropic);
     }
     if p.metallic == 0.0 && clamp01(desc.specular) == 0.0 {
         return SurfaceBsdf::Lambert(Lambert { albedo: p.base_color });
@@ -464,13 +493,29 @@ fn sheen_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> (Rgb, f3
     (color, roughness)
 }
 
+/// The anisotropy's strength (anisotropyStrength × the texture's B) and direction in the
+/// (tangent, bitangent) frame: (cos, sin) of anisotropyRotation, or the texture's RG (mapped to
+/// [−1, 1]) turned by it.
+fn anisotropy_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> (f32, Vec2) {
+    let mut strength = clamp01(desc.anisotropy_strength);
+    let turn = if desc.anisotropy_rotation.is_finite() { Vec2::from_angle(desc.anisotropy_rotation) } else { Vec2::X };
+    let mut direction = turn;
+    if let Some(t) = lookup(textures, &desc.anisotropy_texture, uv) {
+        strength *= clamp01(t.z);
+        let texel = Vec2::new(2.0 * t.x - 1.0, 2.0 * t.y - 1.0).try_normalize().unwrap_or(Vec2::X);
+        direction = turn.rotate(texel);
+    }
+    (strength, direction)
+}
+
 /// The BSDF of a material whose parameters no texture modulates: the same at every point, so
 /// a scene computes it once instead of at every hit.
 pub fn uniform_bsdf(desc: &MaterialDesc) -> Option<SurfaceBsdf> {
     let coat_textured = desc.clearcoat > 0.0 && (desc.clearcoat_texture.is_some() || desc.clearcoat_roughness_texture.is_some());
     let sheen_textured = desc.has_sheen() && (desc.sheen_color_texture.is_some() || desc.sheen_roughness_texture.is_some());
+    let anisotropy_textured = desc.has_anisotropy() && desc.anisotropy_texture.is_some();
     let factor_textures = [&desc.base_color_texture, &desc.metallic_roughness_texture, &desc.specular_texture, &desc.specular_color_texture, &desc.transmission_texture];
-    if factor_textures.iter().any(|t| t.is_some()) || coat_textured || sheen_textured {
+    if factor_textures.iter().any(|t| t.is_some()) || coat_textured || sheen_textured || anisotropy_textured {
         return None;
     }
     Some(bsdf_at(desc, &[], Vec2::ZERO))
@@ -512,6 +557,7 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
         ("clearcoatRoughnessTexture", &desc.clearcoat_roughness_texture),
         ("sheenColorTexture", &desc.sheen_color_texture),
         ("sheenRoughnessTexture", &desc.sheen_roughness_texture),
+        ("anisotropyTexture", &desc.anisotropy_texture),
     ];
     for (name, r) in texture_slots {
         if let Some(r) = r {
@@ -579,6 +625,19 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
             }
             format!("{} mixed with {} × {}", opaque_desc(), num((1.0 - m) * t), iface)
         }
+    } else if desc.has_anisotropy() && !desc.has_sheen() {
+        let strength = clamp01(desc.anisotropy_strength);
+        let across = (r * r).max(microfacet::MIN_ALPHA);
+        let along = r * r * (1.0 - strength * strength) + strength * strength;
+        let degrees = if desc.anisotropy_rotation.is_finite() { desc.anisotropy_rotation.to_degrees() } else { 0.0 };
+        let tex = if desc.anisotropy_texture.is_some() { " (textured: anisotropy)" } else { "" };
+        format!(
+            "glTF metallic-roughness: anisotropic GGX α={} along {}° from the tangent, α={} across{tex}, metallic {}",
+            num(along),
+            num(degrees),
+            num(across),
+            num(m)
+        )
     } else if m == 0.0 && s == 0.0 {
         "Lambert (specularFactor 0)".to_string()
     } else if m == 1.0 && r == 0.0 && desc.base_color == Rgb::ONE && desc.base_color_texture.is_none() && desc.metallic_roughness_texture.is_none() {

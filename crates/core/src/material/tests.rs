@@ -1079,3 +1079,153 @@ fn bsdf_at_maps_sheen() {
         other => panic!("{other:?}"),
     }
 }
+
+fn anisotropic(base: MetallicRoughness, roughness: f32, strength: f32, degrees: f32) -> Anisotropic {
+    Anisotropic::new(base, roughness, strength, Vec2::from_angle(degrees.to_radians()))
+}
+
+/// The anisotropic distribution stays a distribution of normals (∫ D cos θm = 1) and its
+/// visible normals from any direction integrate to 1.
+#[test]
+fn anisotropic_ggx_is_normalised() {
+    let cfg = Chi2Config { tolerance: 1e-8, ..Default::default() };
+    for &(ax, ay) in &[(0.6f32, 0.1f32), (1.0, 0.05), (0.3, 0.8)] {
+        let g = microfacet::Ggx::anisotropic(ax, ay);
+        let total = integrate_sphere(&|m: Vec3| if m.z > 0.0 { (g.d(m) * m.z) as f64 } else { 0.0 }, &cfg);
+        assert!((total - 1.0).abs() < 2e-3, "α {ax}, {ay}: ∫ D cos θm = {total}");
+        for w in [sph(40.0, 0.3), sph(80.0, 1.9)] {
+            let visible = integrate_sphere(&|m: Vec3| if m.z > 0.0 { g.visible_pdf(w, m) as f64 } else { 0.0 }, &cfg);
+            assert!((visible - 1.0).abs() < 2e-3, "α {ax}, {ay}, w {w}: ∫ D_w = {visible}");
+        }
+    }
+}
+
+/// KHR_materials_anisotropy's formulas written out independently (the extension's D and V with
+/// T = the direction, B = N × T, Schlick F, the glTF mix), against `Anisotropic::eval` at
+/// random directions, strengths, rotations and roughnesses.
+#[test]
+fn anisotropic_eval_matches_the_extension_formula() {
+    let mut rng = SequentialRng::new(47);
+    let mut n = 0;
+    for _ in 0..20_000 {
+        let base = [rng.next_f64(), rng.next_f64(), rng.next_f64()];
+        let (m, r, strength, angle) = (rng.next_f64(), 0.05 + 0.95 * rng.next_f64(), rng.next_f64(), 2.0 * PI * rng.next_f64());
+        let mr = MetallicRoughness::new(Vec3::new(base[0] as f32, base[1] as f32, base[2] as f32), m as f32, r as f32, 1.0, Rgb::ONE, 1.5);
+        let b = Anisotropic::new(mr, r as f32, strength as f32, Vec2::from_angle(angle as f32));
+        let wo = uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32()));
+        let wi = uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32()));
+        let (wo, wi) = (Vec3::new(wo.x, wo.y, wo.z.abs()), Vec3::new(wi.x, wi.y, wi.z.abs()));
+        if wo.z < 1e-2 || wi.z < 1e-2 {
+            continue;
+        }
+        let (v, l) = (wo.as_dvec3(), wi.as_dvec3());
+        let h = (v + l).normalize();
+        let t = crate::glam::DVec3::new(angle.cos(), angle.sin(), 0.0);
+        let bt = crate::glam::DVec3::Z.cross(t);
+        let ab = (r * r).max(microfacet::MIN_ALPHA as f64);
+        let at = r * r * (1.0 - strength * strength) + strength * strength;
+        let a2 = at * ab;
+        let f = crate::glam::DVec3::new(ab * t.dot(h), at * bt.dot(h), a2 * h.z);
+        let w2 = a2 / f.dot(f);
+        let d = a2 * w2 * w2 / PI;
+        let ggx_v = l.z * crate::glam::DVec3::new(at * t.dot(v), ab * bt.dot(v), v.z).length();
+        let ggx_l = v.z * crate::glam::DVec3::new(at * t.dot(l), ab * bt.dot(l), l.z).length();
+        let vis = 0.5 / (ggx_v + ggx_l);
+        let w5 = (1.0 - v.dot(h)).powi(5);
+        let f0 = 0.04;
+        let fr = f0 + (1.0 - f0) * w5;
+        let got = b.eval(wo, wi, R);
+        for c in 0..3 {
+            let metal = (base[c] + (1.0 - base[c]) * w5) * vis * d;
+            let dielectric = (1.0 - fr) * base[c] / PI + fr * vis * d;
+            let want = (1.0 - m) * dielectric + m * metal;
+            assert!((got[c] as f64 - want).abs() <= 2e-4 * want + 1e-6, "ch {c}: {} vs {want} ({b:?}, wo {wo}, wi {wi})", got[c]);
+        }
+        n += 1;
+    }
+    assert!(n > 18_000, "{n}");
+}
+
+/// At strength 0 the anisotropic model is the glTF model, whatever its direction.
+#[test]
+fn anisotropy_of_strength_zero_is_the_isotropic_model() {
+    let mut rng = SequentialRng::new(8);
+    for _ in 0..2000 {
+        let base = mr_of(Rgb::new(rng.next_f32(), rng.next_f32(), rng.next_f32()), rng.next_f32(), 0.1 + 0.9 * rng.next_f32(), rng.next_f32());
+        let b = anisotropic(base, base.alpha.sqrt(), 0.0, 360.0 * rng.next_f32());
+        let wo = sph(85.0 * rng.next_f32(), 6.0 * rng.next_f32());
+        let wi = sph(85.0 * rng.next_f32(), 6.0 * rng.next_f32());
+        let (f, g) = (b.eval(wo, wi, R), base.eval(wo, wi, R));
+        assert!((f - g).abs().max_element() <= 1e-4 * g.max_element() + 1e-6, "{f} vs {g}");
+        assert!((b.pdf(wo, wi, R) - base.pdf(wo, wi, R)).abs() <= 1e-4 * base.pdf(wo, wi, R) + 1e-6);
+    }
+}
+
+/// Anisotropic metal and dielectric, along and turned off the tangent, from a smooth base,
+/// and under a coat: sampling against pdf.
+#[test]
+fn chi2_anisotropic() {
+    let base = Rgb::new(0.8, 0.4, 0.2);
+    let mut cases = Vec::new();
+    for &t in &ANGLES {
+        let wo = sph(t, 0.3);
+        let aniso = |m: f32, r: f32, s: f32, deg: f32| anisotropic(mr_of(base, m, r, 1.0), r, s, deg);
+        cases.push(case(format!("brushed metal r .3 s .8 along θo {t}"), SurfaceBsdf::Anisotropic(aniso(1.0, 0.3, 0.8, 0.0)), wo, R));
+        cases.push(case(format!("metal r .5 s .5 at 30° θo {t}"), SurfaceBsdf::Anisotropic(aniso(1.0, 0.5, 0.5, 30.0)), wo, I));
+        cases.push(case(format!("smooth dielectric s .9 at 120° θo {t}"), SurfaceBsdf::Anisotropic(aniso(0.0, 0.0, 0.9, 120.0)), wo, R));
+        cases.push(case(format!("coat r .2 over metal r .4 s .7 at 60° θo {t}"), SurfaceBsdf::CoatedAnisotropic(Coated::new(aniso(1.0, 0.4, 0.7, 60.0), 0.8, 0.2)), wo, R));
+    }
+    run_chi2(&cases, 1_000_000);
+}
+
+/// White furnace: a white anisotropic metal reflects at most what it receives, and sampling
+/// and quadrature agree on how much.
+#[test]
+fn anisotropic_metal_conserves_energy() {
+    let mut failures = Vec::new();
+    for (k, &(r, s, deg)) in [(0.2f32, 0.9f32, 0.0f32), (0.5, 0.6, 45.0), (0.0, 1.0, 90.0)].iter().enumerate() {
+        let b = SurfaceBsdf::Anisotropic(anisotropic(mr_of(Rgb::ONE, 1.0, r, 1.0), r, s, deg));
+        for (j, &t) in [0.0f32, 50.0, 80.0].iter().enumerate() {
+            let wo = sph(t, 0.7);
+            let (mc, se) = mc_albedo(&b, wo, R, 200_000, 300 + 10 * k as u64 + j as u64);
+            let q = quad_albedo_channels(&b, wo, R, 1)[0];
+            if (mc[0] - q).abs() > 4.0 * se[0] + 2e-4 || q > 1.0 + 2e-4 || q < 0.3 {
+                failures.push(format!("r {r} s {s} {deg}° θo {t}: sampled {:.5} ± {:.5}, quadrature {q:.5}", mc[0], se[0]));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// KHR_materials_anisotropy in `bsdf_at`: strength and rotation, the texture's direction turned
+/// by the rotation and its strength, a coat over it, and no anisotropy under a sheen.
+#[test]
+fn bsdf_at_maps_anisotropy() {
+    let brushed = MaterialDesc { metallic: 1.0, roughness: 0.5, anisotropy_strength: 0.6, anisotropy_rotation: std::f32::consts::FRAC_PI_2, ..Default::default() };
+    match bsdf_at(&brushed, &[], Vec2::ZERO) {
+        SurfaceBsdf::Anisotropic(a) => {
+            assert!((a.direction - Vec2::Y).length() < 1e-6, "{}", a.direction);
+            assert!((a.ggx.alpha - (0.25 * 0.64 + 0.36)).abs() < 1e-6 && a.ggx.alpha_y == 0.25, "{:?}", a.ggx);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(uniform_bsdf(&brushed).is_some());
+    let text = mapping_description(&brushed).0;
+    assert_eq!(text, "glTF metallic-roughness: anisotropic GGX α=0.52 along 90° from the tangent, α=0.25 across, metallic 1");
+    // A texel (0.5 + 0.5 cos 30°, 0.5 + 0.5 sin 30°, 0.5): direction 30° turned by 90°, strength halved.
+    let c30 = 30f32.to_radians();
+    let textures = vec![tex("direction", Vec4::new(0.5 + 0.5 * c30.cos(), 0.5 + 0.5 * c30.sin(), 0.5, 1.0))];
+    let textured = MaterialDesc { anisotropy_texture: Some(TextureRef::new(0)), ..brushed.clone() };
+    assert!(uniform_bsdf(&textured).is_none());
+    match bsdf_at(&textured, &textures, Vec2::ZERO) {
+        SurfaceBsdf::Anisotropic(a) => {
+            assert!((a.direction - Vec2::from_angle(120f32.to_radians())).length() < 1e-5, "{}", a.direction);
+            assert!((a.ggx.alpha - (0.25 * 0.91 + 0.09)).abs() < 1e-5, "{:?}", a.ggx);
+        }
+        other => panic!("{other:?}"),
+    }
+    let coated = MaterialDesc { clearcoat: 1.0, ..brushed.clone() };
+    assert!(matches!(bsdf_at(&coated, &[], Vec2::ZERO), SurfaceBsdf::CoatedAnisotropic(_)));
+    let sheened_too = MaterialDesc { sheen_color: Rgb::ONE, ..brushed.clone() };
+    assert!(matches!(bsdf_at(&sheened_too, &[], Vec2::ZERO), SurfaceBsdf::Sheened(_)));
+}

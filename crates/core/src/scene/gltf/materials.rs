@@ -24,6 +24,7 @@ pub(super) const MATERIAL_EXTENSIONS: &[&str] = &[
     "KHR_materials_emissive_strength",
     "KHR_materials_clearcoat",
     "KHR_materials_sheen",
+    "KHR_materials_anisotropy",
 ];
 
 /// Decodes each (texture, colour space) once.
@@ -348,6 +349,9 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
     if let Some(sheen) = raw_ext("KHR_materials_sheen") {
         load_sheen(textures, &sheen, &mut d);
     }
+    if let Some(anisotropy) = raw_ext("KHR_materials_anisotropy") {
+        load_anisotropy(textures, &anisotropy, &mut d);
+    }
     if let Some(coat) = raw_ext("KHR_materials_clearcoat") {
         load_clearcoat(textures, &coat, &mut d);
     }
@@ -366,10 +370,15 @@ struct RawExtension<'a> {
 impl RawExtension<'_> {
     /// The number `key` in [0, `hi`] (`default` when absent; clamped or defaulted with a warning).
     fn factor(&self, key: &str, hi: f32, default: f32) -> f32 {
+        self.number(key, 0.0, hi, default)
+    }
+
+    /// The number `key` in [`lo`, `hi`], as `factor`.
+    fn number(&self, key: &str, lo: f32, hi: f32, default: f32) -> f32 {
         match self.obj.get(key) {
             None => default,
             Some(v) => match v.as_f64() {
-                Some(x) => finite_factor(self.ctx, self.mel, &format!("{} {key}", self.name), x as f32, 0.0, hi, default),
+                Some(x) => finite_factor(self.ctx, self.mel, &format!("{} {key}", self.name), x as f32, lo, hi, default),
                 None => {
                     self.ctx.warn(self.mel, format!("{} {key} {v} is not a number; using {default}", self.name));
                     default
@@ -439,6 +448,28 @@ fn load_sheen(textures: &mut Textures, sheen: &RawExtension, d: &mut MaterialDes
     }
     d.sheen_color_texture = sheen.texture(textures, "sheenColorTexture", true);
     d.sheen_roughness_texture = sheen.texture(textures, "sheenRoughnessTexture", false);
+}
+
+/// KHR_materials_anisotropy: strength, rotation and the direction texture (linear).
+fn load_anisotropy(textures: &mut Textures, anisotropy: &RawExtension, d: &mut MaterialDesc) {
+    d.anisotropy_strength = anisotropy.factor("anisotropyStrength", 1.0, 0.0);
+    d.anisotropy_rotation = anisotropy.number("anisotropyRotation", f32::MIN, f32::MAX, 0.0);
+    if !d.has_anisotropy() {
+        return;
+    }
+    let unsupported_with = if d.transmission > 0.0 {
+        Some("transmissive materials")
+    } else if d.has_sheen() {
+        Some("materials with a sheen")
+    } else {
+        None
+    };
+    if let Some(what) = unsupported_with {
+        anisotropy.ctx.warn(anisotropy.mel, format!("KHR_materials_anisotropy is not supported on {what}; the specular lobe stays isotropic"));
+        d.anisotropy_strength = 0.0;
+        return;
+    }
+    d.anisotropy_texture = anisotropy.texture(textures, "anisotropyTexture", false);
 }
 
 /// All materials of the file in order (so glTF material i is `materials[i]`).

@@ -169,9 +169,15 @@ pub(super) fn vertex_floats(ctx: &Ctx, el: &str, acc: usize, label: &str, types:
     Ok(d.data.iter().map(|&v| v as f32).collect())
 }
 
-/// Whether glTF material `m` exists and has a normalTexture.
-fn has_normal_texture(ctx: &Ctx, m: usize) -> bool {
-    ctx.root.materials.get(m).is_some_and(|m| m.normal_texture.is_some())
+/// What of glTF material `m` needs tangents: its normalTexture or its anisotropy (by their
+/// names), or nothing.
+fn needs_tangents(ctx: &Ctx, m: usize) -> Option<&'static str> {
+    let material = ctx.root.materials.get(m)?;
+    if material.normal_texture.is_some() {
+        return Some("normalTexture");
+    }
+    let strength = ctx.raw_at("materials", m)?.get("extensions")?.get("KHR_materials_anisotropy")?.get("anisotropyStrength")?.as_f64()?;
+    (strength > 0.0).then_some("KHR_materials_anisotropy")
 }
 
 /// The number of morph targets of glTF mesh `mi` (the most any of its primitives has).
@@ -324,11 +330,12 @@ fn build_primitive(ctx: &Ctx, mi: usize, pi: usize, weights: &[f32]) -> SceneRes
     tm.uvs = uvs;
     tm.tangents = vertices.tangents;
     tm.colors = colors;
-    let normal_mapped = prim.material.map(|m| m.value()).filter(|&m| has_normal_texture(ctx, m));
-    if let (None, Some(m)) = (&tm.tangents, normal_mapped) {
+    let needing = prim.material.map(|m| m.value()).and_then(|m| Some((m, needs_tangents(ctx, m)?)));
+    if let (None, Some((m, what))) = (&tm.tangents, needing) {
         tm.tangents = tangents::generate(&tm);
         if tm.tangents.is_none() {
-            ctx.warn(&el, format!("has no TEXCOORD_0, which the normalTexture of materials[{m}] needs; the normal map is not applied here"));
+            let consequence = if what == "normalTexture" { "the normal map is not applied here" } else { "the anisotropy's direction is arbitrary here" };
+            ctx.warn(&el, format!("has no TEXCOORD_0, which the {what} of materials[{m}] needs; {consequence}"));
         }
     }
     Ok(Some((tm, targets)))
