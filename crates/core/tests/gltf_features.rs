@@ -296,7 +296,7 @@ fn extension_textures_modulate_their_factors() {
         match at(1, u) {
             SurfaceBsdf::Anisotropic(a) => {
                 assert!((a.direction - direction).length() < 1e-4, "u {u}: direction {} vs {direction}", a.direction);
-                assert!((a.ggx.alpha - along).abs() < 1e-5 && (a.ggx.alpha_y - 0.25).abs() < 1e-6, "u {u}: {:?}", a.ggx);
+                assert!((a.ggx.alpha_x - along).abs() < 1e-5 && (a.ggx.alpha_y - 0.25).abs() < 1e-6, "u {u}: {:?}", a.ggx);
             }
             other => panic!("u {u}: {other:?}"),
         }

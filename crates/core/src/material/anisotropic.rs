@@ -15,7 +15,7 @@
 
 use super::bsdf::{smooth_reflection_sample, Bsdf, BsdfSample, Component, OpaqueBase, TransportMode};
 use super::metallic_roughness::{Drawn, MetallicRoughness};
-use super::microfacet::{Ggx, MIN_ALPHA};
+use super::microfacet::{AnisotropicGgx, MIN_ALPHA};
 use crate::math::{Rgb, Vec2, Vec3};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -23,7 +23,7 @@ pub struct Anisotropic {
     /// The glTF model with its own (isotropic, rough) α unused by the specular lobes.
     pub base: MetallicRoughness,
     /// α along and across the anisotropy direction.
-    pub ggx: Ggx,
+    pub ggx: AnisotropicGgx,
     /// The direction's (cos, sin) in the shading frame.
     pub direction: Vec2,
 }
@@ -37,7 +37,7 @@ impl Anisotropic {
         let s2 = strength.clamp(0.0, 1.0).powi(2);
         let along = across * (1.0 - s2) + s2;
         let direction = direction.try_normalize().unwrap_or(Vec2::X);
-        Anisotropic { base: MetallicRoughness { alpha: base.alpha.max(MIN_ALPHA), ..base }, ggx: Ggx::anisotropic(along, across), direction }
+        Anisotropic { base: MetallicRoughness { alpha: base.alpha.max(MIN_ALPHA), ..base }, ggx: AnisotropicGgx::new(along, across), direction }
     }
 
     /// `w` in the frame whose x axis is the anisotropy direction.

@@ -17,7 +17,7 @@
 use super::bsdf::{reflect, smooth_reflection_sample, Bsdf, BsdfSample, Component, OpaqueBase, TransportMode};
 use super::fresnel::schlick_f;
 use super::metallic_roughness::MetallicRoughness;
-use super::microfacet::{alpha_from_roughness, reflect_about, Ggx};
+use super::microfacet::{alpha_from_roughness, reflect_about, Ggx, Microfacet};
 use crate::math::{Rgb, Vec2, Vec3};
 
 /// The coat's reflectance at normal incidence: ior 1.5.

@@ -15,7 +15,7 @@
 
 use super::bsdf::{flip_z, reflect, refract, Bsdf, BsdfSample, Component, TransportMode};
 use super::fresnel::{fresnel_dielectric, fresnel_dielectric_f, thin_dielectric_rt};
-use super::microfacet::{reflect_about, Ggx, MIN_ALPHA};
+use super::microfacet::{reflect_about, Ggx, Microfacet, MIN_ALPHA};
 use crate::math::{luminance, Rgb, Vec2, Vec3};
 
 /// A valid relative index: finite and positive, else glTF's default 1.5.

@@ -18,7 +18,7 @@
 
 use super::bsdf::{reflect, smooth_reflection_sample, Bsdf, BsdfSample, Component, OpaqueBase, TransportMode};
 use super::fresnel::{f0_from_ior, schlick};
-use super::microfacet::{alpha_from_roughness, reflect_about, Ggx};
+use super::microfacet::{alpha_from_roughness, reflect_about, Ggx, Microfacet};
 use crate::math::{luminance, max_component, Rgb, Vec2, Vec3};
 use crate::sampling::{cosine_hemisphere, cosine_hemisphere_pdf};
 use std::f32::consts::FRAC_1_PI;
@@ -120,7 +120,7 @@ pub enum Drawn {
 /// caller has turned the directions into the anisotropy's frame).
 impl MetallicRoughness {
     #[inline(always)]
-    pub fn eval_with(&self, g: Ggx, wo: Vec3, wi: Vec3) -> Rgb {
+    pub fn eval_with<G: Microfacet>(&self, g: G, wo: Vec3, wi: Vec3) -> Rgb {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return Rgb::ZERO;
         }
@@ -135,7 +135,7 @@ impl MetallicRoughness {
     }
 
     #[inline(always)]
-    pub fn pdf_with(&self, g: Ggx, wo: Vec3, wi: Vec3) -> f32 {
+    pub fn pdf_with<G: Microfacet>(&self, g: G, wo: Vec3, wi: Vec3) -> f32 {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return 0.0;
         }
@@ -149,7 +149,7 @@ impl MetallicRoughness {
 
     /// Chooses a lobe and draws from it.
     #[inline(always)]
-    pub fn draw_with(&self, g: Ggx, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<Drawn> {
+    pub fn draw_with<G: Microfacet>(&self, g: G, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<Drawn> {
         if wo.z <= 0.0 {
             return None;
         }

@@ -1,7 +1,8 @@
-//! The GGX (Trowbridge–Reitz) microfacet distribution, isotropic or with its own α along x and
-//! y (KHR_materials_anisotropy): D, Smith's Λ, G1 and the height-correlated G2, and
-//! visible-normal sampling (Heitz 2018, "Sampling the GGX Distribution of Visible Normals")
-//! with its density.
+//! The GGX (Trowbridge–Reitz) microfacet distribution, isotropic ([`Ggx`]) or with its own α
+//! along x and y ([`AnisotropicGgx`], KHR_materials_anisotropy): D, Smith's Λ, G1 and the
+//! height-correlated G2, and visible-normal sampling (Heitz 2018, "Sampling the GGX
+//! Distribution of Visible Normals") with its density. The two are separate types so the
+//! isotropic one, in every rough material, does no arithmetic for a second α.
 //!
 //! α = roughness² (glTF); rough lobes clamp α to at least [`MIN_ALPHA`]. Roughness exactly 0 is a
 //! delta lobe and never reaches this module.
@@ -20,67 +21,36 @@ pub fn alpha_from_roughness(roughness: f32) -> f32 {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ggx {
-    /// α along x (the only α of an isotropic distribution).
     pub alpha: f32,
-    /// α along y.
-    pub alpha_y: f32,
-    // α_x/α_y and α_y/α_x, exactly 1 when isotropic: the anisotropic formulas below then do
-    // the isotropic arithmetic operation for operation (the same bits).
-    x_over_y: f32,
-    y_over_x: f32,
 }
 
-impl Ggx {
-    pub fn new(alpha: f32) -> Self {
-        let a = alpha.clamp(MIN_ALPHA, 1.0);
-        Ggx { alpha: a, alpha_y: a, x_over_y: 1.0, y_over_x: 1.0 }
-    }
-
-    /// α_x along the local x axis, α_y along y, each clamped like `new`'s.
-    pub fn anisotropic(alpha_x: f32, alpha_y: f32) -> Self {
-        let (ax, ay) = (alpha_x.clamp(MIN_ALPHA, 1.0), alpha_y.clamp(MIN_ALPHA, 1.0));
-        Ggx { alpha: ax, alpha_y: ay, x_over_y: ax / ay, y_over_x: ay / ax }
-    }
-
+/// A microfacet distribution: D and Λ and visible-normal sampling, the rest derived from them.
+pub trait Microfacet: Copy {
     /// Normal distribution D(m) for a unit microfacet normal m (zero below the surface).
-    #[inline]
-    pub fn d(&self, m: Vec3) -> f32 {
-        if m.z <= 0.0 {
-            return 0.0;
-        }
-        let a2 = self.alpha * self.alpha_y;
-        // α_x α_y / (π (x² α_y/α_x + y² α_x/α_y + α_x α_y z²)²): no cancellation near the pole.
-        let t = m.x * m.x * self.y_over_x + m.y * m.y * self.x_over_y + a2 * m.z * m.z;
-        a2 / (PI * t * t)
-    }
+    fn d(&self, m: Vec3) -> f32;
 
-    /// Smith's Λ(w) (depends only on |cos θ|).
-    #[inline]
-    pub fn lambda(&self, w: Vec3) -> f32 {
-        let z2 = w.z * w.z;
-        if z2 == 0.0 {
-            return f32::INFINITY;
-        }
-        // α_x α_y (x² α_x/α_y + y² α_y/α_x) / z² = (α_x² x² + α_y² y²) / z².
-        let tan2 = (w.x * w.x * self.x_over_y + w.y * w.y * self.y_over_x) / z2;
-        0.5 * ((1.0 + self.alpha * self.alpha_y * tan2).sqrt() - 1.0)
-    }
+    /// Smith's Λ(w) (depends only on w up to its sign).
+    fn lambda(&self, w: Vec3) -> f32;
+
+    /// Samples a visible microfacet normal (upper hemisphere) as seen from `w` (flipped to the
+    /// upper side if below). Heitz 2018.
+    fn sample_visible(&self, w: Vec3, u: Vec2) -> Vec3;
 
     #[inline]
-    pub fn g1(&self, w: Vec3) -> f32 {
+    fn g1(&self, w: Vec3) -> f32 {
         1.0 / (1.0 + self.lambda(w))
     }
 
     /// Height-correlated masking-shadowing G2(wo, wi) = 1 / (1 + Λ(wo) + Λ(wi)).
     #[inline]
-    pub fn g2(&self, wo: Vec3, wi: Vec3) -> f32 {
+    fn g2(&self, wo: Vec3, wi: Vec3) -> f32 {
         1.0 / (1.0 + self.lambda(wo) + self.lambda(wi))
     }
 
     /// Density of visible normals from `w`: D_w(m) = G1(w) max(0, w·m) D(m) / |cos θ_w|,
     /// with w taken on the upper side (w and −w see the same normals flipped).
     #[inline]
-    pub fn visible_pdf(&self, w: Vec3, m: Vec3) -> f32 {
+    fn visible_pdf(&self, w: Vec3, m: Vec3) -> f32 {
         let w = if w.z < 0.0 { -w } else { w };
         if w.z == 0.0 {
             return 0.0;
@@ -92,32 +62,10 @@ impl Ggx {
         self.g1(w) * wm * self.d(m) / w.z
     }
 
-    /// Samples a visible microfacet normal (upper hemisphere) as seen from `w` (flipped to the
-    /// upper side if below). Heitz 2018.
-    pub fn sample_visible(&self, w: Vec3, u: Vec2) -> Vec3 {
-        let w = if w.z < 0.0 { -w } else { w };
-        let (ax, ay) = (self.alpha, self.alpha_y);
-        // Stretch to the hemisphere configuration.
-        let vh = Vec3::new(ax * w.x, ay * w.y, w.z).normalize();
-        let lensq = vh.x * vh.x + vh.y * vh.y;
-        let t1 = if lensq > 0.0 { Vec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt() } else { Vec3::X };
-        let t2 = vh.cross(t1);
-        // A point on the projected half disk.
-        let r = u.x.sqrt();
-        let phi = 2.0 * PI * u.y;
-        let p1 = r * phi.cos();
-        let mut p2 = r * phi.sin();
-        let s = 0.5 * (1.0 + vh.z);
-        p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * p2;
-        let nh = t1 * p1 + t2 * p2 + vh * (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt();
-        // Unstretch.
-        Vec3::new(ax * nh.x, ay * nh.y, nh.z.max(1e-7)).normalize()
-    }
-
     /// Density of the reflected direction `wi` when m is sampled with `sample_visible(wo)` and
     /// wi = reflect(wo, m): D_wo(m) / (4 |wo·m|).
     #[inline]
-    pub fn reflection_pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+    fn reflection_pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         let h = wo + wi;
         if h.length_squared() == 0.0 {
             return 0.0;
@@ -136,7 +84,7 @@ impl Ggx {
     /// D·G2 / (4 |cos θo| |cos θi|) for wo, wi on the same side (the glTF `specular_brdf`
     /// without Fresnel).
     #[inline]
-    pub fn specular_brdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+    fn specular_brdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         let h = wo + wi;
         if h.length_squared() == 0.0 || wo.z == 0.0 || wi.z == 0.0 {
             return 0.0;
@@ -147,6 +95,102 @@ impl Ggx {
         }
         self.d(h) * self.g2(wo, wi) / (4.0 * wo.z.abs() * wi.z.abs())
     }
+}
+
+impl Ggx {
+    pub fn new(alpha: f32) -> Self {
+        Ggx { alpha: alpha.clamp(MIN_ALPHA, 1.0) }
+    }
+}
+
+impl Microfacet for Ggx {
+    #[inline]
+    fn d(&self, m: Vec3) -> f32 {
+        if m.z <= 0.0 {
+            return 0.0;
+        }
+        let a2 = self.alpha * self.alpha;
+        // α² / (π (sin²θ + α² cos²θ)²): no cancellation near the pole.
+        let t = m.x * m.x + m.y * m.y + a2 * m.z * m.z;
+        a2 / (PI * t * t)
+    }
+
+    #[inline]
+    fn lambda(&self, w: Vec3) -> f32 {
+        let z2 = w.z * w.z;
+        if z2 == 0.0 {
+            return f32::INFINITY;
+        }
+        let tan2 = (w.x * w.x + w.y * w.y) / z2;
+        0.5 * ((1.0 + self.alpha * self.alpha * tan2).sqrt() - 1.0)
+    }
+
+    fn sample_visible(&self, w: Vec3, u: Vec2) -> Vec3 {
+        sample_visible_stretched(self.alpha, self.alpha, w, u)
+    }
+}
+
+/// GGX with α_x along the local x axis and α_y along y.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnisotropicGgx {
+    pub alpha_x: f32,
+    pub alpha_y: f32,
+}
+
+impl AnisotropicGgx {
+    /// Each α clamped like [`Ggx::new`]'s.
+    pub fn new(alpha_x: f32, alpha_y: f32) -> Self {
+        AnisotropicGgx { alpha_x: alpha_x.clamp(MIN_ALPHA, 1.0), alpha_y: alpha_y.clamp(MIN_ALPHA, 1.0) }
+    }
+}
+
+impl Microfacet for AnisotropicGgx {
+    #[inline]
+    fn d(&self, m: Vec3) -> f32 {
+        if m.z <= 0.0 {
+            return 0.0;
+        }
+        let (ax, ay) = (self.alpha_x, self.alpha_y);
+        // 1 / (π α_x α_y (x²/α_x² + y²/α_y² + z²)²), written as α_x α_y / (π t²) with
+        // t = x² α_y/α_x + y² α_x/α_y + α_x α_y z² (the isotropic form at α_x = α_y).
+        let t = m.x * m.x * (ay / ax) + m.y * m.y * (ax / ay) + ax * ay * m.z * m.z;
+        ax * ay / (PI * t * t)
+    }
+
+    #[inline]
+    fn lambda(&self, w: Vec3) -> f32 {
+        let z2 = w.z * w.z;
+        if z2 == 0.0 {
+            return f32::INFINITY;
+        }
+        let a2_tan2 = (self.alpha_x * self.alpha_x * w.x * w.x + self.alpha_y * self.alpha_y * w.y * w.y) / z2;
+        0.5 * ((1.0 + a2_tan2).sqrt() - 1.0)
+    }
+
+    fn sample_visible(&self, w: Vec3, u: Vec2) -> Vec3 {
+        sample_visible_stretched(self.alpha_x, self.alpha_y, w, u)
+    }
+}
+
+/// Heitz 2018: stretch `w` by (α_x, α_y), sample the visible hemisphere, unstretch.
+#[inline(always)]
+fn sample_visible_stretched(ax: f32, ay: f32, w: Vec3, u: Vec2) -> Vec3 {
+    let w = if w.z < 0.0 { -w } else { w };
+    // Stretch to the hemisphere configuration.
+    let vh = Vec3::new(ax * w.x, ay * w.y, w.z).normalize();
+    let lensq = vh.x * vh.x + vh.y * vh.y;
+    let t1 = if lensq > 0.0 { Vec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt() } else { Vec3::X };
+    let t2 = vh.cross(t1);
+    // A point on the projected half disk.
+    let r = u.x.sqrt();
+    let phi = 2.0 * PI * u.y;
+    let p1 = r * phi.cos();
+    let mut p2 = r * phi.sin();
+    let s = 0.5 * (1.0 + vh.z);
+    p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * p2;
+    let nh = t1 * p1 + t2 * p2 + vh * (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt();
+    // Unstretch.
+    Vec3::new(ax * nh.x, ay * nh.y, nh.z.max(1e-7)).normalize()
 }
 
 /// Mirror reflection of `w` about the unit normal `m`.

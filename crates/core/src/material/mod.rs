@@ -430,15 +430,28 @@ pub fn bsdf_tinted(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: Rg
         }
         return SurfaceBsdf::Mixture(Mixture::new(opaque, interface, p.transmission));
     }
-    // Layered even where a texture takes a layer's weight to 0: the delta lobes of a material
-    // are the same at all its points.
+    if desc.clearcoat > 0.0 || desc.has_sheen() || desc.has_anisotropy() {
+        return layered(desc, textures, uv, opaque, p.roughness);
+    }
+    if p.metallic == 0.0 && clamp01(desc.specular) == 0.0 {
+        return SurfaceBsdf::Lambert(Lambert { albedo: p.base_color });
+    }
+    SurfaceBsdf::MetallicRoughness(opaque)
+}
+
+/// The opaque model under its layers: a sheen or an anisotropy (not both: the sheen wins), and
+/// over them a clear coat. Layered even where a texture takes a layer's weight to 0: the delta
+/// lobes of a material are the same at all its points. Out of line, so that the common
+/// unlayered materials do not pay for the layered ones' code at every hit.
+#[inline(never)]
+fn layered(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, opaque: MetallicRoughness, roughness: f32) -> SurfaceBsdf {
     let sheened = desc.has_sheen().then(|| {
         let (color, roughness) = sheen_params(desc, textures, uv);
         Sheened::new(opaque, color, roughness)
     });
     let anisotropic = (desc.has_anisotropy() && sheened.is_none()).then(|| {
         let (strength, direction) = anisotropy_params(desc, textures, uv);
-        Anisotropic::new(opaque, p.roughness, strength, direction)
+        Anisotropic::new(opaque, roughness, strength, direction)
     });
     if desc.clearcoat > 0.0 {
         let (weight, roughness) = coat_params(desc, textures, uv);
@@ -448,16 +461,11 @@ pub fn bsdf_tinted(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: Rg
             _ => SurfaceBsdf::Coated(Coated::new(opaque, weight, roughness)),
         };
     }
-    if let Some(sheened) = sheened {
-        return SurfaceBsdf::Sheened(sheened);
+    match (sheened, anisotropic) {
+        (Some(sheened), _) => SurfaceBsdf::Sheened(sheened),
+        (_, Some(anisotropic)) => SurfaceBsdf::Anisotropic(anisotropic),
+        _ => SurfaceBsdf::MetallicRoughness(opaque),
     }
-    if let Some(anisotropic) = anisotropic {
-        return SurfaceBsdf::Anisotropic(anisotropic);
-    }
-    if p.metallic == 0.0 && clamp01(desc.specular) == 0.0 {
-        return SurfaceBsdf::Lambert(Lambert { albedo: p.base_color });
-    }
-    SurfaceBsdf::MetallicRoughness(opaque)
 }
 
 /// The clear coat's weight (clearcoatFactor × its texture's R) and roughness

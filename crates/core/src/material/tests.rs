@@ -4,6 +4,7 @@
 
 use super::bsdf::{reflect, Bsdf, Component, TransportMode};
 use super::chi2::{chi2_test, integrate_sphere, sidak_level, Chi2Config};
+use super::microfacet::Microfacet;
 use super::*;
 use crate::math::{Rgb, Vec2, Vec3, Vec4};
 use crate::rng::SequentialRng;
@@ -1090,7 +1091,7 @@ fn anisotropic(base: MetallicRoughness, roughness: f32, strength: f32, degrees: 
 fn anisotropic_ggx_is_normalised() {
     let cfg = Chi2Config { tolerance: 1e-8, ..Default::default() };
     for &(ax, ay) in &[(0.6f32, 0.1f32), (1.0, 0.05), (0.3, 0.8)] {
-        let g = microfacet::Ggx::anisotropic(ax, ay);
+        let g = microfacet::AnisotropicGgx::new(ax, ay);
         let total = integrate_sphere(&|m: Vec3| if m.z > 0.0 { (g.d(m) * m.z) as f64 } else { 0.0 }, &cfg);
         assert!((total - 1.0).abs() < 2e-3, "α {ax}, {ay}: ∫ D cos θm = {total}");
         for w in [sph(40.0, 0.3), sph(80.0, 1.9)] {
@@ -1205,7 +1206,7 @@ fn bsdf_at_maps_anisotropy() {
     match bsdf_at(&brushed, &[], Vec2::ZERO) {
         SurfaceBsdf::Anisotropic(a) => {
             assert!((a.direction - Vec2::Y).length() < 1e-6, "{}", a.direction);
-            assert!((a.ggx.alpha - (0.25 * 0.64 + 0.36)).abs() < 1e-6 && a.ggx.alpha_y == 0.25, "{:?}", a.ggx);
+            assert!((a.ggx.alpha_x - (0.25 * 0.64 + 0.36)).abs() < 1e-6 && a.ggx.alpha_y == 0.25, "{:?}", a.ggx);
         }
         other => panic!("{other:?}"),
     }
@@ -1220,7 +1221,7 @@ fn bsdf_at_maps_anisotropy() {
     match bsdf_at(&textured, &textures, Vec2::ZERO) {
         SurfaceBsdf::Anisotropic(a) => {
             assert!((a.direction - Vec2::from_angle(120f32.to_radians())).length() < 1e-5, "{}", a.direction);
-            assert!((a.ggx.alpha - (0.25 * 0.91 + 0.09)).abs() < 1e-5, "{:?}", a.ggx);
+            assert!((a.ggx.alpha_x - (0.25 * 0.91 + 0.09)).abs() < 1e-5, "{:?}", a.ggx);
         }
         other => panic!("{other:?}"),
     }
