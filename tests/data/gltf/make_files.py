@@ -723,6 +723,30 @@ def blend():
     write("blend.gltf", d)
 
 
+# The floor of the layered-material files: a 20 x 20 quad facing +Y with TEXCOORD_0 across it
+# (a primitive without its material), the camera that looks down at it at about 45 degrees, and
+# one texture from PNG rows.
+def textured_floor(b):
+    half = 10.0
+    idx = b.indices([0, 2, 1, 0, 3, 2])  # counter-clockwise seen from +Y
+    floor = b.vec3([(-half, 0.0, -half), (half, 0.0, -half), (half, 0.0, half), (-half, 0.0, half)])
+    uv = b.acc([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)], "f", 5126, "VEC2", 2)
+    return {"attributes": {"POSITION": floor, "TEXCOORD_0": uv}, "indices": idx}
+
+
+FLOOR_CAMERA_NODE = {"name": "camera", "camera": 0, "translation": [0, 1, 1], "rotation": q_axis((1, 0, 0), -45)}
+NARROW_CAMERA = {"type": "perspective", "perspective": {"yfov": 0.2, "znear": 0.01, "aspectRatio": 1.0}}
+
+
+def one_texture(rows):
+    png = png_bytes(len(rows[0]), len(rows), rows)
+    return {
+        "textures": [{"source": 0, "sampler": 0}],
+        "samplers": [{"wrapS": 33071, "wrapT": 33071}],
+        "images": [{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
+    }
+
+
 # --- clearcoat.gltf: KHR_materials_clearcoat. A black (pure Lambert) floor under a smooth coat,
 # seen at about 45 degrees by a narrow camera, with no light (so the default environment of
 # radiance 1 lights it); a satin material whose coat weight and roughness come from a texture
@@ -730,11 +754,7 @@ def blend():
 # is not a number.
 def clearcoat():
     b = Buf()
-    half = 10.0
-    idx = b.indices([0, 2, 1, 0, 3, 2])  # counter-clockwise seen from +Y
-    floor = b.vec3([(-half, 0.0, -half), (half, 0.0, -half), (half, 0.0, half), (-half, 0.0, half)])
-    uv = b.acc([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)], "f", 5126, "VEC2", 2)
-    png = png_bytes(2, 1, [[(64, 128, 0, 255), (255, 128, 0, 255)]])
+    floor = textured_floor(b)
 
     def coat(**c):
         return {"KHR_materials_clearcoat": c, "KHR_materials_specular": {"specularFactor": 0.0}}
@@ -744,9 +764,9 @@ def clearcoat():
         scenes=[{"nodes": [0, 1]}],
         nodes=[
             {"name": "floor", "mesh": 0},
-            {"name": "camera", "camera": 0, "translation": [0, 1, 1], "rotation": q_axis((1, 0, 0), -45)},
+            FLOOR_CAMERA_NODE,
         ],
-        meshes=[{"name": "floor", "primitives": [{"attributes": {"POSITION": floor, "TEXCOORD_0": uv}, "indices": idx, "material": 0}]}],
+        meshes=[{"name": "floor", "primitives": [{**floor, "material": 0}]}],
         materials=[
             {
                 "name": "varnished_black",
@@ -770,10 +790,8 @@ def clearcoat():
             },
             {"name": "bad_coat", "extensions": {"KHR_materials_clearcoat": {"clearcoatFactor": "thick"}}},
         ],
-        textures=[{"source": 0, "sampler": 0}],
-        samplers=[{"wrapS": 33071, "wrapT": 33071}],
-        images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
-        cameras=[{"type": "perspective", "perspective": {"yfov": 0.2, "znear": 0.01, "aspectRatio": 1.0}}],
+        **one_texture([[(64, 128, 0, 255), (255, 128, 0, 255)]]),
+        cameras=[NARROW_CAMERA],
         extensionsUsed=["KHR_materials_clearcoat", "KHR_materials_specular", "KHR_materials_transmission"],
     )
     write("clearcoat.gltf", d)
@@ -786,11 +804,7 @@ def clearcoat():
 # colour that is not three numbers.
 def sheen():
     b = Buf()
-    half = 10.0
-    idx = b.indices([0, 2, 1, 0, 3, 2])  # counter-clockwise seen from +Y
-    floor = b.vec3([(-half, 0.0, -half), (half, 0.0, -half), (half, 0.0, half), (-half, 0.0, half)])
-    uv = b.acc([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)], "f", 5126, "VEC2", 2)
-    png = png_bytes(2, 1, [[(188, 64, 0, 128), (255, 255, 255, 255)]])
+    floor = textured_floor(b)
     black_lambert = {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0}
     no_specular = {"KHR_materials_specular": {"specularFactor": 0.0}}
     velvet = {"sheenColorFactor": [1.0, 0.5, 0.25], "sheenRoughnessFactor": 0.5}
@@ -799,9 +813,9 @@ def sheen():
         scenes=[{"nodes": [0, 1]}],
         nodes=[
             {"name": "floor", "mesh": 0},
-            {"name": "camera", "camera": 0, "translation": [0, 1, 1], "rotation": q_axis((1, 0, 0), -45)},
+            FLOOR_CAMERA_NODE,
         ],
-        meshes=[{"name": "floor", "primitives": [{"attributes": {"POSITION": floor, "TEXCOORD_0": uv}, "indices": idx, "material": 0}]}],
+        meshes=[{"name": "floor", "primitives": [{**floor, "material": 0}]}],
         materials=[
             {"name": "velvet", "pbrMetallicRoughness": black_lambert, "extensions": {"KHR_materials_sheen": velvet, **no_specular}},
             {
@@ -828,10 +842,8 @@ def sheen():
             },
             {"name": "bad_sheen", "extensions": {"KHR_materials_sheen": {"sheenColorFactor": "red"}}},
         ],
-        textures=[{"source": 0, "sampler": 0}],
-        samplers=[{"wrapS": 33071, "wrapT": 33071}],
-        images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
-        cameras=[{"type": "perspective", "perspective": {"yfov": 0.2, "znear": 0.01, "aspectRatio": 1.0}}],
+        **one_texture([[(188, 64, 0, 128), (255, 255, 255, 255)]]),
+        cameras=[NARROW_CAMERA],
         extensionsUsed=["KHR_materials_sheen", "KHR_materials_clearcoat", "KHR_materials_specular", "KHR_materials_transmission"],
     )
     write("sheen.gltf", d)
@@ -845,18 +857,14 @@ def sheen():
 # anisotropic glass is not supported (warned).
 def factor_textures():
     b = Buf()
-    half = 10.0
-    idx = b.indices([0, 2, 1, 0, 3, 2])
-    floor = b.vec3([(-half, 0.0, -half), (half, 0.0, -half), (half, 0.0, half), (-half, 0.0, half)])
-    uv = b.acc([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)], "f", 5126, "VEC2", 2)
-    png = png_bytes(2, 1, [[(188, 64, 0, 128), (255, 255, 255, 255)]])
+    floor = textured_floor(b)
     d = doc(
         b,
         scenes=[{"nodes": [0, 1]}],
         nodes=[{"name": "floor", "mesh": 0}, {"name": "brushed plate", "mesh": 1, "translation": [0, 1, 0]}],
         meshes=[
-            {"name": "floor", "primitives": [{"attributes": {"POSITION": floor, "TEXCOORD_0": uv}, "indices": idx, "material": 0}]},
-            {"name": "plate", "primitives": [{"attributes": {"POSITION": floor, "TEXCOORD_0": uv}, "indices": idx, "material": 1}]},
+            {"name": "floor", "primitives": [{**floor, "material": 0}]},
+            {"name": "plate", "primitives": [{**floor, "material": 1}]},
         ],
         materials=[
             {
@@ -887,9 +895,7 @@ def factor_textures():
                 "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0, "transmissionTexture": {"index": 0}}},
             },
         ],
-        textures=[{"source": 0, "sampler": 0}],
-        samplers=[{"wrapS": 33071, "wrapT": 33071}],
-        images=[{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}],
+        **one_texture([[(188, 64, 0, 128), (255, 255, 255, 255)]]),
         extensionsUsed=["KHR_materials_specular", "KHR_materials_transmission", "KHR_materials_anisotropy"],
     )
     write("factor_textures.gltf", d)
