@@ -307,6 +307,28 @@ fn extension_textures_modulate_their_factors() {
     assert!(tangents("brushed plate") && !tangents("floor"));
 }
 
+/// A baseColorTexture with texCoord 1 reads the mesh's TEXCOORD_1 at the hit, and TEXCOORD_0
+/// (with a warning) on a mesh that has no second set.
+#[test]
+fn textures_read_through_tex_coord_1() {
+    use pathsweep_core::scene::Scene;
+    let scene = Scene::build(load("tex_coord_1.gltf"), None).unwrap();
+    let missing: Vec<_> = scene.warnings.iter().filter(|w| w.contains("TEXCOORD_1")).collect();
+    assert!(missing.len() == 1 && missing[0].contains("mesh \"one set\" has no TEXCOORD_1, which material \"second_set\" reads"), "{:?}", scene.warnings);
+    let albedo_at = |name: &str| {
+        let i = scene.accel.instances.iter().position(|inst| inst.name == name).unwrap() as u32;
+        // Triangle 0 has corners 0, 2, 1: TEXCOORD_0 (0.2, 0.1) here, TEXCOORD_1 (0.8, 0.1).
+        let sp = scene.pose(i, 0, 0.1, 0.1, 0.0);
+        assert!((sp.uv - pathsweep_core::glam::Vec2::new(0.2, 0.1)).length() < 1e-6, "{}", sp.uv);
+        match &*scene.bsdf_at(&sp) {
+            pathsweep_core::material::SurfaceBsdf::Lambert(l) => l.albedo,
+            other => panic!("{other:?}"),
+        }
+    };
+    assert_vec(albedo_at("two sets"), Vec3::Y, "TEXCOORD_1 reads the green texel");
+    assert_vec(albedo_at("one set"), Vec3::X, "TEXCOORD_0 reads the red one");
+}
+
 #[test]
 fn punctual_lights_on_nodes() {
     let d = load("lights.gltf");
@@ -432,7 +454,11 @@ fn texture_transforms_offset_turn_and_scale_the_texture_coordinates() {
     // A malformed rotation leaves the texture as it is.
     let bad = d.materials.iter().find(|m| m.name == "bad_rotation").unwrap();
     assert_eq!(bad.normal_texture.map(|t| t.transform), Some(pathsweep_core::glam::Affine2::IDENTITY));
-    assert_eq!(count_warnings(&d, "TEXCOORD_1"), 1, "{:?}", d.warnings);
+    // The texCoord override is kept: the texture reads TEXCOORD_1 (tested on a mesh in
+    // `textures_read_through_tex_coord_1`).
+    let tex_coord = d.materials.iter().find(|m| m.name == "tex_coord").unwrap();
+    assert_eq!(tex_coord.base_color_texture.map(|t| t.tex_coord), Some(1));
+    assert_eq!(count_warnings(&d, "TEXCOORD"), 0, "{:?}", d.warnings);
     assert_eq!(count_warnings(&d, "rotation \"quarter\" is not a finite number"), 1, "{:?}", d.warnings);
     assert_eq!(count_warnings(&d, "KHR_texture_transform"), 1, "only the malformed one is warned about: {:?}", d.warnings);
 }

@@ -901,6 +901,35 @@ def factor_textures():
     write("factor_textures.gltf", d)
 
 
+# --- tex_coord_1.gltf: a baseColorTexture read through TEXCOORD_1 (a 2 x 1 texture, red then
+# green). The first quad's TEXCOORD_1 runs the other way across it from its TEXCOORD_0; the
+# second quad has no TEXCOORD_1 (warned; TEXCOORD_0 is read).
+def tex_coord_1():
+    b = Buf()
+    idx = b.indices([0, 2, 1, 0, 3, 2])
+    corners = b.vec3([(-1.0, 0.0, -1.0), (1.0, 0.0, -1.0), (1.0, 0.0, 1.0), (-1.0, 0.0, 1.0)])
+    uv0 = b.acc([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)], "f", 5126, "VEC2", 2)
+    uv1 = b.acc([(1.0, 0.0), (0.0, 0.0), (0.0, 1.0), (1.0, 1.0)], "f", 5126, "VEC2", 2)
+    two_sets = {"attributes": {"POSITION": corners, "TEXCOORD_0": uv0, "TEXCOORD_1": uv1}, "indices": idx, "material": 0}
+    one_set = {"attributes": {"POSITION": corners, "TEXCOORD_0": uv0}, "indices": idx, "material": 0}
+    d = doc(
+        b,
+        scenes=[{"nodes": [0, 1]}],
+        nodes=[{"name": "two sets", "mesh": 0}, {"name": "one set", "mesh": 1, "translation": [0, 1, 0]}],
+        meshes=[{"name": "two sets", "primitives": [two_sets]}, {"name": "one set", "primitives": [one_set]}],
+        materials=[
+            {
+                "name": "second_set",
+                "pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 1}, "metallicFactor": 0.0},
+                "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}},
+            }
+        ],
+        **one_texture([[(255, 0, 0), (0, 255, 0)]]),
+        extensionsUsed=["KHR_materials_specular"],
+    )
+    write("tex_coord_1.gltf", d)
+
+
 # --- morph.gltf: morph targets at their default weights. A 2 x 2 quad in the XZ plane facing
 # +Y; target 0 lifts corner 0 by 1 and tips every normal by +X, target 1 moves corner 2 by 2
 # along +Z. The mesh's weights are (0.5, 0.25); node "override" gives (1, 0), node "short"
@@ -1121,6 +1150,7 @@ if __name__ == "__main__":
     clearcoat()
     sheen()
     factor_textures()
+    tex_coord_1()
     morph()
     deforming()
     bad()

@@ -15,6 +15,8 @@ pub struct TriangleMesh {
     /// Per-vertex shading normals (object space), if the file has them.
     pub normals: Option<Vec<Vec3>>,
     pub uvs: Option<Vec<Vec2>>,
+    /// TEXCOORD_1, if the file has it (textures may read either set).
+    pub uvs1: Option<Vec<Vec2>>,
     /// Per-vertex tangents (xyz) with handedness (w), for normal maps.
     pub tangents: Option<Vec<glam::Vec4>>,
     /// Per-vertex colours (COLOR_0, linear RGB), multiplying the material's base colour.
@@ -50,6 +52,14 @@ impl TriangleMesh {
     pub fn vertices(&self, prim: usize) -> [Vec3; 3] {
         let [a, b, c] = self.indices[prim];
         [self.positions[a as usize], self.positions[b as usize], self.positions[c as usize]]
+    }
+
+    /// TEXCOORD_1 at barycentrics (b1, b2) of triangle `prim`, where the mesh has it.
+    #[inline]
+    pub fn uv1_at(&self, prim: u32, b1: f32, b2: f32) -> Option<Vec2> {
+        let uvs = self.uvs1.as_deref()?;
+        let [i0, i1, i2] = self.indices[prim as usize].map(|i| i as usize);
+        Some(uvs[i0] * (1.0 - b1 - b2) + uvs[i1] * b1 + uvs[i2] * b2)
     }
 
     /// The vertex colour at barycentrics (b1, b2) of triangle `prim`, where the mesh has them.

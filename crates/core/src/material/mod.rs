@@ -22,7 +22,7 @@ pub mod chi2;
 mod tests;
 
 pub use bsdf::{Bsdf, BsdfSample, Component, TransportMode};
-pub use texture::{Texture, TextureRef};
+pub use texture::{TexCoords, Texture, TextureRef};
 
 use crate::math::Rgb;
 
@@ -107,14 +107,15 @@ pub struct AlphaMask {
 impl AlphaMask {
     /// baseColorFactor's alpha times the base colour texture's at `uv`.
     #[inline]
-    pub fn coverage(&self, textures: &[Texture], uv: Vec2) -> f32 {
+    pub fn coverage(&self, textures: &[Texture], uv: impl Into<TexCoords>) -> f32 {
+        let uv = uv.into();
         self.alpha * lookup(textures, &self.texture, uv).map_or(1.0, |t| t.w)
     }
 
     /// Whether a ray crosses the surface at `uv`; `u` is uniform in [0, 1) and decides for
     /// BLEND, which a ray crosses with probability 1 − coverage.
     #[inline]
-    pub fn lets_through(&self, textures: &[Texture], uv: Vec2, u: f32) -> bool {
+    pub fn lets_through(&self, textures: &[Texture], uv: impl Into<TexCoords>, u: f32) -> bool {
         let coverage = self.coverage(textures, uv);
         match self.mode {
             AlphaMode::Opaque => false,
@@ -126,7 +127,7 @@ impl AlphaMask {
     /// The fraction of the point at `uv` that is there: what a light emits from it, seen by
     /// light sampling (which does not cross the surface; a ray that hits it found it there).
     #[inline]
-    pub fn covered(&self, textures: &[Texture], uv: Vec2) -> f32 {
+    pub fn covered(&self, textures: &[Texture], uv: impl Into<TexCoords>) -> f32 {
         let coverage = self.coverage(textures, uv);
         match self.mode {
             AlphaMode::Opaque => 1.0,
@@ -217,6 +218,26 @@ impl MaterialDesc {
     /// A closed solid with an interior medium (KHR_materials_volume with thickness > 0).
     pub fn has_volume(&self) -> bool {
         self.transmission > 0.0 && self.thickness > 0.0
+    }
+    /// The textures the BSDF reads (by slot name), which may use TEXCOORD_0 or TEXCOORD_1;
+    /// normal and emissive textures read TEXCOORD_0.
+    pub fn shading_textures(&self) -> [(&'static str, Option<TextureRef>); 10] {
+        [
+            ("baseColorTexture", self.base_color_texture),
+            ("metallicRoughnessTexture", self.metallic_roughness_texture),
+            ("specularTexture", self.specular_texture),
+            ("specularColorTexture", self.specular_color_texture),
+            ("transmissionTexture", self.transmission_texture),
+            ("clearcoatTexture", self.clearcoat_texture),
+            ("clearcoatRoughnessTexture", self.clearcoat_roughness_texture),
+            ("sheenColorTexture", self.sheen_color_texture),
+            ("sheenRoughnessTexture", self.sheen_roughness_texture),
+            ("anisotropyTexture", self.anisotropy_texture),
+        ]
+    }
+    /// Whether some texture of the BSDF reads TEXCOORD_1.
+    pub fn reads_tex_coord_1(&self) -> bool {
+        self.shading_textures().iter().any(|(_, r)| r.is_some_and(|r| r.tex_coord == 1))
     }
     /// Whether a sheen layer covers the base (KHR_materials_sheen with a colour that is not black).
     pub fn has_sheen(&self) -> bool {
@@ -338,7 +359,7 @@ fn opaque_ior(ior: f32) -> f32 {
     }
 }
 
-fn lookup(textures: &[Texture], r: &Option<TextureRef>, uv: Vec2) -> Option<crate::math::Vec4> {
+fn lookup(textures: &[Texture], r: &Option<TextureRef>, uv: TexCoords) -> Option<crate::math::Vec4> {
     r.as_ref()?.texel(textures, uv)
 }
 
@@ -359,7 +380,8 @@ pub struct PointParams {
 /// Evaluates baseColorTexture (RGB multiplies baseColorFactor), metallicRoughnessTexture (G
 /// multiplies roughnessFactor, B metallicFactor), transmissionTexture (R), specularTexture (A)
 /// and specularColorTexture (RGB). Missing or malformed textures are ignored.
-pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: Rgb) -> PointParams {
+pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: impl Into<TexCoords>, tint: Rgb) -> PointParams {
+    let uv = uv.into();
     let mut base = desc.base_color;
     if let Some(t) = lookup(textures, &desc.base_color_texture, uv) {
         base *= Vec3::new(t.x, t.y, t.z);
@@ -407,12 +429,13 @@ pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: R
 ///   (opaque materials without a sheen), its specular lobes anisotropic ([`Anisotropic`]);
 ///   under a clear coat (KHR_materials_clearcoat, opaque materials only), any of these layered
 ///   with it ([`Coated`]).
-pub fn bsdf_at(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> SurfaceBsdf {
+pub fn bsdf_at(desc: &MaterialDesc, textures: &[Texture], uv: impl Into<TexCoords>) -> SurfaceBsdf {
     bsdf_tinted(desc, textures, uv, Rgb::ONE)
 }
 
 /// [`bsdf_at`] with the base colour multiplied by `tint` (the mesh's vertex colour there).
-pub fn bsdf_tinted(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: Rgb) -> SurfaceBsdf {
+pub fn bsdf_tinted(desc: &MaterialDesc, textures: &[Texture], uv: impl Into<TexCoords>, tint: Rgb) -> SurfaceBsdf {
+    let uv = uv.into();
     let p = point_params(desc, textures, uv, tint);
     let opaque = MetallicRoughness::new(p.base_color, p.metallic, p.roughness, p.specular, p.specular_color, opaque_ior(desc.ior));
     if clamp01(desc.transmission) > 0.0 {
@@ -444,7 +467,7 @@ pub fn bsdf_tinted(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, tint: Rg
 /// lobes of a material are the same at all its points. Out of line, so that the common
 /// unlayered materials do not pay for the layered ones' code at every hit.
 #[inline(never)]
-fn layered(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, opaque: MetallicRoughness, roughness: f32) -> SurfaceBsdf {
+fn layered(desc: &MaterialDesc, textures: &[Texture], uv: TexCoords, opaque: MetallicRoughness, roughness: f32) -> SurfaceBsdf {
     let sheened = desc.has_sheen().then(|| {
         let (color, roughness) = sheen_params(desc, textures, uv);
         Sheened::new(opaque, color, roughness)
@@ -471,7 +494,7 @@ fn layered(desc: &MaterialDesc, textures: &[Texture], uv: Vec2, opaque: Metallic
 /// The clear coat's weight (clearcoatFactor × its texture's R) and roughness
 /// (clearcoatRoughnessFactor × its texture's G; exactly 0, a delta coat, only when the factor
 /// is 0, as for the base).
-fn coat_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> (f32, f32) {
+fn coat_params(desc: &MaterialDesc, textures: &[Texture], uv: TexCoords) -> (f32, f32) {
     let mut weight = clamp01(desc.clearcoat);
     if let Some(t) = lookup(textures, &desc.clearcoat_texture, uv) {
         weight *= clamp01(t.x);
@@ -489,7 +512,7 @@ fn coat_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> (f32, f32
 
 /// The sheen's colour (sheenColorFactor × its texture's RGB) and roughness
 /// (sheenRoughnessFactor × its texture's A).
-fn sheen_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> (Rgb, f32) {
+fn sheen_params(desc: &MaterialDesc, textures: &[Texture], uv: TexCoords) -> (Rgb, f32) {
     let mut color = desc.sheen_color;
     if let Some(t) = lookup(textures, &desc.sheen_color_texture, uv) {
         color *= Vec3::new(t.x, t.y, t.z);
@@ -504,7 +527,7 @@ fn sheen_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> (Rgb, f3
 /// The anisotropy's strength (anisotropyStrength × the texture's B) and direction in the
 /// (tangent, bitangent) frame: (cos, sin) of anisotropyRotation, or the texture's RG (mapped to
 /// [−1, 1]) turned by it.
-fn anisotropy_params(desc: &MaterialDesc, textures: &[Texture], uv: Vec2) -> (f32, Vec2) {
+fn anisotropy_params(desc: &MaterialDesc, textures: &[Texture], uv: TexCoords) -> (f32, Vec2) {
     let mut strength = clamp01(desc.anisotropy_strength);
     let turn = if desc.anisotropy_rotation.is_finite() { Vec2::from_angle(desc.anisotropy_rotation) } else { Vec2::X };
     let mut direction = turn;
@@ -554,24 +577,14 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
     check01("roughnessFactor", desc.roughness, &mut issues);
     check01("transmissionFactor", desc.transmission, &mut issues);
     check01("specularFactor", desc.specular, &mut issues);
-    let texture_slots = [
-        ("baseColorTexture", &desc.base_color_texture),
-        ("metallicRoughnessTexture", &desc.metallic_roughness_texture),
-        ("emissiveTexture", &desc.emissive_texture),
-        ("specularTexture", &desc.specular_texture),
-        ("specularColorTexture", &desc.specular_color_texture),
-        ("transmissionTexture", &desc.transmission_texture),
-        ("clearcoatTexture", &desc.clearcoat_texture),
-        ("clearcoatRoughnessTexture", &desc.clearcoat_roughness_texture),
-        ("sheenColorTexture", &desc.sheen_color_texture),
-        ("sheenRoughnessTexture", &desc.sheen_roughness_texture),
-        ("anisotropyTexture", &desc.anisotropy_texture),
-    ];
-    for (name, r) in texture_slots {
-        if let Some(r) = r {
-            if r.tex_coord != 0 {
-                issues.push(format!("{name} uses TEXCOORD_{}: only TEXCOORD_0 is supported, used instead", r.tex_coord));
-            }
+    for (name, r) in desc.shading_textures() {
+        if let Some(r) = r.filter(|r| r.tex_coord > 1) {
+            issues.push(format!("{name} uses TEXCOORD_{}: only TEXCOORD_0 and TEXCOORD_1 are read, TEXCOORD_0 used instead", r.tex_coord));
+        }
+    }
+    for (name, r) in [("normalTexture", &desc.normal_texture), ("emissiveTexture", &desc.emissive_texture)] {
+        if let Some(r) = r.filter(|r| r.tex_coord != 0) {
+            issues.push(format!("{name} uses TEXCOORD_{}: only TEXCOORD_0 is read for it, used instead", r.tex_coord));
         }
     }
     let m = clamp01(desc.metallic);

@@ -788,9 +788,9 @@ fn bsdf_at_maps_gltf_parameters() {
     }
     assert!(mapping_description(&d).0.ends_with("(textured: baseColor, metallicRoughness)"));
     // A missing texture is ignored, not a panic.
-    let d2 = MaterialDesc { base_color_texture: Some(TextureRef { tex_coord: 1, ..TextureRef::new(7) }), ..d.clone() };
+    let d2 = MaterialDesc { base_color_texture: Some(TextureRef { tex_coord: 2, ..TextureRef::new(7) }), ..d.clone() };
     let _ = bsdf_at(&d2, &textures, Vec2::ZERO);
-    assert!(mapping_description(&d2).1.iter().any(|s| s.contains("TEXCOORD_1")));
+    assert!(mapping_description(&d2).1.iter().any(|s| s.contains("TEXCOORD_2")));
     // A rough material stays rough where the roughness texel is 0.
     let zero_r = vec![tex("mr0", Vec4::new(0.0, 0.0, 1.0, 1.0))];
     let d3 = MaterialDesc { roughness: 0.5, metallic_roughness_texture: Some(TextureRef::new(0)), ..Default::default() };

@@ -20,6 +20,18 @@ pub struct Texture {
     pub wrap_t: Wrap,
 }
 
+/// A point's texture coordinates: TEXCOORD_0 and TEXCOORD_1 (TEXCOORD_0 again where the mesh
+/// has no second set).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TexCoords(pub [Vec2; 2]);
+
+impl From<Vec2> for TexCoords {
+    /// One set, read by references to either.
+    fn from(uv: Vec2) -> Self {
+        TexCoords([uv, uv])
+    }
+}
+
 /// A texture reference from a material: which texture, which UV set, and the affine map from
 /// the mesh's texture coordinates to the texture's (glTF KHR_texture_transform; identity
 /// without it).
@@ -47,10 +59,12 @@ impl TextureRef {
         Affine2::from_mat2_translation(rotate * Mat2::from_diagonal(scale), offset)
     }
 
-    /// The texel at the mesh's texture coordinate `uv`; `None` where the texture is missing or
-    /// empty, or the texel is not finite, so that the material falls back to its factors.
+    /// The texel at the mesh's texture coordinates `uv` (the set this reference reads; TEXCOORD_0
+    /// for sets beyond the second); `None` where the texture is missing or empty, or the texel is
+    /// not finite, so that the material falls back to its factors.
     #[inline]
-    pub fn texel(&self, textures: &[Texture], uv: Vec2) -> Option<Vec4> {
+    pub fn texel(&self, textures: &[Texture], uv: impl Into<TexCoords>) -> Option<Vec4> {
+        let uv = uv.into().0[(self.tex_coord == 1) as usize];
         let t = textures.get(self.texture)?;
         if t.width == 0 || t.height == 0 || t.texels.len() < (t.width as usize) * (t.height as usize) {
             return None;

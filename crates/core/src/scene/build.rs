@@ -1,5 +1,7 @@
 //! Turning a [`SceneDesc`] into a render-ready [`Scene`]: camera choice, acceleration, lights.
 
+use std::collections::BTreeSet;
+
 use super::{Scene, SceneDesc, SceneInfo};
 use crate::animation::Motion;
 use crate::camera::{Camera, Lens};
@@ -9,7 +11,7 @@ use crate::light::area::AreaLight;
 use crate::light::environment::Environment;
 use crate::light::punctual::{DirectionalLight, PunctualLight};
 use crate::light::{Light, LightSampler};
-use crate::material::uniform_bsdf;
+use crate::material::{uniform_bsdf, MaterialDesc};
 use crate::math::{luminance, Aabb, Affine3A, Rgb, Vec3};
 use crate::scene::PunctualKind;
 
@@ -64,6 +66,16 @@ impl Scene {
             environment = Some(Environment::Constant(Rgb::ONE));
             (lights, light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref());
         }
+        let mut without_second_set = BTreeSet::new();
+        for inst in &accel.instances {
+            if materials[inst.material].reads_tex_coord_1() && accel.meshes[inst.mesh].uvs1.is_none() {
+                without_second_set.insert((inst.mesh, inst.material));
+            }
+        }
+        for (mesh, material) in without_second_set {
+            let (mesh, material) = (&accel.meshes[mesh].name, &materials[material].name);
+            warnings.push(format!("{source}: mesh \"{mesh}\" has no TEXCOORD_1, which material \"{material}\" reads; TEXCOORD_0 is used instead"));
+        }
         let info = SceneInfo {
             cameras: cameras.iter().map(|c| (c.name.clone(), c.lens, c.aspect, c.motion.is_animated())).collect(),
             meshes: accel.meshes.iter().enumerate().map(|(k, m)| (m.name.clone(), m.triangle_count(), deformation_note(&accel, k))).collect(),
@@ -78,6 +90,7 @@ impl Scene {
         Ok(Scene {
             uniform_bsdfs: materials.iter().map(uniform_bsdf).collect(),
             vertex_colors: accel.meshes.iter().any(|m| m.colors.is_some()),
+            reads_tex_coord_1: materials.iter().map(MaterialDesc::reads_tex_coord_1).collect(),
             normal_maps: materials.iter().any(|m| m.normal_texture.is_some()) && accel.meshes.iter().any(|m| m.tangents.is_some()),
             cutout_instances: if materials.iter().any(|m| m.has_cutouts()) {
                 accel.instances.iter().map(|i| materials[i.material].has_cutouts()).collect()

@@ -20,7 +20,8 @@
 //!   default material, appended after the file's materials. Textures: baseColor,
 //!   metallicRoughness, emissive, normal and those of the extensions read (specular,
 //!   specularColor, transmission, clearcoat, clearcoatRoughness, sheenColor, sheenRoughness,
-//!   anisotropy), through TEXCOORD_0 and each one's KHR_texture_transform. A primitive whose
+//!   anisotropy), through TEXCOORD_0 or TEXCOORD_1 (normal and emissive textures: TEXCOORD_0)
+//!   and each one's KHR_texture_transform. A primitive whose
 //!   material has a normalTexture or an anisotropy but no TANGENT gets MikkTSpace tangents
 //!   (`geometry::tangents`). alphaMode MASK cuts surfaces out and BLEND
 //!   lets rays cross them with probability 1 − coverage (`Scene::intersect`).

@@ -11,7 +11,7 @@ use crate::geometry::accel::Instance;
 use crate::geometry::{Accel, Hit, Ray, SurfacePoint, TriangleMesh};
 use crate::light::environment::Environment;
 use crate::light::LightSampler;
-use crate::material::{bsdf_tinted, normal_map, MaterialDesc, SurfaceBsdf, Texture};
+use crate::material::{bsdf_tinted, normal_map, MaterialDesc, SurfaceBsdf, TexCoords, Texture};
 use crate::camera::{Camera, Lens};
 use crate::math::Rgb;
 use crate::rng::{mix64, to_unit_f32};
@@ -104,6 +104,8 @@ pub struct Scene {
     /// Whether any normal-mapped material is on a mesh with tangents (else no hit bends its
     /// shading frame).
     normal_maps: bool,
+    /// `MaterialDesc::reads_tex_coord_1` of each material.
+    reads_tex_coord_1: Vec<bool>,
     /// For each instance, whether its material may be cut out somewhere (alphaMode MASK); empty
     /// when none is, so rays go straight to the acceleration structure.
     cutout_instances: Vec<bool>,
@@ -204,7 +206,7 @@ impl Scene {
         let sp = self.accel.pose_hit(hit, ray.time);
         let mask = self.materials[sp.material as usize].alpha_mask()?;
         let u = if mask.is_stochastic() { crossing_number(ray, hit) } else { 0.0 };
-        mask.lets_through(&self.textures, sp.uv, u).then_some(sp)
+        mask.lets_through(&self.textures, self.tex_coords(&sp), u).then_some(sp)
     }
 
     /// Out of line: most scenes have no normal map, and a hit pays only the flag's test.
@@ -238,8 +240,19 @@ impl Scene {
         let mesh = &self.accel.meshes[self.accel.instances[sp.instance as usize].mesh];
         match (&self.uniform_bsdfs[sp.material as usize], mesh.color_at(sp.prim, sp.b1, sp.b2)) {
             (Some(b), None) => Cow::Borrowed(b),
-            (_, tint) => Cow::Owned(bsdf_tinted(&self.materials[sp.material as usize], &self.textures, sp.uv, tint.unwrap_or(Rgb::ONE))),
+            (_, tint) => Cow::Owned(bsdf_tinted(&self.materials[sp.material as usize], &self.textures, self.tex_coords(sp), tint.unwrap_or(Rgb::ONE))),
         }
+    }
+
+    /// Both texture coordinate sets at `sp`: TEXCOORD_1 is interpolated only for materials that
+    /// read it (and is TEXCOORD_0 again where the mesh has none).
+    #[inline]
+    fn tex_coords(&self, sp: &SurfacePoint) -> TexCoords {
+        if !self.reads_tex_coord_1[sp.material as usize] {
+            return sp.uv.into();
+        }
+        let mesh = &self.accel.meshes[self.accel.instances[sp.instance as usize].mesh];
+        TexCoords([sp.uv, mesh.uv1_at(sp.prim, sp.b1, sp.b2).unwrap_or(sp.uv)])
     }
 
     /// The BSDF of an untextured material, the same at every point; `None` for textured ones.

@@ -61,10 +61,8 @@ impl Textures {
     #[allow(clippy::too_many_arguments)]
     fn get(&mut self, ctx: &Ctx, mel: &str, slot: &str, info: Option<&json::Value>, tex: usize, tex_coord: u32, srgb: bool) -> Option<TextureRef> {
         let (transform, tex_coord_override) = texture_transform(ctx, mel, slot, info);
+        // Which sets each slot may read is the material mapping's to report (`mapping_description`).
         let tex_coord = tex_coord_override.unwrap_or(tex_coord);
-        if tex_coord != 0 {
-            ctx.warn(mel, format!("{slot} uses TEXCOORD_{tex_coord}; only TEXCOORD_0 is read, so it is used instead"));
-        }
         let texture = match self.cache.get(&(tex, srgb)) {
             Some(&cached) => cached,
             None => {
@@ -73,7 +71,7 @@ impl Textures {
                 decoded
             }
         };
-        texture.map(|texture| TextureRef { transform, ..TextureRef::new(texture) })
+        texture.map(|texture| TextureRef { transform, tex_coord, ..TextureRef::new(texture) })
     }
 
     fn decode(&mut self, ctx: &Ctx, mel: &str, slot: &str, tex: usize, srgb: bool) -> Option<usize> {

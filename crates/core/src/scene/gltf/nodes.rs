@@ -268,8 +268,10 @@ fn build_primitive(ctx: &Ctx, mi: usize, pi: usize, weights: &[f32]) -> SceneRes
     let positions: Vec<Vec3> = d.data.chunks_exact(3).map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)).collect();
     let normals = attribute(ctx, &el, prim, Semantic::Normals, &[Type::Vec3], n)?
         .map(|v| v.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2]).normalize_or_zero()).collect::<Vec<_>>());
-    let uvs = attribute(ctx, &el, prim, Semantic::TexCoords(0), &[Type::Vec2], n)?
-        .map(|v| v.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])).collect::<Vec<_>>());
+    let uv_set = |set| -> SceneResult<Option<Vec<Vec2>>> {
+        Ok(attribute(ctx, &el, prim, Semantic::TexCoords(set), &[Type::Vec2], n)?.map(|v| v.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])).collect()))
+    };
+    let (uvs, uvs1) = (uv_set(0)?, uv_set(1)?);
     let tangents = attribute(ctx, &el, prim, Semantic::Tangents, &[Type::Vec4], n)?
         .map(|v| v.chunks_exact(4).map(|c| Vec4::new(c[0], c[1], c[2], c[3])).collect::<Vec<_>>());
     // RGB or RGBA; alpha (coverage) is not rendered.
@@ -328,6 +330,7 @@ fn build_primitive(ctx: &Ctx, mi: usize, pi: usize, weights: &[f32]) -> SceneRes
     let mut tm = TriangleMesh::new(name, vertices.positions, tris);
     tm.normals = vertices.normals;
     tm.uvs = uvs;
+    tm.uvs1 = uvs1;
     tm.tangents = vertices.tangents;
     tm.colors = colors;
     let needing = prim.material.map(|m| m.value()).and_then(|m| Some((m, needs_tangents(ctx, m)?)));
