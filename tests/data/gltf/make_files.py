@@ -734,7 +734,16 @@ def textured_floor(b):
     return {"attributes": {"POSITION": floor, "TEXCOORD_0": uv}, "indices": idx}
 
 
-FLOOR_CAMERA_NODE = {"name": "camera", "camera": 0, "translation": [0, 1, 1], "rotation": q_axis((1, 0, 0), -45)}
+def floor_under_camera(floor):
+    """The scene, nodes and meshes of the floor (material 0) under the camera."""
+    camera = {"name": "camera", "camera": 0, "translation": [0, 1, 1], "rotation": q_axis((1, 0, 0), -45)}
+    return {
+        "scenes": [{"nodes": [0, 1]}],
+        "nodes": [{"name": "floor", "mesh": 0}, camera],
+        "meshes": [{"name": "floor", "primitives": [{**floor, "material": 0}]}],
+    }
+
+
 NARROW_CAMERA = {"type": "perspective", "perspective": {"yfov": 0.2, "znear": 0.01, "aspectRatio": 1.0}}
 
 
@@ -761,12 +770,7 @@ def clearcoat():
 
     d = doc(
         b,
-        scenes=[{"nodes": [0, 1]}],
-        nodes=[
-            {"name": "floor", "mesh": 0},
-            FLOOR_CAMERA_NODE,
-        ],
-        meshes=[{"name": "floor", "primitives": [{**floor, "material": 0}]}],
+        **floor_under_camera(floor),
         materials=[
             {
                 "name": "varnished_black",
@@ -810,12 +814,7 @@ def sheen():
     velvet = {"sheenColorFactor": [1.0, 0.5, 0.25], "sheenRoughnessFactor": 0.5}
     d = doc(
         b,
-        scenes=[{"nodes": [0, 1]}],
-        nodes=[
-            {"name": "floor", "mesh": 0},
-            FLOOR_CAMERA_NODE,
-        ],
-        meshes=[{"name": "floor", "primitives": [{**floor, "material": 0}]}],
+        **floor_under_camera(floor),
         materials=[
             {"name": "velvet", "pbrMetallicRoughness": black_lambert, "extensions": {"KHR_materials_sheen": velvet, **no_specular}},
             {
