@@ -542,11 +542,8 @@ fn anisotropy_params(desc: &MaterialDesc, textures: &[Texture], uv: TexCoords) -
 /// The BSDF of a material whose parameters no texture modulates: the same at every point, so
 /// a scene computes it once instead of at every hit.
 pub fn uniform_bsdf(desc: &MaterialDesc) -> Option<SurfaceBsdf> {
-    let coat_textured = desc.clearcoat > 0.0 && (desc.clearcoat_texture.is_some() || desc.clearcoat_roughness_texture.is_some());
-    let sheen_textured = desc.has_sheen() && (desc.sheen_color_texture.is_some() || desc.sheen_roughness_texture.is_some());
-    let anisotropy_textured = desc.has_anisotropy() && desc.anisotropy_texture.is_some();
-    let factor_textures = [&desc.base_color_texture, &desc.metallic_roughness_texture, &desc.specular_texture, &desc.specular_color_texture, &desc.transmission_texture];
-    if factor_textures.iter().any(|t| t.is_some()) || coat_textured || sheen_textured || anisotropy_textured {
+    // A layer that is off reads no texture, but the importer does not decode those anyway.
+    if desc.shading_textures().iter().any(|(_, t)| t.is_some()) {
         return None;
     }
     Some(bsdf_at(desc, &[], Vec2::ZERO))
