@@ -303,7 +303,7 @@ fn extension_textures_modulate_their_factors() {
     }
     assert!(matches!(at(2, 0.5), SurfaceBsdf::Dielectric(_) | SurfaceBsdf::ThinDielectric(_)), "the glass keeps an isotropic lobe");
     // The plate has no TANGENT: the importer made them for the anisotropy, the floor has none.
-    let tangents = |name: &str| d.meshes[instance(&d, name).mesh as usize].tangents.is_some();
+    let tangents = |name: &str| d.meshes[instance(&d, name).mesh].tangents.is_some();
     assert!(tangents("brushed plate") && !tangents("floor"));
 }
 
