@@ -40,8 +40,10 @@ pub struct SampleStats {
 /// BSDFs see `wo.z > 0`). Flipping in place instead of copying the frame saves a copy at every
 /// hit; only one-sided opaque back faces flip, so the outward `ng` that transmissive BSDFs and
 /// the medium test need is kept. `false` means the ray hit the black back face of a one-sided
-/// opaque material: it blocks the path and contributes nothing.
-fn face_path_side(sp: &mut SurfacePoint, wo: Vec3, two_sided: bool, transmissive: bool) -> bool {
+/// opaque material: it blocks the path and contributes nothing. An `anisotropic` material's
+/// frame turns s too, so that the anisotropy direction, (cos, sin) in (s, t), stays the same
+/// line on the surface seen from behind (the frame is then left-handed, which BSDFs allow).
+fn face_path_side(sp: &mut SurfacePoint, wo: Vec3, two_sided: bool, transmissive: bool, anisotropic: bool) -> bool {
     let front = wo.dot(sp.ng) > 0.0;
     if front || transmissive {
         // Transmissive BSDFs see the inside as wo.z < 0 in the outward frame.
@@ -49,6 +51,9 @@ fn face_path_side(sp: &mut SurfacePoint, wo: Vec3, two_sided: bool, transmissive
     }
     if !two_sided {
         return false;
+    }
+    if anisotropic {
+        sp.frame.s = -sp.frame.s;
     }
     sp.frame.t = -sp.frame.t;
     sp.frame.n = -sp.frame.n;
@@ -312,7 +317,7 @@ impl PathTracer {
         }
         // Recorded as posed, before the frame is turned to the path's side.
         let here = recorder.as_ref().map(|_| surface_vertex(&sp));
-        if !face_path_side(&mut sp, wo, mat.is_two_sided(), mat.transmission > 0.0) {
+        if !face_path_side(&mut sp, wo, mat.is_two_sided(), mat.transmission > 0.0, mat.has_anisotropy()) {
             return None;
         }
         let bsdf = scene.bsdf_at(&sp);
@@ -402,5 +407,45 @@ impl PathTracer {
         }
         path.depth += 1;
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Frame, Vec2};
+
+    /// Seen from behind, a doubleSided surface's frame turns to the path's side; for an
+    /// anisotropic material the anisotropy direction stays the same line on the surface.
+    #[test]
+    fn a_back_face_keeps_the_anisotropy_line() {
+        let frame = Frame::from_normal_tangent(Vec3::Z, Vec3::X, 1.0);
+        let sp = SurfacePoint {
+            p: Vec3::ZERO,
+            p_error: Vec3::ZERO,
+            ng: Vec3::Z,
+            frame,
+            uv: Vec2::ZERO,
+            instance: 0,
+            prim: 0,
+            b1: 0.0,
+            b2: 0.0,
+            time: 0.0,
+            material: 0,
+            triangle_area: 1.0,
+        };
+        let wo = Vec3::new(0.3, 0.2, -1.0).normalize();
+        let direction = Vec2::from_angle(0.6);
+        let line = |f: &Frame| f.to_world(direction.extend(0.0));
+        for anisotropic in [false, true] {
+            let mut back = sp;
+            assert!(face_path_side(&mut back, wo, true, false, anisotropic));
+            assert!(back.frame.to_local(wo).z > 0.0 && back.ng == -sp.ng);
+            let turned = line(&back.frame);
+            let same_line = turned.cross(line(&sp.frame)).length() < 1e-6;
+            assert_eq!(same_line, anisotropic, "anisotropic {anisotropic}: {turned} vs {}", line(&sp.frame));
+        }
+        let mut one_sided = sp;
+        assert!(!face_path_side(&mut one_sided, wo, false, false, true));
     }
 }
