@@ -141,7 +141,7 @@ fn load(path: &str) -> SceneResult<SceneDesc> {
     let anims = animation::load_animations(&ctx)?;
     let mut textures = materials::Textures::new();
     let mut mats = materials::load_materials(&ctx, &mut textures)?;
-    let walk = nodes::walk(&ctx, anims.tracks, mats.len())?;
+    let walk = nodes::walk(&ctx, anims.tracks, &mats)?;
     if walk.uses_default_material {
         mats.push(MaterialDesc::default());
     }

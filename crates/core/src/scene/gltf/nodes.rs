@@ -24,6 +24,7 @@ use crate::error::SceneResult;
 use crate::geometry::accel::Instance;
 use crate::geometry::deform::{Deformation, Morph, MorphTarget, Skin, VertexPose};
 use crate::geometry::{tangents, TriangleMesh};
+use crate::material::MaterialDesc;
 use crate::math::{Affine3A, Mat4, Quat, Rgb, Vec2, Vec3, Vec4};
 use crate::scene::{CameraDesc, PunctualKind, PunctualLightDesc};
 
@@ -169,15 +170,15 @@ pub(super) fn vertex_floats(ctx: &Ctx, el: &str, acc: usize, label: &str, types:
     Ok(d.data.iter().map(|&v| v as f32).collect())
 }
 
-/// What of glTF material `m` needs tangents: its normalTexture or its anisotropy (by their
-/// names), or nothing.
-fn needs_tangents(ctx: &Ctx, m: usize) -> Option<&'static str> {
-    let material = ctx.root.materials.get(m)?;
+/// What of material `m`, as loaded, needs tangents: its normal map or its anisotropy (by their
+/// glTF names), or nothing.
+fn needs_tangents(materials: &[MaterialDesc], m: usize) -> Option<&'static str> {
+    let material = materials.get(m)?;
     if material.normal_texture.is_some() {
-        return Some("normalTexture");
+        Some("normalTexture")
+    } else {
+        material.has_anisotropy().then_some("KHR_materials_anisotropy")
     }
-    let strength = ctx.raw_at("materials", m)?.get("extensions")?.get("KHR_materials_anisotropy")?.get("anisotropyStrength")?.as_f64()?;
-    (strength > 0.0).then_some("KHR_materials_anisotropy")
 }
 
 /// The number of morph targets of glTF mesh `mi` (the most any of its primitives has).
@@ -247,7 +248,7 @@ fn apply_morph_targets(targets: &[MorphTarget], weights: &[f32], vertices: &mut 
 /// One glTF primitive as a triangle mesh, its morph targets applied with `weights`, with the
 /// targets' displacements (for animated weights); None (with a warning) when it has nothing to
 /// render.
-fn build_primitive(ctx: &Ctx, mi: usize, pi: usize, weights: &[f32]) -> SceneResult<Option<(TriangleMesh, Vec<MorphTarget>)>> {
+fn build_primitive(ctx: &Ctx, materials: &[MaterialDesc], mi: usize, pi: usize, weights: &[f32]) -> SceneResult<Option<(TriangleMesh, Vec<MorphTarget>)>> {
     let mesh = &ctx.root.meshes[mi];
     let prim = &mesh.primitives[pi];
     let el = format!("meshes[{mi}].primitives[{pi}]");
@@ -333,7 +334,7 @@ fn build_primitive(ctx: &Ctx, mi: usize, pi: usize, weights: &[f32]) -> SceneRes
     tm.uvs1 = uvs1;
     tm.tangents = vertices.tangents;
     tm.colors = colors;
-    let needing = prim.material.map(|m| m.value()).and_then(|m| Some((m, needs_tangents(ctx, m)?)));
+    let needing = prim.material.map(|m| m.value()).and_then(|m| Some((m, needs_tangents(materials, m)?)));
     if let (None, Some((m, what))) = (&tm.tangents, needing) {
         tm.tangents = tangents::generate(&tm);
         if tm.tangents.is_none() {
@@ -345,7 +346,7 @@ fn build_primitive(ctx: &Ctx, mi: usize, pi: usize, weights: &[f32]) -> SceneRes
 }
 
 /// Walks the chosen scene and collects what it places.
-pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_count: usize) -> SceneResult<Walk> {
+pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, materials: &[MaterialDesc]) -> SceneResult<Walk> {
     let root = &ctx.root;
     let n = root.nodes.len();
     let mut parent: Vec<Option<usize>> = vec![None; n];
@@ -423,7 +424,7 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_c
                     let mesh_index = match mesh_of.get(&key) {
                         Some(&m) => m,
                         None => {
-                            let m = build_primitive(ctx, mi, pi, &weights)?.map(|(tm, targets)| {
+                            let m = build_primitive(ctx, materials, mi, pi, &weights)?.map(|(tm, targets)| {
                                 out.meshes.push(tm);
                                 mesh_targets.push(targets);
                                 out.meshes.len() - 1
@@ -437,7 +438,7 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, material_c
                         Some(m) => m.value(),
                         None => {
                             out.uses_default_material = true;
-                            material_count
+                            materials.len()
                         }
                     };
                     if skin.is_some() || weight_tracks.is_some() {
