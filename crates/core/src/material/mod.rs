@@ -560,6 +560,16 @@ fn num(x: f32) -> String {
     }
 }
 
+/// " (textured: a, b)" for the named slots that have a texture; empty when none has.
+fn textured_note(slots: &[(&str, Option<TextureRef>)]) -> String {
+    let names: Vec<&str> = slots.iter().filter(|(_, t)| t.is_some()).map(|(name, _)| *name).collect();
+    if names.is_empty() {
+        String::new()
+    } else {
+        format!(" (textured: {})", names.join(", "))
+    }
+}
+
 /// How [`bsdf_at`] maps this material (one line, for logs), and the features that are
 /// unsupported or approximated (each a phrase naming the feature; the caller adds the material
 /// name). Describes the material's factors; textures are mentioned but not evaluated.
@@ -589,22 +599,14 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
     let t = clamp01(desc.transmission);
     let s = clamp01(desc.specular);
     let alpha = if r > 0.0 { microfacet::alpha_from_roughness(r) } else { 0.0 };
-    let mut textured = Vec::new();
-    if desc.base_color_texture.is_some() {
-        textured.push("baseColor");
-    }
-    if desc.metallic_roughness_texture.is_some() {
-        textured.push("metallicRoughness");
-    }
-    if desc.normal_texture.is_some() {
-        textured.push("normal");
-    }
-    for (name, t) in [("specular", &desc.specular_texture), ("specularColor", &desc.specular_color_texture), ("transmission", &desc.transmission_texture)] {
-        if t.is_some() {
-            textured.push(name);
-        }
-    }
-    let tex_note = if textured.is_empty() { String::new() } else { format!(" (textured: {})", textured.join(", ")) };
+    let tex_note = textured_note(&[
+        ("baseColor", desc.base_color_texture),
+        ("metallicRoughness", desc.metallic_roughness_texture),
+        ("normal", desc.normal_texture),
+        ("specular", desc.specular_texture),
+        ("specularColor", desc.specular_color_texture),
+        ("transmission", desc.transmission_texture),
+    ]);
     let opaque_desc = || {
         let mut d = if r == 0.0 {
             format!("glTF metallic-roughness: smooth (delta mirror lobe) metallic {}", num(m))
@@ -648,7 +650,7 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
         let across = (r * r).max(microfacet::MIN_ALPHA);
         let along = r * r * (1.0 - strength * strength) + strength * strength;
         let degrees = if desc.anisotropy_rotation.is_finite() { desc.anisotropy_rotation.to_degrees() } else { 0.0 };
-        let tex = if desc.anisotropy_texture.is_some() { " (textured: anisotropy)" } else { "" };
+        let tex = textured_note(&[("anisotropy", desc.anisotropy_texture)]);
         format!(
             "glTF metallic-roughness: anisotropic GGX α={} along {}° from the tangent, α={} across{tex}, metallic {}",
             num(along),
@@ -666,12 +668,7 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
     let coat_note = if desc.clearcoat > 0.0 {
         let cr = clamp01(desc.clearcoat_roughness);
         let lobe = if cr == 0.0 { "smooth".to_string() } else { format!("GGX α={}", num(microfacet::alpha_from_roughness(cr))) };
-        let tex = match (desc.clearcoat_texture.is_some(), desc.clearcoat_roughness_texture.is_some()) {
-            (true, true) => " (textured: clearcoat, clearcoatRoughness)",
-            (true, false) => " (textured: clearcoat)",
-            (false, true) => " (textured: clearcoatRoughness)",
-            (false, false) => "",
-        };
+        let tex = textured_note(&[("clearcoat", desc.clearcoat_texture), ("clearcoatRoughness", desc.clearcoat_roughness_texture)]);
         format!(", under a clear coat {} {lobe} ior 1.5{tex}", num(clamp01(desc.clearcoat)))
     } else {
         String::new()
@@ -681,12 +678,7 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
         let r = clamp01(desc.sheen_roughness);
         let used = sheen::CharlieSheen::new(r).roughness;
         let r_text = if used != r { format!("{} (taken as {})", num(r), num(used)) } else { num(r) };
-        let tex = match (desc.sheen_color_texture.is_some(), desc.sheen_roughness_texture.is_some()) {
-            (true, true) => " (textured: sheenColor, sheenRoughness)",
-            (true, false) => " (textured: sheenColor)",
-            (false, true) => " (textured: sheenRoughness)",
-            (false, false) => "",
-        };
+        let tex = textured_note(&[("sheenColor", desc.sheen_color_texture), ("sheenRoughness", desc.sheen_roughness_texture)]);
         format!(", under a Charlie sheen colour ({}, {}, {}) roughness {r_text}{tex}", num(c.x), num(c.y), num(c.z))
     } else {
         String::new()
