@@ -1,6 +1,6 @@
 //! Triangle meshes in object space with their own BVH.
 
-use super::surface::interpolate;
+use super::surface::{barycentric, interpolate};
 use super::tri4::PackedBvh;
 use crate::math::{Aabb, Vec2, Vec3};
 
@@ -58,8 +58,7 @@ impl TriangleMesh {
     #[inline]
     pub fn uv1_at(&self, prim: u32, b1: f32, b2: f32) -> Option<Vec2> {
         let uvs = self.uvs1.as_deref()?;
-        let [i0, i1, i2] = self.indices[prim as usize].map(|i| i as usize);
-        Some(uvs[i0] * (1.0 - b1 - b2) + uvs[i1] * b1 + uvs[i2] * b2)
+        Some(barycentric(self.indices[prim as usize].map(|i| uvs[i as usize]), b1, b2))
     }
 
     /// The vertex colour at barycentrics (b1, b2) of triangle `prim`, where the mesh has them.

@@ -219,7 +219,7 @@ pub(crate) fn interpolate<T: Copy + Into<Vec3A>>(v: &[T], idx: [u32; 3], b1: f32
 
 /// The corner values `[a, b, c]` blended at barycentrics (b1, b2).
 #[inline(always)]
-fn barycentric<T: Copy + Mul<f32, Output = T> + Add<Output = T>>([a, b, c]: [T; 3], b1: f32, b2: f32) -> T {
+pub(crate) fn barycentric<T: Copy + Mul<f32, Output = T> + Add<Output = T>>([a, b, c]: [T; 3], b1: f32, b2: f32) -> T {
     a * (1.0 - b1 - b2) + b * b1 + c * b2
 }
 
