@@ -66,9 +66,10 @@ impl Scene {
             environment = Some(Environment::Constant(Rgb::ONE));
             (lights, light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref());
         }
+        let reads_tex_coord_1: Vec<bool> = materials.iter().map(MaterialDesc::reads_tex_coord_1).collect();
         let mut without_second_set = BTreeSet::new();
         for inst in &accel.instances {
-            if materials[inst.material].reads_tex_coord_1() && accel.meshes[inst.mesh].uvs1.is_none() {
+            if reads_tex_coord_1[inst.material] && accel.meshes[inst.mesh].uvs1.is_none() {
                 without_second_set.insert((inst.mesh, inst.material));
             }
         }
@@ -90,7 +91,7 @@ impl Scene {
         Ok(Scene {
             uniform_bsdfs: materials.iter().map(uniform_bsdf).collect(),
             vertex_colors: accel.meshes.iter().any(|m| m.colors.is_some()),
-            reads_tex_coord_1: materials.iter().map(MaterialDesc::reads_tex_coord_1).collect(),
+            reads_tex_coord_1,
             normal_maps: materials.iter().any(|m| m.normal_texture.is_some()) && accel.meshes.iter().any(|m| m.tangents.is_some()),
             cutout_instances: if materials.iter().any(|m| m.has_cutouts()) {
                 accel.instances.iter().map(|i| materials[i.material].has_cutouts()).collect()
