@@ -40,10 +40,13 @@ pub struct Projection {
     /// a delta in direction, the factor in front of the delta: per unit area of the film plane,
     /// like a directional light's irradiance.
     pub importance: f32,
-    /// Unit direction from the camera's point `origin` to the point, and the distance.
+    /// Unit direction from the camera's point `origin` to the point, and the distance
+    /// (infinite for a direction, `project_direction`).
     pub dir: Vec3,
     pub dist: f32,
     pub origin: Vec3,
+    /// Cosine between `dir` and the optical axis (1 for an orthographic camera).
+    pub cos_theta: f32,
 }
 
 impl Camera {
@@ -137,7 +140,37 @@ impl Camera {
         let dist = dv.length();
         let dir = dv / dist;
         let cos_theta = -local.z / local.length();
-        Some(Projection { film, importance: self.importance(cos_theta), dir, dist, origin })
+        Some(Projection { film, importance: self.importance(cos_theta), dir, dist, origin, cos_theta: if self.is_orthographic() { 1.0 } else { cos_theta } })
+    }
+
+    /// Projects a direction from the pinhole at time t (a point at infinity, such as the
+    /// environment seen through the film). None off the film, and for an orthographic camera,
+    /// whose film position of a direction depends on where on the film plane the ray starts.
+    pub fn project_direction(&self, dir: Vec3, time: f64) -> Option<Projection> {
+        if self.is_orthographic() {
+            return None;
+        }
+        let m = self.motion.at(time);
+        let centre = m.transform_point3(Vec3::ZERO);
+        let far = self.project(centre + dir.normalize() * 1e3, time)?;
+        Some(Projection { dist: f32::INFINITY, dir: dir.normalize(), ..far })
+    }
+
+    /// The density, per unit area at a point with geometric normal `ng` seen through `proj`, of
+    /// the point a film position drawn uniformly in its pixel reaches: the camera edge's factor
+    /// W·G in the path contribution (notes §1.3), which sampling the film cancels exactly.
+    pub fn area_density(&self, proj: &Projection, ng: Vec3) -> f32 {
+        let cos_point = ng.dot(proj.dir).abs();
+        match self.lens {
+            Lens::Perspective { .. } => proj.importance * proj.cos_theta * cos_point / (proj.dist * proj.dist),
+            // Rays are parallel: film-plane area maps to area at the point by |cos| alone.
+            Lens::Orthographic { .. } => proj.importance * cos_point,
+        }
+    }
+
+    /// `area_density` for a direction (`project_direction`): per unit solid angle at the pinhole.
+    pub fn solid_angle_density(&self, proj: &Projection) -> f32 {
+        proj.importance * proj.cos_theta
     }
 }
 

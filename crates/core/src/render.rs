@@ -215,7 +215,7 @@ pub fn sample_pixel_paths(scene: &Scene, camera: &Camera, frame: u32, x: u32, y:
     let mut stats = SampleStats::default();
     for k in s.spp_start..s.spp_start + s.spp_count {
         let (mut sampler, ray, film) = start_sample(camera, s, frame, (x, y), k);
-        let mut recorder = Recorder::new(&mut records, film, frame, ray.time - s.time.frame_open(frame), &ray);
+        let mut recorder = Recorder::new(&mut records, camera, film, frame, ray.time - s.time.frame_open(frame), &ray);
         pt.radiance(scene, ray, &mut sampler, &mut stats, Some(&mut recorder));
     }
     records

@@ -1,6 +1,7 @@
 //! Integrators: estimators that fill film accumulators. They never write files.
 
 pub mod diffuse_lanes;
+pub mod path_eval;
 pub mod path_tracer;
 
 pub use path_tracer::{PathTracer, SampleStats};

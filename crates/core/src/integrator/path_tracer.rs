@@ -5,6 +5,7 @@
 //! max_depth 2 adds direct lighting. Russian roulette starts after `rr_depth` interactions with
 //! q = min(max(β)·η², 0.95), as Mitsuba does.
 
+use crate::camera::Camera;
 use crate::geometry::{GeometricPoint, Hit, Offset, Ray, SurfacePoint};
 use crate::light::{Light, LightSample};
 use crate::material::{Bsdf, MaterialDesc, SurfaceBsdf, TransportMode};
@@ -61,6 +62,25 @@ fn face_path_side(sp: &mut SurfacePoint, wo: Vec3, two_sided: bool, transmissive
     true
 }
 
+/// Turns the posed point `sp` to the side of the surface `wo` (unit, world, leaving the surface)
+/// is on, and gives its BSDF and `wo` in its shading frame; None where a path ends there (the
+/// black back face of a one-sided opaque material, or `wo` in the shading plane). The path
+/// tracer and path evaluation (`path_eval`) both go through here, so they share one
+/// inside/outside rule.
+#[inline(always)]
+pub(crate) fn shade<'s>(scene: &'s Scene, sp: &mut SurfacePoint, wo: Vec3) -> Option<(Cow<'s, SurfaceBsdf>, Vec3)> {
+    let mat = &scene.materials[sp.material as usize];
+    if !face_path_side(sp, wo, mat.is_two_sided(), mat.transmission > 0.0, mat.has_anisotropy()) {
+        return None;
+    }
+    let bsdf = scene.bsdf_at(sp);
+    let wo_l = sp.frame.to_local(wo);
+    if wo_l.z == 0.0 {
+        return None;
+    }
+    Some((bsdf, wo_l))
+}
+
 /// The leak guard used wherever a direction leaves a surface: the side of the geometric surface
 /// must agree with the side of the shading normal.
 #[inline]
@@ -97,11 +117,18 @@ fn light_vertex(lp: &GeometricPoint) -> PathVertex {
         ng: lp.ng,
         ns: lp.ng,
         material: lp.material,
+        light: None,
         component: None,
         lobe_probability: 1.0,
         pdf_fwd: 0.0,
         pdf_rev: 0.0,
     }
+}
+
+/// The light vertex of the environment (`light`) seen in direction `dir`.
+fn environment_vertex(dir: Vec3, light: Option<u32>, pdf_fwd: f32, pdf_rev: f32) -> PathVertex {
+    let d = dir.normalize();
+    PathVertex { kind: VertexKind::Light, surface: None, p: d, ng: -d, ns: -d, material: u32::MAX, light, component: None, lobe_probability: 1.0, pdf_fwd, pdf_rev }
 }
 
 /// Where sampled paths go besides the pixel estimate (for energy redistribution seeds).
@@ -176,18 +203,22 @@ pub struct Vertex<'s> {
 /// redistribution seeds).
 pub struct Recorder<'a> {
     sink: &'a mut dyn PathSink,
+    /// The camera the primary ray left (at the film's resolution), for the first vertex's density.
+    camera: &'a Camera,
     film: Vec2,
     frame: u32,
     tau: f64,
     vertices: Vec<PathVertex>,
+    /// The product of the Russian roulette survival probabilities so far.
+    roulette: f32,
     /// A light connection's record until its shadow ray is answered: the vertices before it,
-    /// its last two vertices and its MIS weight.
-    pending: Option<(usize, [PathVertex; 2], f32)>,
+    /// its last two vertices, its MIS weight and the roulette product it was made with.
+    pending: Option<(usize, [PathVertex; 2], f32, f32)>,
 }
 
 impl<'a> Recorder<'a> {
     /// `tau` is the path's time within its frame's shutter.
-    pub fn new(sink: &'a mut dyn PathSink, film: Vec2, frame: u32, tau: f64, primary: &Ray) -> Recorder<'a> {
+    pub fn new(sink: &'a mut dyn PathSink, camera: &'a Camera, film: Vec2, frame: u32, tau: f64, primary: &Ray) -> Recorder<'a> {
         let eye = PathVertex {
             kind: VertexKind::Eye,
             surface: None,
@@ -195,18 +226,40 @@ impl<'a> Recorder<'a> {
             ng: primary.d,
             ns: primary.d,
             material: u32::MAX,
+            light: None,
             component: None,
             lobe_probability: 1.0,
             pdf_fwd: 1.0,
             pdf_rev: 0.0,
         };
-        Recorder { sink, film, frame, tau, vertices: vec![eye], pending: None }
+        Recorder { sink, camera, film, frame, tau, vertices: vec![eye], roulette: 1.0, pending: None }
     }
 
     /// Records the path made of the first `prefix` vertices and `tail` (ending on the light).
-    fn emit(&mut self, prefix: usize, tail: &[PathVertex], estimate: Rgb, mis_weight: f32) {
+    fn emit(&mut self, prefix: usize, tail: &[PathVertex], estimate: Rgb, mis_weight: f32, roulette: f32) {
         let vertices = [&self.vertices[..prefix], tail].concat();
-        self.sink.push(PathRecord { vertices, estimate, mis_weight, film: self.film, frame: self.frame, tau: self.tau });
+        self.sink.push(PathRecord { vertices, estimate, mis_weight, roulette, film: self.film, frame: self.frame, tau: self.tau });
+    }
+
+    /// `pdf_fwd` of the surface point `gp` that `path.ray` reached.
+    fn arrival_pdf(&self, path: &PathState, gp: &GeometricPoint) -> f32 {
+        if path.depth == 0 {
+            return self.camera.project(gp.p, path.time).map_or(0.0, |proj| self.camera.area_density(&proj, gp.ng));
+        }
+        if path.prev_delta {
+            return path.prev_pdf;
+        }
+        let d = gp.p - path.prev_p;
+        let dist2 = d.length_squared();
+        path.prev_pdf * d.dot(gp.ng).abs() / (dist2 * dist2.sqrt())
+    }
+
+    /// `pdf_fwd` of the direction `dir` in which `path.ray` left the scene.
+    fn escape_pdf(&self, path: &PathState, dir: Vec3) -> f32 {
+        if path.depth == 0 {
+            return self.camera.project_direction(dir, path.time).map_or(0.0, |proj| self.camera.solid_angle_density(&proj));
+        }
+        path.prev_pdf
     }
 }
 
@@ -238,8 +291,8 @@ impl PathTracer {
         let pending = recorder.and_then(|r| r.pending.take().map(|p| (r, p)));
         if visible {
             path.l += c.contribution;
-            if let Some((r, (prefix, tail, w))) = pending {
-                r.emit(prefix, &tail, c.contribution, w);
+            if let Some((r, (prefix, tail, w, roulette))) = pending {
+                r.emit(prefix, &tail, c.contribution, w, roulette);
             }
         }
     }
@@ -281,8 +334,8 @@ impl PathTracer {
                     let c = path.beta * le * w;
                     path.l += c;
                     if let Some(r) = recorder {
-                        let lv = PathVertex { kind: VertexKind::Light, surface: None, p: ray.d, ng: -ray.d, ns: -ray.d, material: u32::MAX, component: None, lobe_probability: 1.0, pdf_fwd: 0.0, pdf_rev: 0.0 };
-                        r.emit(r.vertices.len(), &[lv], c, w);
+                        let lv = environment_vertex(ray.d, scene.lights.environment_light(), r.escape_pdf(path, ray.d), scene.lights.pdf_environment(env, ray.d));
+                        r.emit(r.vertices.len(), &[lv], c, w, r.roulette);
                     }
                 }
             }
@@ -306,7 +359,9 @@ impl PathTracer {
                         let c = path.beta * le * w;
                         path.l += c;
                         if let Some(r) = recorder.as_deref_mut() {
-                            r.emit(r.vertices.len(), &[light_vertex(&sp.geometric())], c, w);
+                            let gp = sp.geometric();
+                            let lv = PathVertex { light: Some(li), pdf_fwd: r.arrival_pdf(path, &gp), pdf_rev: scene.lights.pdf_light_point(accel, &gp), ..light_vertex(&gp) };
+                            r.emit(r.vertices.len(), &[lv], c, w, r.roulette);
                         }
                     }
                 }
@@ -316,15 +371,8 @@ impl PathTracer {
             return None;
         }
         // Recorded as posed, before the frame is turned to the path's side.
-        let here = recorder.as_ref().map(|_| surface_vertex(&sp));
-        if !face_path_side(&mut sp, wo, mat.is_two_sided(), mat.transmission > 0.0, mat.has_anisotropy()) {
-            return None;
-        }
-        let bsdf = scene.bsdf_at(&sp);
-        let wo_l = sp.frame.to_local(wo);
-        if wo_l.z == 0.0 {
-            return None;
-        }
+        let here = recorder.as_ref().map(|r| PathVertex { pdf_fwd: r.arrival_pdf(path, &sp.geometric()), ..surface_vertex(&sp) });
+        let (bsdf, wo_l) = shade(scene, &mut sp, wo)?;
         // The shadow ray and the continuation ray leave from here.
         let offset = sp.offset();
         Some(Vertex { sp, wo_l, offset, bsdf, mat, here })
@@ -361,10 +409,18 @@ impl PathTracer {
                         *connection = Some(Connection { shadow, contribution: path.beta * f * ls.radiance * (w / ls.pdf) });
                         if let (Some(r), Some(h)) = (recorder.as_deref_mut(), here) {
                             let lv = match &ls.surface {
-                                Some(lsp) => light_vertex(lsp),
-                                None => PathVertex { kind: VertexKind::Light, surface: None, p: ls.p, ng: -ls.wi, ns: -ls.wi, material: u32::MAX, component: None, lobe_probability: 1.0, pdf_fwd: ls.pdf, pdf_rev: 0.0 },
+                                Some(lsp) => {
+                                    let pdf = scene.lights.pdf_light_point(accel, lsp);
+                                    PathVertex { light: Some(ls.light), pdf_fwd: pdf, pdf_rev: pdf, ..light_vertex(lsp) }
+                                }
+                                // A point or spot light.
+                                None if ls.delta && ls.dist.is_finite() => {
+                                    PathVertex { kind: VertexKind::Light, surface: None, p: ls.p, ng: -ls.wi, ns: -ls.wi, material: u32::MAX, light: Some(ls.light), component: None, lobe_probability: 1.0, pdf_fwd: ls.pdf, pdf_rev: ls.pdf }
+                                }
+                                // The environment or a directional light.
+                                None => environment_vertex(ls.wi, Some(ls.light), ls.pdf, ls.pdf),
                             };
-                            r.pending = Some((r.vertices.len(), [h, lv], w));
+                            r.pending = Some((r.vertices.len(), [h, lv], w, r.roulette));
                         }
                     }
                 }
@@ -390,7 +446,7 @@ impl PathTracer {
         path.prev_delta = bs.is_delta();
         path.prev_pdf = bs.pdf;
         path.prev_p = sp.p;
-        if let (Some(r), Some(v)) = (recorder, here.as_mut()) {
+        if let (Some(r), Some(v)) = (recorder.as_deref_mut(), here.as_mut()) {
             v.kind = if bs.is_delta() { VertexKind::Specular } else { VertexKind::Diffuse };
             v.component = Some(bs.component);
             v.lobe_probability = if bs.is_delta() { bs.pdf } else { 1.0 };
@@ -404,6 +460,9 @@ impl PathTracer {
                 return false;
             }
             path.beta /= q;
+            if let Some(r) = recorder {
+                r.roulette *= q;
+            }
         }
         path.depth += 1;
         true

@@ -40,6 +40,17 @@ impl AreaLight {
         self.emitted_at(sp.uv, textures)
     }
 
+    /// What light sampling finds the point `sp` emits towards `w`: `emitted` times the part of
+    /// the surface that is there (see `mask`).
+    pub fn emitted_there(&self, sp: &SurfacePoint, w: Vec3, textures: &[Texture]) -> Rgb {
+        self.emitted(sp, w, textures) * self.coverage(sp.uv, textures)
+    }
+
+    #[inline]
+    fn coverage(&self, uv: Vec2, textures: &[Texture]) -> f32 {
+        self.mask.map_or(1.0, |mask| mask.covered(textures, uv))
+    }
+
     /// Emitted radiance towards the front at texture coordinate `uv`.
     #[inline]
     fn emitted_at(&self, uv: Vec2, textures: &[Texture]) -> Rgb {
@@ -93,8 +104,8 @@ impl AreaLight {
             return None;
         }
         let mut radiance = self.emitted_at(sp.uv, textures);
-        if let Some(mask) = self.mask {
-            radiance *= mask.covered(textures, sp.uv);
+        if self.mask.is_some() {
+            radiance *= self.coverage(sp.uv, textures);
         }
         Some(AreaPoint { sp, radiance, two_sided: self.two_sided, pdf_area: pmf / sp.triangle_area })
     }

@@ -171,11 +171,25 @@ impl LightSampler {
         self.sample(accel, textures, env, p, time, u_select, u).map_or(Chosen::Nothing, Chosen::Whole)
     }
 
-    /// Solid-angle density with which `sample` picks the emitter point `light_point` seen from `p`.
-    pub fn pdf_area_hit(&self, accel: &Accel, p: Vec3, light_point: &GeometricPoint) -> f32 {
+    /// The light that the environment is, if the scene has one.
+    pub fn environment_light(&self) -> Option<u32> {
+        self.environment_index
+    }
+
+    /// Area density, light selection included, with which `sample` picks the emitter point
+    /// `light_point` (from anywhere: points are chosen by area).
+    pub fn pdf_light_point(&self, accel: &Accel, light_point: &GeometricPoint) -> f32 {
         let Some(li) = self.area_light_of(light_point.instance) else { return 0.0 };
         let Light::Area(a) = &self.lights[li as usize] else { return 0.0 };
-        let pdf_area = self.selection_pmf(li) * a.pdf_area(accel, light_point);
+        self.selection_pmf(li) * a.pdf_area(accel, light_point)
+    }
+
+    /// Solid-angle density with which `sample` picks the emitter point `light_point` seen from `p`.
+    pub fn pdf_area_hit(&self, accel: &Accel, p: Vec3, light_point: &GeometricPoint) -> f32 {
+        let pdf_area = self.pdf_light_point(accel, light_point);
+        if pdf_area == 0.0 {
+            return 0.0;
+        }
         let d = light_point.p - p;
         let dist = d.length();
         area_to_solid_angle(pdf_area, dist, (d / dist).dot(light_point.ng).abs())
