@@ -113,7 +113,7 @@ def _base(frame: int, width: int, height: int) -> np.ndarray:
     return img
 
 
-def render_frame(scene, frame, width, height, spp_start, spp_count, fps, shutter, max_depth, seed, nee, threads):
+def render_frame(scene, frame, width, height, spp_start, spp_count, fps, shutter, max_depth, seed, nee, threads, method="pt"):
     assert isinstance(scene, Scene)
     for name, value in (
         ("frame", frame),
@@ -141,6 +141,7 @@ def render_frame(scene, frame, width, height, spp_start, spp_count, fps, shutter
         seed=seed,
         nee=nee,
         threads=threads,
+        method=method,
     )
     calls.append(call)
     if on_call is not None:

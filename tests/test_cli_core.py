@@ -239,3 +239,26 @@ def test_skinned_khronos_sample_bends_over_time(run_cli, real_core, tmp_path):
     assert np.all(np.abs(rest[26, 14:18] - 1.0) > 0.05) and np.all(np.abs(bent[26, 14:18] - 1.0) > 0.05)
     assert np.all(np.abs(rest[5, 19:21] - 1.0) > 0.05)
     np.testing.assert_array_equal(bent[5, 19:21], 1.0)
+
+
+def test_light_tracing_through_the_core(real_core, quad):
+    scene = pathsweep.load_scene(quad)
+    # The emitter fills the view: with one segment, light tracing deposits its points where the
+    # camera sees them, which averages to the emitted radiance in every pixel.
+    runs = np.stack([pathsweep.render(scene, 0, resolution=(4, 4), spp=64, max_depth=1, seed=s, method="lt")[0] for s in range(8)])
+    mean = runs.mean(axis=(0, 1, 2))
+    se = runs.mean(axis=(1, 2)).std(axis=0, ddof=1) / np.sqrt(len(runs))
+    assert np.all(np.abs(mean - EMISSION) < 4 * se + 1e-6), (mean, se)
+    assert np.all(se > 0) and np.all(se < 0.05 * np.asarray(EMISSION))
+    # The same image on any number of threads, and passes that add up to the whole.
+    common = (scene.native, 3, 6, 5)
+    settings = (30.0, 0.5, 4, 11, True)
+    whole = np.asarray(real_core.render_frame(*common, 0, 4, *settings, 1, method="lt")[0])
+    again = np.asarray(real_core.render_frame(*common, 0, 4, *settings, 2, method="lt")[0])
+    np.testing.assert_array_equal(whole, again)
+    split = np.asarray(real_core.render_frame(*common, 0, 1, *settings, 2, method="lt")[0]) + np.asarray(
+        real_core.render_frame(*common, 1, 3, *settings, 2, method="lt")[0]
+    )
+    np.testing.assert_allclose(split, whole, rtol=1e-9, atol=1e-12)
+    with pytest.raises(ValueError, match="method"):
+        real_core.render_frame(*common, 0, 1, *settings, 1, method="bdpt")

@@ -159,12 +159,15 @@ def test_flags_reach_the_core(run_cli, fake_core, animated, tmp_path):
         env,
         "--environment-rotation",
         "90",
+        "--method",
+        "lt",
     ]
     assert run_cli(*args).status == 0
     c = fake_core.calls[0]
-    assert (c["shutter"], c["max_depth"], c["nee"]) == (0.5, 3, False)
+    assert (c["shutter"], c["max_depth"], c["nee"], c["method"]) == (0.5, 3, False, "lt")
     report = json.loads((tmp_path / "o" / "render.json").read_text())
     assert report["settings"]["environment"] == str(env) and report["settings"]["environment_rotation_deg"] == 90
+    assert report["settings"]["method"] == "lt"
 
 
 def test_existing_output_is_overwritten(run_cli, animated, tmp_path):

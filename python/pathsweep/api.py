@@ -138,8 +138,12 @@ def render(
     seed: int = 0,
     nee: bool = True,
     threads: int | None = None,
+    method: str = "pt",
 ) -> np.ndarray:
-    """Path trace ``frames`` of ``scene``; returns linear RGB float32 of shape (frames, H, W, 3).
+    """Render ``frames`` of ``scene``; returns linear RGB float32 of shape (frames, H, W, 3).
+
+    ``method`` is ``"pt"`` (path tracing, next-event estimation with MIS) or ``"lt"`` (light
+    tracing: ``spp`` light paths per pixel, each smooth vertex connected to the camera).
 
     ``frames``: one frame number, an iterable of them, or ``"A:B[:STEP]"`` (half-open);
     ``None`` renders the whole animation at ``fps``. Frame ``k`` is seen at time ``k / fps``
@@ -162,6 +166,7 @@ def render(
         seed=seed,
         nee=nee,
         threads=threads,
+        method=method,
     )
     job = RenderJob(scene.native, frame_list(frames, scene, settings.fps), settings, core=core())
     out = np.empty((len(job.frames), settings.height, settings.width, 3), dtype=np.float32)

@@ -208,7 +208,13 @@ def _add_spp_flag(parser: argparse.ArgumentParser) -> None:
 
 
 def _add_method_flag(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--method", choices=METHODS, default="pt", help="light transport method (default pt)")
+    parser.add_argument(
+        "--method",
+        choices=METHODS,
+        default="pt",
+        help="light transport: pt, path tracing with next-event estimation (default); lt, light tracing "
+        "(--spp light paths per pixel; sees caustics, not mirrors or glass seen directly, nor the environment behind)",
+    )
 
 
 def _add_time_budget_flag(parser: argparse.ArgumentParser) -> None:

@@ -27,7 +27,9 @@ import numpy as np
 
 from .framespec import check_resolution
 
-METHODS = ("pt",)
+# pt: path tracing (next-event estimation + MIS); lt: light tracing (paths from the lights,
+# each smooth vertex connected to the camera).
+METHODS = ("pt", "lt")
 # A frame without a budget is split into about this many passes (for progress and Ctrl-C).
 PASSES_PER_FRAME = 8
 # With a budget, a pass is sized to take about this fraction of the remaining time.
@@ -227,6 +229,7 @@ class RenderJob:
             int(s.seed),
             bool(s.nee),
             int(s.resolved_threads()),
+            method=s.method,
         )
         elapsed = self.clock() - start
         sums = np.asarray(sums)

@@ -7,7 +7,7 @@ use pathsweep_core::light::environment::Environment;
 use pathsweep_core::geometry::Ray;
 use pathsweep_core::math::{Rgb, Vec3};
 use pathsweep_core::queries;
-use pathsweep_core::render::{render_frame as core_render_frame, with_threads, RenderSettings};
+use pathsweep_core::render::{render_frame as core_render_frame, render_frame_light_traced, with_threads, RenderSettings};
 use pathsweep_core::scene::environment_io::load_environment_map;
 use pathsweep_core::scene::gltf_import::load_gltf;
 use pathsweep_core::scene::Scene;
@@ -138,9 +138,10 @@ impl PyScene {
     }
 }
 
-/// Path-traced per-pixel sums of samples spp_start..spp_start+spp_count for one frame.
+/// Per-pixel sums of samples spp_start..spp_start+spp_count for one frame, path traced
+/// (method "pt") or light traced ("lt": that many light paths per pixel, on the same scale).
 #[pyfunction]
-#[pyo3(signature = (scene, frame, width, height, spp_start, spp_count, fps, shutter, max_depth, seed, nee, threads))]
+#[pyo3(signature = (scene, frame, width, height, spp_start, spp_count, fps, shutter, max_depth, seed, nee, threads, method="pt"))]
 #[allow(clippy::too_many_arguments)]
 fn render_frame<'py>(
     py: Python<'py>,
@@ -156,14 +157,20 @@ fn render_frame<'py>(
     seed: u64,
     nee: bool,
     threads: usize,
+    method: &str,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
     if width == 0 || height == 0 || spp_count == 0 || max_depth == 0 || !(fps > 0.0) || !(0.0..=1.0).contains(&shutter) {
         return Err(PyValueError::new_err("render_frame: invalid settings"));
     }
+    let render = match method {
+        "pt" => core_render_frame,
+        "lt" => render_frame_light_traced,
+        other => return Err(PyValueError::new_err(format!("render_frame: method must be pt or lt, got {other:?}"))),
+    };
     let settings = RenderSettings { width, height, spp_start, spp_count, max_depth, seed, nee, time: TimeDomain::new(fps, shutter) };
     let result = py.allow_threads(|| {
         let guard = scene.inner.read().unwrap();
-        with_threads(threads, || core_render_frame(&guard, frame, &settings))
+        with_threads(threads, || render(&guard, frame, &settings))
     });
     let arr = PyArray1::from_vec(py, result.film.sums).reshape([height as usize, width as usize, 3])?;
     let stats = PyDict::new(py);

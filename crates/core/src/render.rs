@@ -8,9 +8,9 @@ use crate::film::Film;
 use crate::geometry::Ray;
 use crate::integrator::path_tracer::{Connection, PathState, Recorder};
 use crate::integrator::diffuse_lanes::{self, DiffuseLanes, PlainSurfaces};
-use crate::integrator::{PathTracer, SampleStats};
+use crate::integrator::{LightTracer, PathTracer, SampleStats};
 use crate::material::SurfaceBsdf;
-use crate::math::{is_finite_rgb, Vec2};
+use crate::math::{is_finite_rgb, Rgb, Vec2};
 use crate::path::PathRecord;
 use crate::rng::{dims, IndependentSampler, Sampler, StreamKey};
 use crate::scene::Scene;
@@ -206,6 +206,63 @@ impl<'a> RowPaths<'a> {
             }
         }
     }
+}
+
+/// Light paths are traced in blocks, each by one thread into its own list of deposits, and the
+/// blocks' deposits are added to the film in block order, so the image does not depend on the
+/// thread count. A round of `LIGHT_BLOCKS_PER_ROUND` blocks is in flight at a time, which bounds
+/// the memory the lists take (a few MB).
+const LIGHT_PATH_BLOCK: u64 = 1024;
+const LIGHT_BLOCKS_PER_ROUND: u64 = 64;
+/// The `sample` field of light paths' stream keys (their `unit` is the path's index in the
+/// frame), apart from every camera sample's.
+const LIGHT_PATH_STREAM: u32 = u32::MAX;
+
+/// Light-traced sums for one frame, on the path tracer's scale: a pass of `spp_count` traces
+/// `spp_count` light paths per pixel, and the sums divided by the total samples per pixel are
+/// the image. Light path i of the frame (counting from the first pass) always has the same
+/// random numbers, so passes and threads split the work without changing it.
+pub fn render_frame_light_traced(scene: &Scene, frame: u32, s: &RenderSettings) -> FrameResult {
+    let camera = scene.camera.with_resolution(s.width, s.height);
+    let tracer = LightTracer { max_depth: s.max_depth, ..LightTracer::default() };
+    let pixels = s.width as u64 * s.height as u64;
+    let (first, count) = (s.spp_start as u64 * pixels, s.spp_count as u64 * pixels);
+    // N paths make the image Σ deposits / N; the sums are divided by the samples per pixel.
+    let scale = 1.0 / pixels as f32;
+    let blocks = count.div_ceil(LIGHT_PATH_BLOCK);
+    let mut film = Film::new(s.width, s.height);
+    let (mut rays, mut invalid) = (0u64, 0u64);
+    for round in (0..blocks).step_by(LIGHT_BLOCKS_PER_ROUND as usize) {
+        let lists: Vec<(Vec<(Vec2, Rgb)>, SampleStats)> = (round..blocks.min(round + LIGHT_BLOCKS_PER_ROUND))
+            .into_par_iter()
+            .map(|b| {
+                let mut deposits = Vec::new();
+                let mut stats = SampleStats::default();
+                let mut dropped = 0;
+                for i in b * LIGHT_PATH_BLOCK..count.min((b + 1) * LIGHT_PATH_BLOCK) {
+                    let mut sampler = IndependentSampler::new(StreamKey { seed: s.seed, iteration: 0, frame, unit: first + i, sample: LIGHT_PATH_STREAM });
+                    let time = s.time.sample_time(frame, sampler.get(dims::TIME));
+                    tracer.trace(scene, &camera, time, &mut sampler, &mut stats, &mut |p, c| {
+                        if is_finite_rgb(c) {
+                            deposits.push((p, c * scale));
+                        } else {
+                            dropped += 1;
+                        }
+                    });
+                }
+                stats.invalid += dropped;
+                (deposits, stats)
+            })
+            .collect();
+        for (deposits, stats) in lists {
+            for (p, c) in deposits {
+                film.splat(p, c);
+            }
+            rays += stats.rays;
+            invalid += stats.invalid;
+        }
+    }
+    FrameResult { film, rays, samples: count, invalid }
 }
 
 /// Samples paths for one pixel and returns their records (the seeds of energy redistribution).

@@ -39,11 +39,16 @@ pub(crate) fn to_unit_f32(x: u64) -> f32 {
     (x >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
 }
 
-/// The fixed layout of dimensions: primary (film, lens, time) then a block per bounce.
+/// The fixed layout of dimensions: primary (film, lens, time) then a block per bounce. A light
+/// path (light tracing) has no film or lens sample: its emission takes their places and the
+/// spare dimensions, and its bounces the same blocks as a camera path's.
 pub mod dims {
     pub const FILM: u32 = 0; // 2 dims
     pub const LENS: u32 = 2; // 2 dims
     pub const TIME: u32 = 4; // 1 dim
+    pub const EMIT_DIR: u32 = 0; // 2 dims (light paths)
+    pub const EMIT_POINT: u32 = 2; // 2 dims (light paths)
+    pub const EMIT_SELECT: u32 = 5; // 1 dim (light paths)
     pub const FIRST_BOUNCE: u32 = 8;
     pub const PER_BOUNCE: u32 = 8;
     // Offsets inside a bounce block.

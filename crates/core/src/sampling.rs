@@ -60,6 +60,18 @@ pub fn uniform_sphere(u: Vec2) -> Vec3 {
 
 pub const UNIFORM_SPHERE_PDF: f32 = 1.0 / (4.0 * PI);
 
+/// A direction uniform in the cone of directions within angle acos(cos_max) of +Z.
+pub fn uniform_cone(u: Vec2, cos_max: f32) -> Vec3 {
+    let z = 1.0 - u.x * (1.0 - cos_max);
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let phi = 2.0 * PI * u.y;
+    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+pub fn uniform_cone_pdf(cos_max: f32) -> f32 {
+    1.0 / (2.0 * PI * (1.0 - cos_max))
+}
+
 /// Uniform barycentrics (b1, b2) on a triangle (Heitz's low-distortion map, area preserving).
 pub fn uniform_triangle(u: Vec2) -> (f32, f32) {
     let (b0, b1) = select_unpredictable(u.x < u.y, (u.x / 2.0, u.y - u.x / 2.0), (u.x - u.y / 2.0, u.y / 2.0));

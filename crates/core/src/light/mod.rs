@@ -5,6 +5,7 @@
 //! converted to solid angle in one place, [`area_to_solid_angle`].
 
 pub mod area;
+pub mod emission;
 pub mod environment;
 pub mod punctual;
 
