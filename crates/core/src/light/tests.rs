@@ -2,7 +2,7 @@
 
 use super::area::AreaLight;
 use super::environment::Environment;
-use super::punctual::PunctualLight;
+use super::punctual::{DirectionalLight, PunctualLight};
 use super::{Light, LightSampler};
 use crate::animation::Motion;
 use crate::geometry::accel::Instance;
@@ -10,7 +10,7 @@ use crate::geometry::{Accel, TriangleMesh};
 use crate::material::chi2::{chi2_test, sidak_level, Chi2Config};
 use crate::math::{Affine3A, Quat, Rgb, Vec2, Vec3};
 
-const TESTS: usize = 5;
+const TESTS: usize = 9;
 
 fn level() -> f64 {
     sidak_level(0.01, TESTS)
@@ -243,4 +243,105 @@ fn area_light_estimates_solid_angles_exactly() {
         let se = ((sq[i] / n as f64 - m * m) / n as f64).sqrt();
         assert!((m - expected[i]).abs() < 4.0 * se && se < 0.01 * expected[i], "light {i}: {m} vs {} (se {se})", expected[i]);
     }
+}
+
+/// One light alone, for the emission tests.
+fn only(accel: &Accel, light: Light) -> LightSampler {
+    LightSampler::new(vec![light], vec![1.0], accel.instances.len())
+}
+
+fn spot_light() -> PunctualLight {
+    let (inner, outer) = (0.3f32, 0.7f32);
+    let turned = Affine3A::from_rotation_translation(Quat::from_rotation_x(-1.2) * Quat::from_rotation_z(0.4), Vec3::new(0.3, 1.0, -0.2));
+    PunctualLight { name: "spot".into(), intensity: Rgb::new(4.0, 2.0, 1.0), motion: Motion::fixed(turned), cone: Some((outer.cos(), inner.cos())) }
+}
+
+#[test]
+fn emission_directions_follow_their_pdf() {
+    // Light paths leave area lights cosine-weighted about the front (either face of a two-sided
+    // light), point lights uniformly and spot lights uniformly inside their outer cone.
+    let (accel, both) = two_lights();
+    let cfg = Chi2Config { samples: 300_000, theta_bins: 12, phi_bins: 24, ..Chi2Config::default() };
+    let emit = |lights: &LightSampler, rng: &mut crate::rng::SequentialRng| {
+        let (a, b, c, d, e) = (rng.next_f32(), rng.next_f32(), rng.next_f32(), rng.next_f32(), rng.next_f32());
+        lights.sample_emission(&accel, &[], None, 0.0, a, Vec2::new(b, c), Vec2::new(d, e)).map(|em| em.dir)
+    };
+    let normal = |i: usize| accel.pose_geometric(i as u32, 0, 0.3, 0.3, 0.0).ng;
+    for (i, two_sided) in [(0usize, false), (1, true)] {
+        let lights = only(&accel, both.lights[i].clone());
+        let n = normal(i);
+        let pdf = |w: Vec3| {
+            let c = w.dot(n) as f64;
+            if two_sided { c.abs() / (2.0 * std::f64::consts::PI) } else { c.max(0.0) / std::f64::consts::PI }
+        };
+        let out = chi2_test(&cfg, |rng| emit(&lights, rng), pdf);
+        assert!(out.passes(level()), "area light {i}: {}", out.report(&cfg));
+    }
+    let spot = spot_light();
+    let axis = spot.motion.at(0.0).transform_vector3(-Vec3::Z).normalize();
+    let cos_outer = spot.cone.unwrap().0 as f64;
+    let lights = only(&accel, Light::Punctual(spot));
+    let cone = |w: Vec3| if (w.dot(axis) as f64) >= cos_outer { 1.0 / (2.0 * std::f64::consts::PI * (1.0 - cos_outer)) } else { 0.0 };
+    let out = chi2_test(&cfg, |rng| emit(&lights, rng), cone);
+    assert!(out.passes(level()), "spot light: {}", out.report(&cfg));
+    let point = PunctualLight { name: "bulb".into(), intensity: Rgb::ONE, motion: Motion::fixed(Affine3A::IDENTITY), cone: None };
+    let lights = only(&accel, Light::Punctual(point));
+    let out = chi2_test(&cfg, |rng| emit(&lights, rng), |_| 1.0 / (4.0 * std::f64::consts::PI));
+    assert!(out.passes(level()), "point light: {}", out.report(&cfg));
+}
+
+#[test]
+fn emission_weights_average_to_the_emitted_power() {
+    // A light path's starting weight is Le·|cos| / (pdf of point · pdf of direction), selection
+    // included, so its mean is the total power Φ of all lights: π·L·A per emitting face of an area
+    // light, 4π·I for a point light, 2π·I·∫ falloff(cos θ) d cos θ for a spot light, and E·πR²
+    // and 4π·L·πR² for directional light and a constant environment entering through the disk
+    // of the scene's radius R.
+    let (accel, areas) = two_lights();
+    let area = |i: usize| -> f64 {
+        let Light::Area(a) = &areas.lights[i] else { unreachable!() };
+        let faces = if a.two_sided { 2.0 } else { 1.0 };
+        std::f64::consts::PI * faces * a.radiance.x as f64 * a.world_area(&accel, 0.0) as f64
+    };
+    let spot = spot_light();
+    let (cos_outer, _) = spot.cone.unwrap();
+    let steps = 20_000;
+    let falloff: f64 = (0..steps).map(|k| spot.falloff(cos_outer + (1.0 - cos_outer) * (k as f32 + 0.5) / steps as f32) as f64).sum::<f64>() * (1.0 - cos_outer as f64) / steps as f64;
+    let bounds = accel.world_bounds();
+    let r = 0.5 * bounds.extent().length() as f64;
+    let disk = std::f64::consts::PI * r * r;
+    let sun = DirectionalLight { name: "sun".into(), irradiance: Rgb::splat(0.8), motion: Motion::fixed(Affine3A::from_rotation_x(-0.9)) };
+    let sky = 0.25f32;
+    let expected = [
+        area(0),
+        area(1),
+        4.0 * std::f64::consts::PI * 1.5,
+        2.0 * std::f64::consts::PI * spot.intensity.x as f64 * falloff,
+        0.8 * disk,
+        4.0 * std::f64::consts::PI * sky as f64 * disk,
+    ];
+    let lights = vec![
+        areas.lights[0].clone(),
+        areas.lights[1].clone(),
+        Light::Punctual(PunctualLight { name: "bulb".into(), intensity: Rgb::splat(1.5), motion: Motion::fixed(Affine3A::IDENTITY), cone: None }),
+        Light::Punctual(spot),
+        Light::Directional(sun),
+        Light::Environment,
+    ];
+    let env = Environment::Constant(Rgb::splat(sky));
+    let lights = LightSampler::new(lights, vec![1.0, 0.7, 0.5, 0.8, 0.3, 0.6], accel.instances.len());
+    let n = 400_000;
+    let mut rng = crate::rng::SequentialRng::new(5);
+    let (mut sum, mut sum2) = (0.0f64, 0.0f64);
+    for _ in 0..n {
+        let (a, b, c, d, e) = (rng.next_f32(), rng.next_f32(), rng.next_f32(), rng.next_f32(), rng.next_f32());
+        let w = lights.sample_emission(&accel, &[], Some(&env), 0.0, a, Vec2::new(b, c), Vec2::new(d, e)).map_or(0.0, |em| em.weight.x as f64);
+        sum += w;
+        sum2 += w * w;
+    }
+    let mean = sum / n as f64;
+    let se = ((sum2 / n as f64 - mean * mean) / n as f64).sqrt();
+    let power: f64 = expected.iter().sum();
+    assert!((mean - power).abs() < 4.0 * se, "mean weight {mean} ± {se}, power {power} ({expected:?})");
+    assert!(se < 0.01 * power, "{se} against {power}: too noisy to tell a wrong factor");
 }
