@@ -28,6 +28,7 @@ METHODS = [
     ("pt-no-nee", ["--method", "pt", "--no-nee"], 1.0),
     ("pt-half-time", ["--method", "pt"], 0.5),
     ("pt-quarter-time", ["--method", "pt"], 0.25),
+    ("lt", ["--method", "lt"], 1.0),
 ]
 
 SCENES = ["cornell", "room", "chess", "basement"]
