@@ -20,7 +20,7 @@ use pathsweep_core::time::TimeDomain;
 
 const SIZE: u32 = 24;
 const BLOCK: u32 = 4;
-const RUNS: u64 = 16;
+const RUNS: u64 = 32;
 
 /// Per run, the mean luminance-weighted RGB of each BLOCK × BLOCK block of pixels.
 fn block_means(r: &FrameResult, spp: u32) -> Vec<f64> {
@@ -51,7 +51,7 @@ fn statistics(runs: &[Vec<f64>]) -> Vec<(f64, f64)> {
 /// Renders `scene` both ways and checks every block and the whole image; returns the largest |z|.
 fn compare(label: &str, scene: &Scene, max_depth: u32, shutter: f64) -> f64 {
     let settings = |spp: u32, seed: u64| RenderSettings { width: SIZE, height: SIZE, spp_start: 0, spp_count: spp, max_depth, seed, nee: true, time: TimeDomain::new(24.0, shutter) };
-    let (pt_spp, lt_spp) = (32, 32);
+    let (pt_spp, lt_spp) = (16, 16);
     let pt: Vec<Vec<f64>> = (0..RUNS).map(|k| block_means(&render_frame(scene, 3, &settings(pt_spp, 100 + k)), pt_spp)).collect();
     let lt: Vec<Vec<f64>> = (0..RUNS).map(|k| block_means(&render_frame_light_traced(scene, 3, &settings(lt_spp, 200 + k)), lt_spp)).collect();
     let (pt, lt) = (statistics(&pt), statistics(&lt));
