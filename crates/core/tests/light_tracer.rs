@@ -101,7 +101,7 @@ fn light_tracing_matches_path_tracing_under_normal_maps() {
 }
 
 /// Distant light, which enters through a disk across the scene: a directional light and an
-/// environment over a floor under a moving block, seen through an open shutter.
+/// environment over a floor under a moving translucent sheet, seen through an open shutter.
 #[test]
 fn light_tracing_matches_path_tracing_for_distant_light_and_motion() {
     let quad = |name: &str, s: f32, y: f32| {
@@ -120,7 +120,8 @@ fn light_tracing_matches_path_tracing_for_distant_light_and_motion() {
         instances: vec![Instance::new("floor", 0, 0, Motion::fixed(Affine3A::IDENTITY)), Instance::new("block", 1, 1, moving)],
         materials: vec![
             MaterialDesc { name: "floor".into(), base_color: Rgb::new(0.7, 0.6, 0.5), metallic: 0.0, specular: 0.0, ..MaterialDesc::default() },
-            MaterialDesc { name: "block".into(), base_color: Rgb::splat(0.8), metallic: 0.0, roughness: 0.4, double_sided: true, ..MaterialDesc::default() },
+            // Thin and translucent (KHR_materials_diffuse_transmission): light goes through it both ways.
+            MaterialDesc { name: "block".into(), base_color: Rgb::splat(0.8), metallic: 0.0, roughness: 0.4, diffuse_transmission: 0.5, diffuse_transmission_color: Rgb::new(0.9, 0.5, 0.3), ..MaterialDesc::default() },
         ],
         punctual_lights: vec![PunctualLightDesc { name: "sun".into(), kind: PunctualKind::Directional, intensity: Rgb::new(1.0, 0.9, 0.7), motion: Motion::fixed(Affine3A::from_quat(Quat::from_rotation_x(-1.0) * Quat::from_rotation_y(0.4))) }],
         cameras: vec![CameraDesc { name: "camera".into(), lens: Lens::Perspective { yfov: 0.6 }, aspect: Some(1.0), motion: Motion::fixed(camera) }],

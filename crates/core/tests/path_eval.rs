@@ -112,13 +112,16 @@ fn records_are_what_eval_path_gives_in_the_demo_scene() {
 }
 
 #[test]
-fn records_are_what_eval_path_gives_with_textures_metals_and_normal_maps() {
+fn records_are_what_eval_path_gives_with_textures_metals_normal_maps_and_translucency() {
     for name in ["room.gltf", "chess.gltf", "basement.gltf"] {
         let scene = Scene::build(repo_scene(name), None).unwrap();
         check(name, &scene, 0, &settings(6, 0.0, 5));
     }
     let normal_mapped = Scene::build(common::load_test_file("normal_map.gltf"), None).unwrap();
     check("normal_map", &normal_mapped, 0, &settings(5, 0.0, 7));
+    let translucent = Scene::build(common::load_test_file("diffuse_transmission.gltf"), None).unwrap();
+    let seen = check("diffuse_transmission", &translucent, 0, &settings(5, 0.0, 9));
+    assert!(seen.contains_key("LDE"), "{seen:?}");
 }
 
 #[test]

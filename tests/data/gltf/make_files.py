@@ -848,6 +848,66 @@ def sheen():
     write("sheen.gltf", d)
 
 
+# --- diffuse_transmission.gltf: KHR_materials_diffuse_transmission. The clearcoat file's floor
+# and camera: a leaf (no specular layer) whose diffuse base transmits 0.4 of its light in colour
+# (0.3, 0.6, 0.9), lit from both sides by the default environment of radiance 1; a paper whose
+# strength (alpha) and colour (sRGB) come from a 2 x 1 texture; diffuse transmission under a
+# partial transmission and under a clear coat (not supported: warned) and under a full
+# transmission (which overrides it, as the extension says: no warning).
+def diffuse_transmission():
+    b = Buf()
+    floor = textured_floor(b)
+    no_specular = {"KHR_materials_specular": {"specularFactor": 0.0}}
+    leaf = {"diffuseTransmissionFactor": 0.4, "diffuseTransmissionColorFactor": [0.3, 0.6, 0.9]}
+    d = doc(
+        b,
+        **floor_under_camera(floor),
+        materials=[
+            {
+                "name": "leaf",
+                "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.6, 0.3, 1], "metallicFactor": 0.0},
+                "extensions": {"KHR_materials_diffuse_transmission": leaf, **no_specular},
+            },
+            {
+                "name": "paper",
+                "pbrMetallicRoughness": {"metallicFactor": 0.0},
+                "extensions": {
+                    "KHR_materials_diffuse_transmission": {
+                        "diffuseTransmissionFactor": 0.8,
+                        "diffuseTransmissionTexture": {"index": 0},
+                        "diffuseTransmissionColorFactor": [1.0, 1.0, 0.5],
+                        "diffuseTransmissionColorTexture": {"index": 0},
+                    }
+                },
+            },
+            {
+                "name": "frosted_glass",
+                "pbrMetallicRoughness": {"metallicFactor": 0.0},
+                "extensions": {"KHR_materials_diffuse_transmission": leaf, "KHR_materials_transmission": {"transmissionFactor": 0.5}},
+            },
+            {
+                "name": "varnished_leaf",
+                "pbrMetallicRoughness": {"metallicFactor": 0.0},
+                "extensions": {"KHR_materials_diffuse_transmission": leaf, "KHR_materials_clearcoat": {"clearcoatFactor": 1.0}},
+            },
+            {
+                "name": "glass_leaf",
+                "pbrMetallicRoughness": {"metallicFactor": 0.0},
+                "extensions": {"KHR_materials_diffuse_transmission": leaf, "KHR_materials_transmission": {"transmissionFactor": 1.0}},
+            },
+        ],
+        **one_texture([[(188, 64, 0, 128), (255, 255, 255, 255)]]),
+        cameras=[NARROW_CAMERA],
+        extensionsUsed=[
+            "KHR_materials_diffuse_transmission",
+            "KHR_materials_specular",
+            "KHR_materials_transmission",
+            "KHR_materials_clearcoat",
+        ],
+    )
+    write("diffuse_transmission.gltf", d)
+
+
 # --- factor_textures.gltf: the textures of KHR_materials_specular (specularTexture's alpha,
 # specularColorTexture in sRGB) and KHR_materials_transmission (transmissionTexture's red) on
 # the clearcoat file's floor, and a brushed metal plate above it (KHR_materials_anisotropy,
@@ -1148,6 +1208,7 @@ if __name__ == "__main__":
     blend()
     clearcoat()
     sheen()
+    diffuse_transmission()
     factor_textures()
     tex_coord_1()
     morph()

@@ -70,7 +70,7 @@ fn face_path_side(sp: &mut SurfacePoint, wo: Vec3, two_sided: bool, transmissive
 #[inline(always)]
 pub(crate) fn shade<'s>(scene: &'s Scene, sp: &mut SurfacePoint, wo: Vec3) -> Option<(Cow<'s, SurfaceBsdf>, Vec3)> {
     let mat = &scene.materials[sp.material as usize];
-    if !face_path_side(sp, wo, mat.is_two_sided(), mat.transmission > 0.0, mat.has_anisotropy()) {
+    if !face_path_side(sp, wo, mat.is_two_sided(), mat.is_transmissive(), mat.has_anisotropy()) {
         return None;
     }
     let bsdf = scene.bsdf_at(sp);

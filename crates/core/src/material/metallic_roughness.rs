@@ -63,12 +63,20 @@ impl MetallicRoughness {
     /// specular_brdf, or is the delta lobe's coefficient) at VdotH = `c`.
     #[inline]
     pub fn coefficients(&self, c: f32) -> (Rgb, Rgb) {
+        let (diffuse, ks) = self.diffuse_weight_and_specular(c);
+        ((self.base_color * diffuse).max(Rgb::ZERO), ks)
+    }
+
+    /// What the diffuse base gets of the light at VdotH = `c`, (1 − metallic)·(1 − s·max F), and
+    /// the specular coefficient: the diffuse coefficient without its colour, which a diffuse
+    /// transmission lobe shares (KHR_materials_diffuse_transmission).
+    #[inline]
+    pub fn diffuse_weight_and_specular(&self, c: f32) -> (f32, Rgb) {
         let m = self.metallic;
         let f_d = schlick(self.f0, 1.0, c);
         let f_m = schlick(self.base_color, 1.0, c);
-        let kd = self.base_color * ((1.0 - m) * (1.0 - self.specular * max_component(f_d)));
         let ks = f_d * ((1.0 - m) * self.specular) + f_m * m;
-        (kd.max(Rgb::ZERO), ks)
+        ((1.0 - m) * (1.0 - self.specular * max_component(f_d)), ks)
     }
 
     /// Unnormalised lobe-selection weights (diffuse, specular) at cos θo: the lobes' estimated

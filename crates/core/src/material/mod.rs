@@ -15,6 +15,7 @@ pub mod mixture;
 pub mod normal_map;
 pub mod sheen;
 pub mod texture;
+pub mod translucent;
 
 #[cfg(test)]
 pub mod chi2;
@@ -81,6 +82,12 @@ pub struct MaterialDesc {
     pub anisotropy_strength: f32,
     pub anisotropy_rotation: f32,
     pub anisotropy_texture: Option<TextureRef>,
+    /// KHR_materials_diffuse_transmission: diffuseTransmissionFactor and its texture (A),
+    /// diffuseTransmissionColorFactor and its texture (RGB, sRGB). A factor of 0 is none.
+    pub diffuse_transmission: f32,
+    pub diffuse_transmission_texture: Option<TextureRef>,
+    pub diffuse_transmission_color: Rgb,
+    pub diffuse_transmission_color_texture: Option<TextureRef>,
 }
 
 /// glTF alphaMode.
@@ -185,6 +192,10 @@ impl Default for MaterialDesc {
             anisotropy_strength: 0.0,
             anisotropy_rotation: 0.0,
             anisotropy_texture: None,
+            diffuse_transmission: 0.0,
+            diffuse_transmission_texture: None,
+            diffuse_transmission_color: Rgb::ONE,
+            diffuse_transmission_color_texture: None,
         }
     }
 }
@@ -213,7 +224,22 @@ impl MaterialDesc {
 
     /// Transmissive materials are two-sided by nature; opaque ones only when doubleSided.
     pub fn is_two_sided(&self) -> bool {
-        self.double_sided || self.transmission > 0.0
+        self.double_sided || self.is_transmissive()
+    }
+    /// Whether light goes through the surface: KHR_materials_transmission, or a diffuse
+    /// transmission that is rendered.
+    pub fn is_transmissive(&self) -> bool {
+        self.transmission > 0.0 || self.is_translucent()
+    }
+    /// Whether the model is [`translucent::Translucent`]: a diffuse transmission on a material
+    /// with no transmission, clear coat, sheen or anisotropy (the importer warns that those
+    /// combinations drop the diffuse transmission).
+    pub fn is_translucent(&self) -> bool {
+        self.diffuse_transmission > 0.0 && !(self.transmission > 0.0) && !self.is_layered()
+    }
+    /// Whether a clear coat, a sheen or an anisotropy layers the opaque model.
+    pub fn is_layered(&self) -> bool {
+        self.clearcoat > 0.0 || self.has_sheen() || self.has_anisotropy()
     }
     /// A closed solid with an interior medium (KHR_materials_volume with thickness > 0).
     pub fn has_volume(&self) -> bool {
@@ -221,7 +247,7 @@ impl MaterialDesc {
     }
     /// The textures the BSDF reads (by slot name), which may use TEXCOORD_0 or TEXCOORD_1;
     /// normal and emissive textures read TEXCOORD_0.
-    pub fn shading_textures(&self) -> [(&'static str, Option<TextureRef>); 10] {
+    pub fn shading_textures(&self) -> [(&'static str, Option<TextureRef>); 12] {
         [
             ("baseColorTexture", self.base_color_texture),
             ("metallicRoughnessTexture", self.metallic_roughness_texture),
@@ -233,6 +259,8 @@ impl MaterialDesc {
             ("sheenColorTexture", self.sheen_color_texture),
             ("sheenRoughnessTexture", self.sheen_roughness_texture),
             ("anisotropyTexture", self.anisotropy_texture),
+            ("diffuseTransmissionTexture", self.diffuse_transmission_texture),
+            ("diffuseTransmissionColorTexture", self.diffuse_transmission_color_texture),
         ]
     }
     /// Whether some texture of the BSDF reads TEXCOORD_1.
@@ -265,6 +293,7 @@ pub use metallic_roughness::MetallicRoughness;
 pub use mixture::{Interface, Mixture};
 pub use anisotropic::Anisotropic;
 pub use sheen::Sheened;
+pub use translucent::Translucent;
 
 /// The BSDF of one surface point (static dispatch over the closed set of models).
 ///
@@ -287,6 +316,7 @@ pub enum SurfaceBsdf {
     CoatedSheen(Coated<Sheened>),
     Anisotropic(Anisotropic),
     CoatedAnisotropic(Coated<Anisotropic>),
+    Translucent(Translucent),
 }
 
 macro_rules! dispatch {
@@ -302,6 +332,7 @@ macro_rules! dispatch {
             SurfaceBsdf::CoatedSheen($b) => $e,
             SurfaceBsdf::Anisotropic($b) => $e,
             SurfaceBsdf::CoatedAnisotropic($b) => $e,
+            SurfaceBsdf::Translucent($b) => $e,
         }
     };
 }
@@ -424,7 +455,8 @@ pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: impl Into<Tex
 ///   mixed with the opaque model ([`Mixture`]) when metallic > 0 or transmission < 1.
 /// * transmission > 0, no thickness: a thin wall, [`ThinDielectric`], mixed likewise.
 /// * otherwise the glTF metallic-roughness BRDF ([`MetallicRoughness`]), or exactly [`Lambert`]
-///   when specularFactor is 0 and metallic is 0; under a sheen (KHR_materials_sheen, opaque
+///   when specularFactor is 0 and metallic is 0; with KHR_materials_diffuse_transmission (and
+///   no layer), its diffuse base shared with a Lambertian transmission ([`Translucent`]); under a sheen (KHR_materials_sheen, opaque
 ///   materials only), that BRDF layered with it ([`Sheened`]); with KHR_materials_anisotropy
 ///   (opaque materials without a sheen), its specular lobes anisotropic ([`Anisotropic`]);
 ///   under a clear coat (KHR_materials_clearcoat, opaque materials only), any of these layered
@@ -453,8 +485,11 @@ pub fn bsdf_tinted(desc: &MaterialDesc, textures: &[Texture], uv: impl Into<TexC
         }
         return SurfaceBsdf::Mixture(Mixture::new(opaque, interface, p.transmission));
     }
-    if desc.clearcoat > 0.0 || desc.has_sheen() || desc.has_anisotropy() {
+    if desc.is_layered() {
         return layered(desc, textures, uv, opaque, p.roughness);
+    }
+    if desc.is_translucent() {
+        return translucent(desc, textures, uv, opaque);
     }
     if p.metallic == 0.0 && clamp01(desc.specular) == 0.0 {
         return SurfaceBsdf::Lambert(Lambert { albedo: p.base_color });
@@ -489,6 +524,22 @@ fn layered(desc: &MaterialDesc, textures: &[Texture], uv: TexCoords, opaque: Met
         (_, Some(anisotropic)) => SurfaceBsdf::Anisotropic(anisotropic),
         _ => SurfaceBsdf::MetallicRoughness(opaque),
     }
+}
+
+/// The glTF model with its diffuse base shared with a diffuse transmission
+/// (diffuseTransmissionFactor × its texture's A, of colour diffuseTransmissionColorFactor × its
+/// texture's RGB). Out of line, as `layered` is.
+#[inline(never)]
+fn translucent(desc: &MaterialDesc, textures: &[Texture], uv: TexCoords, opaque: MetallicRoughness) -> SurfaceBsdf {
+    let mut weight = clamp01(desc.diffuse_transmission);
+    if let Some(t) = lookup(textures, &desc.diffuse_transmission_texture, uv) {
+        weight *= clamp01(t.w);
+    }
+    let mut color = desc.diffuse_transmission_color;
+    if let Some(t) = lookup(textures, &desc.diffuse_transmission_color_texture, uv) {
+        color *= Vec3::new(t.x, t.y, t.z);
+    }
+    SurfaceBsdf::Translucent(Translucent::new(opaque, weight, color))
 }
 
 /// The clear coat's weight (clearcoatFactor × its texture's R) and roughness
@@ -683,10 +734,23 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
     } else {
         String::new()
     };
+    let translucent_note = if desc.is_translucent() {
+        let c = desc.diffuse_transmission_color;
+        let tex = textured_note(&[("diffuseTransmission", desc.diffuse_transmission_texture), ("diffuseTransmissionColor", desc.diffuse_transmission_color_texture)]);
+        format!(
+            ", its diffuse base transmitting {} as Lambertian colour ({}, {}, {}) to the other side (thin, both sides alike){tex}",
+            num(clamp01(desc.diffuse_transmission)),
+            num(c.x),
+            num(c.y),
+            num(c.z)
+        )
+    } else {
+        String::new()
+    };
     let mask_note = match desc.alpha_mode {
         AlphaMode::Mask { cutoff } => format!(", cut out where alpha < {} (alphaMode MASK)", num(cutoff)),
         AlphaMode::Blend if desc.has_cutouts() => ", covering the fraction alpha of each point (alphaMode BLEND)".to_string(),
         _ => String::new(),
     };
-    (text + &tex_note + &sheen_note + &coat_note + &mask_note, issues)
+    (text + &tex_note + &translucent_note + &sheen_note + &coat_note + &mask_note, issues)
 }

@@ -400,6 +400,10 @@ fn furnace_sampling_matches_quadrature_and_conserves_energy() {
         mats.push((format!("thin mix r {r} m .3 t .5"), SurfaceBsdf::Mixture(Mixture::new(MetallicRoughness::new(white, 0.3, r, 1.0, Rgb::ONE, 1.5), iface, 0.5))));
     }
     mats.push(("lambert".into(), SurfaceBsdf::Lambert(Lambert { albedo: white })));
+    for &(r, m, dt) in &[(1.0f32, 0.0f32, 0.5f32), (0.4, 0.3, 0.8), (0.0, 0.0, 0.3)] {
+        mats.push((format!("translucent white r {r} m {m} dt {dt}"), translucent(mr_of(white, m, r, 1.0), dt, white)));
+    }
+    mats.push(("translucent col r .5 dt .6".into(), translucent(mr_of(col, 0.0, 0.5, 0.7), 0.6, Rgb::new(0.3, 0.8, 0.6))));
     for &(r, cr) in &[(0.5f32, 0.0f32), (0.5, 0.3), (0.0, 0.3), (0.0, 0.0), (1.0, 1.0)] {
         mats.push((format!("coated white r {r} m .5 coat r {cr}"), coated(mr_of(white, 0.5, r, 1.0), 1.0, cr)));
     }
@@ -409,6 +413,7 @@ fn furnace_sampling_matches_quadrature_and_conserves_energy() {
             SurfaceBsdf::MetallicRoughness(m) => *m,
             SurfaceBsdf::Mixture(x) if x.weight < 1.0 => x.opaque,
             SurfaceBsdf::Coated(c) => c.base,
+            SurfaceBsdf::Translucent(t) => t.base,
             _ => return None,
         };
         (!m.is_delta() && m.metallic < 1.0 && m.specular > 0.0).then_some(m.specular as f64)
@@ -419,7 +424,7 @@ fn furnace_sampling_matches_quadrature_and_conserves_energy() {
     for (name, b) in &mats {
         for &t in &[0.0f32, 50.0, 80.0, 89.0] {
             for &side in &[1.0f32, -1.0] {
-                let two_sided = matches!(b, SurfaceBsdf::Dielectric(_) | SurfaceBsdf::ThinDielectric(_) | SurfaceBsdf::Mixture(_));
+                let two_sided = matches!(b, SurfaceBsdf::Dielectric(_) | SurfaceBsdf::ThinDielectric(_) | SurfaceBsdf::Mixture(_) | SurfaceBsdf::Translucent(_));
                 if side < 0.0 && !two_sided {
                     continue;
                 }
@@ -712,6 +717,7 @@ fn reciprocity_and_adjoint_relation() {
         mr(Rgb::new(0.8, 0.4, 0.2), 0.4, 0.6, 0.7),
         SurfaceBsdf::Dielectric(Dielectric::rough(1.5, 0.2, Rgb::new(0.9, 0.8, 0.7))),
         SurfaceBsdf::ThinDielectric(ThinDielectric::rough(1.5, 0.3, Rgb::new(0.9, 0.8, 0.7))),
+        translucent(mr_of(Rgb::new(0.8, 0.4, 0.2), 0.2, 0.5, 0.8), 0.6, Rgb::new(0.3, 0.9, 0.5)),
     ];
     let mut rng = SequentialRng::new(5);
     let mut checked = 0;
@@ -1229,4 +1235,74 @@ fn bsdf_at_maps_anisotropy() {
     assert!(matches!(bsdf_at(&coated, &[], Vec2::ZERO), SurfaceBsdf::CoatedAnisotropic(_)));
     let sheened_too = MaterialDesc { sheen_color: Rgb::ONE, ..brushed.clone() };
     assert!(matches!(bsdf_at(&sheened_too, &[], Vec2::ZERO), SurfaceBsdf::Sheened(_)));
+}
+
+fn translucent(base: MetallicRoughness, dt: f32, color: Rgb) -> SurfaceBsdf {
+    SurfaceBsdf::Translucent(Translucent::new(base, dt, color))
+}
+
+#[test]
+fn chi2_translucent() {
+    let base = Rgb::new(0.8, 0.6, 0.3);
+    let color = Rgb::new(0.4, 0.9, 0.5);
+    let mut cases = Vec::new();
+    for &t in &ANGLES {
+        for side in [1.0f32, -1.0] {
+            let wo = sph(t, 0.7) * side;
+            let label = if side > 0.0 { "front" } else { "back" };
+            cases.push(case(format!("translucent r .5 m .2 dt .6 {label} θo {t}"), translucent(mr_of(base, 0.2, 0.5, 1.0), 0.6, color), wo, R));
+            cases.push(case(format!("translucent smooth dt .4 {label} θo {t}"), translucent(mr_of(base, 0.0, 0.0, 1.0), 0.4, color), wo, I));
+            cases.push(case(format!("translucent Lambert dt 1 {label} θo {t}"), translucent(mr_of(base, 0.0, 1.0, 0.0), 1.0, color), wo, R));
+        }
+    }
+    run_chi2(&cases, 1_000_000);
+}
+
+/// KHR_materials_diffuse_transmission's formula: the diffuse base's share (1 − m)(1 − s·max F)
+/// goes to reflection times (1 − dt)·baseColor and to transmission times dt·color, with F at the
+/// half vector of wo and wi mirrored to wo's side; the specular lobe is the plain model's; the
+/// surface is the same seen from either side. A white, non-specular sheet with any dt reflects
+/// and transmits exactly everything.
+#[test]
+fn translucent_follows_the_extension() {
+    let base_color = Rgb::new(0.8, 0.6, 0.3);
+    let color = Rgb::new(0.4, 0.9, 0.5);
+    let (dt, m) = (0.35, 0.25);
+    let base = mr_of(base_color, m, 0.6, 1.0);
+    let b = translucent(base, dt, color);
+    let plain = SurfaceBsdf::MetallicRoughness(base);
+    let mut rng = SequentialRng::new(3);
+    for _ in 0..2000 {
+        let wo = uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32()));
+        let wi = uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32()));
+        if wo.z.abs() < 1e-3 || wi.z.abs() < 1e-3 {
+            continue;
+        }
+        // Seen from wo's side.
+        let s = wo.z.signum();
+        let (o, i) = (wo * s, wi * s);
+        let got = b.eval(wo, wi, R);
+        let expected = if i.z > 0.0 {
+            let (kd, _) = base.coefficients(o.dot((o + i).normalize()));
+            plain.eval(o, i, R) - kd * (dt / std::f32::consts::PI)
+        } else {
+            let mirrored = Vec3::new(i.x, i.y, -i.z);
+            let (weight, _) = base.diffuse_weight_and_specular(o.dot((o + mirrored).normalize()));
+            color * (dt * weight / std::f32::consts::PI)
+        };
+        assert!((got - expected).abs().max_element() <= 1e-5 * expected.max_element().max(1e-3), "wo {wo} wi {wi}: {got} vs {expected}");
+    }
+    for (dt, r) in [(0.0f32, 1.0f32), (0.3, 0.5), (1.0, 0.0)] {
+        let sheet = translucent(mr_of(Rgb::ONE, 0.0, r, 0.0), dt, Rgb::ONE);
+        for t in [0.0f32, 40.0, 80.0] {
+            for wo in [sph(t, 0.2), -sph(t, 0.2)] {
+                let a = quad_albedo(&sheet, wo, R);
+                assert!((a[0] - 1.0).abs() < 1e-4, "dt {dt} r {r} wo {wo}: albedo {}", a[0]);
+                // Of which the transmitted part is dt.
+                let cfg = Chi2Config::default();
+                let through = integrate_sphere(&|wi: Vec3| if wi.z * wo.z < 0.0 { (sheet.eval(wo, wi, R)[0] * wi.z.abs()) as f64 } else { 0.0 }, &cfg);
+                assert!((through - dt as f64).abs() < 1e-4, "dt {dt}: transmitted {through}");
+            }
+        }
+    }
 }

@@ -20,14 +20,15 @@
 //!   default material, appended after the file's materials. Textures: baseColor,
 //!   metallicRoughness, emissive, normal and those of the extensions read (specular,
 //!   specularColor, transmission, clearcoat, clearcoatRoughness, sheenColor, sheenRoughness,
-//!   anisotropy), through TEXCOORD_0 or TEXCOORD_1 (normal and emissive textures: TEXCOORD_0)
-//!   and each one's KHR_texture_transform. A primitive whose
-//!   material has a normalTexture or an anisotropy but no TANGENT gets MikkTSpace tangents
-//!   (`geometry::tangents`). alphaMode MASK cuts surfaces out and BLEND
+//!   anisotropy, diffuseTransmission, diffuseTransmissionColor), through TEXCOORD_0 or
+//!   TEXCOORD_1 (normal and emissive textures: TEXCOORD_0) and each one's KHR_texture_transform.
+//!   A primitive whose material has a normalTexture or an anisotropy but no TANGENT gets
+//!   MikkTSpace tangents (`geometry::tangents`). alphaMode MASK cuts surfaces out and BLEND
 //!   lets rays cross them with probability 1 − coverage (`Scene::intersect`).
 //!   KHR_materials_sheen (`material::sheen`) and KHR_materials_clearcoat
 //!   (`material::clearcoat`) layer opaque materials, the coat over the sheen;
-//!   KHR_materials_anisotropy (`material::anisotropic`) stretches their specular lobes.
+//!   KHR_materials_anisotropy (`material::anisotropic`) stretches their specular lobes;
+//!   KHR_materials_diffuse_transmission (`material::translucent`) lets the diffuse base through.
 //! - **Lights**: KHR_lights_punctual point, spot and directional lights on nodes (colour ×
 //!   intensity: candela 1:1 as W/sr, lux 1:1 as W/m² for directional lights).
 //! - **Animation**: every translation/rotation/scale/weights channel of every animation, all on one clock

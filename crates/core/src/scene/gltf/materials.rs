@@ -25,6 +25,7 @@ pub(super) const MATERIAL_EXTENSIONS: &[&str] = &[
     "KHR_materials_clearcoat",
     "KHR_materials_sheen",
     "KHR_materials_anisotropy",
+    "KHR_materials_diffuse_transmission",
 ];
 
 /// Decodes each (texture, colour space) once.
@@ -353,6 +354,9 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
     if let Some(coat) = raw_ext("KHR_materials_clearcoat") {
         load_clearcoat(textures, &coat, &mut d);
     }
+    if let Some(translucency) = raw_ext("KHR_materials_diffuse_transmission") {
+        load_diffuse_transmission(textures, &translucency, &mut d);
+    }
     unsupported_extensions(ctx, i, mel);
     d
 }
@@ -468,6 +472,34 @@ fn load_anisotropy(textures: &mut Textures, anisotropy: &RawExtension, d: &mut M
         return;
     }
     d.anisotropy_texture = anisotropy.texture(textures, "anisotropyTexture", false);
+}
+
+/// KHR_materials_diffuse_transmission: strength (its texture's alpha) and colour (its texture in
+/// sRGB). Read after the other extensions, which decide whether it is rendered.
+fn load_diffuse_transmission(textures: &mut Textures, ext: &RawExtension, d: &mut MaterialDesc) {
+    d.diffuse_transmission = ext.factor("diffuseTransmissionFactor", 1.0, 0.0);
+    d.diffuse_transmission_color = ext.rgb("diffuseTransmissionColorFactor", Rgb::ONE);
+    if d.diffuse_transmission == 0.0 {
+        return;
+    }
+    let dropped = if d.transmission > 0.0 {
+        // The extension lets transmission override it; only a partial transmission loses
+        // something (the diffuse part's share of it).
+        (d.transmission < 1.0 || d.transmission_texture.is_some()).then_some("KHR_materials_diffuse_transmission under a transmissionFactor below 1 (or a transmission texture) is not supported; the diffuse part only reflects")
+    } else if d.is_layered() {
+        Some("KHR_materials_diffuse_transmission is not supported with a clear coat, a sheen or an anisotropy; the diffuse base only reflects")
+    } else {
+        None
+    };
+    if d.transmission > 0.0 || dropped.is_some() {
+        if let Some(message) = dropped {
+            ext.ctx.warn(ext.mel, message);
+        }
+        d.diffuse_transmission = 0.0;
+        return;
+    }
+    d.diffuse_transmission_texture = ext.texture(textures, "diffuseTransmissionTexture", false);
+    d.diffuse_transmission_color_texture = ext.texture(textures, "diffuseTransmissionColorTexture", true);
 }
 
 /// All materials of the file in order (so glTF material i is `materials[i]`).
