@@ -329,6 +329,23 @@ fn textures_read_through_tex_coord_1() {
     assert_vec(albedo_at("one set"), Vec3::X, "TEXCOORD_0 reads the red one");
 }
 
+/// EXT_texture_webp: a WebP image is decoded and preferred to the texture's fallback source.
+#[test]
+fn webp_textures_are_decoded_and_preferred() {
+    let d = load("webp.gltf");
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+    let srgb = |c: f32| if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) };
+    let left = Vec3::new(srgb(188.0 / 255.0), srgb(64.0 / 255.0), 0.0);
+    for m in &d.materials[..2] {
+        for (u, want) in [(0.25, left), (0.75, Vec3::ONE)] {
+            match pathsweep_core::material::bsdf_at(m, &d.textures, pathsweep_core::glam::Vec2::new(u, 0.5)) {
+                pathsweep_core::material::SurfaceBsdf::Lambert(l) => assert_vec(l.albedo, want, &format!("{} at u = {u}", m.name)),
+                other => panic!("{}: {other:?}", m.name),
+            }
+        }
+    }
+}
+
 #[test]
 fn punctual_lights_on_nodes() {
     let d = load("lights.gltf");

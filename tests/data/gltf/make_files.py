@@ -908,6 +908,42 @@ def diffuse_transmission():
     write("diffuse_transmission.gltf", d)
 
 
+# --- webp.gltf: EXT_texture_webp, as Blender's exporter writes it. The clearcoat file's floor
+# in two Lambert materials whose base colour texture is the 2 x 1 RGBA image (188, 64, 0, 128),
+# white as lossless WebP: the first texture has only the WebP source (the file requires the
+# extension), the second a black 1 x 1 PNG fallback as its source, which must not be used.
+# The WebP bytes were written once by Pillow (Image.save(format="WEBP", lossless=True,
+# exact=True)) and are kept here, so the file does not depend on an encoder.
+WEBP_2X1 = "UklGRiIAAABXRUJQVlA4TBUAAAAvAQAAEA/woP/3/u//A//jARnR/wAA"
+
+
+def webp():
+    b = Buf()
+    floor = textured_floor(b)
+    lambert = {"KHR_materials_specular": {"specularFactor": 0.0}}
+    webp_only = {"extensions": {"EXT_texture_webp": {"source": 0}}, "sampler": 0}
+    with_fallback = {"source": 1, "extensions": {"EXT_texture_webp": {"source": 0}}, "sampler": 0}
+    black_png = png_bytes(1, 1, [[(0, 0, 0)]])
+    d = doc(
+        b,
+        **floor_under_camera(floor),
+        materials=[
+            {"name": "webp_only", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}, "extensions": lambert},
+            {"name": "webp_with_fallback", "pbrMetallicRoughness": {"baseColorTexture": {"index": 1}, "metallicFactor": 0.0}, "extensions": lambert},
+        ],
+        textures=[webp_only, with_fallback],
+        samplers=[{"wrapS": 33071, "wrapT": 33071}],
+        images=[
+            {"uri": "data:image/webp;base64," + WEBP_2X1, "mimeType": "image/webp"},
+            {"uri": "data:image/png;base64," + base64.b64encode(black_png).decode(), "mimeType": "image/png"},
+        ],
+        cameras=[NARROW_CAMERA],
+        extensionsUsed=["EXT_texture_webp", "KHR_materials_specular"],
+        extensionsRequired=["EXT_texture_webp"],
+    )
+    write("webp.gltf", d)
+
+
 # --- factor_textures.gltf: the textures of KHR_materials_specular (specularTexture's alpha,
 # specularColorTexture in sRGB) and KHR_materials_transmission (transmissionTexture's red) on
 # the clearcoat file's floor, and a brushed metal plate above it (KHR_materials_anisotropy,
@@ -1209,6 +1245,7 @@ if __name__ == "__main__":
     clearcoat()
     sheen()
     diffuse_transmission()
+    webp()
     factor_textures()
     tex_coord_1()
     morph()

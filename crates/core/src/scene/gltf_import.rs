@@ -21,7 +21,8 @@
 //!   metallicRoughness, emissive, normal and those of the extensions read (specular,
 //!   specularColor, transmission, clearcoat, clearcoatRoughness, sheenColor, sheenRoughness,
 //!   anisotropy, diffuseTransmission, diffuseTransmissionColor), through TEXCOORD_0 or
-//!   TEXCOORD_1 (normal and emissive textures: TEXCOORD_0) and each one's KHR_texture_transform.
+//!   TEXCOORD_1 (normal and emissive textures: TEXCOORD_0) and each one's KHR_texture_transform;
+//!   PNG, JPEG and WebP images (EXT_texture_webp's source preferred to the fallback).
 //!   A primitive whose material has a normalTexture or an anisotropy but no TANGENT gets
 //!   MikkTSpace tangents (`geometry::tangents`). alphaMode MASK cuts surfaces out and BLEND
 //!   lets rays cross them with probability 1 − coverage (`Scene::intersect`).

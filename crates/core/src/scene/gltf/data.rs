@@ -56,6 +56,8 @@ const KNOWN_EXTENSIONS: &[&str] = &[
     "KHR_texture_transform",
     // Integer vertex attributes are dequantized on read.
     "KHR_mesh_quantization",
+    // WebP textures (Blender's exporter writes them on request).
+    "EXT_texture_webp",
 ];
 
 /// Whether extension `ext` is read (the material extensions are listed with the materials).

@@ -81,7 +81,17 @@ impl Textures {
             ctx.warn(mel, format!("{slot} refers to {tel}, which does not exist; the texture is ignored"));
             return None;
         };
-        let src = t.source.value();
+        // EXT_texture_webp names a WebP image, which is preferred; `source` is then a fallback
+        // (or absent, when the file requires the extension).
+        let webp = ctx.raw_at("textures", tex).and_then(|r| r.get("extensions")?.get("EXT_texture_webp")?.get("source")?.as_u64());
+        let src = match webp {
+            Some(i) if (i as usize) < ctx.root.images.len() => i as usize,
+            Some(i) => {
+                ctx.warn(&tel, format!("EXT_texture_webp source {i} does not exist; the texture's own source is used"));
+                t.source.value()
+            }
+            None => t.source.value(),
+        };
         if src == u32::MAX as usize || src >= ctx.root.images.len() {
             ctx.warn(&tel, format!("texture has no image source (used as {slot} of {mel}); the texture is ignored"));
             return None;
