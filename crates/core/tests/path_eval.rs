@@ -177,3 +177,38 @@ fn eval_path_reposes_vertices_at_the_time_asked() {
     // The camera moves over the whole animation, so every path's film position moves.
     assert!(changed > 100 && same == 0, "changed {changed}, same {same}");
 }
+
+/// Chains that are not paths of the scene are refused with `Malformed`, never a panic: what a
+/// Markov chain's bookkeeping bug would hand it.
+#[test]
+fn eval_path_refuses_what_is_not_a_path() {
+    use pathsweep_core::integrator::path_eval::NoPath;
+    let scene = Scene::build(repo_scene("cornell.gltf"), None).unwrap();
+    let s = settings(6, 0.0, 19);
+    let (camera, records) = sample_records(&scene, 4, &s);
+    let time = s.time.time(4, 0.0);
+    let r = records.iter().find(|r| r.vertices.len() >= 4 && max_component(r.estimate) > 0.0).unwrap();
+    assert!(eval_path(&scene, &camera, &r.vertices, time).is_ok());
+    let broken: Vec<(&str, Box<dyn Fn(&mut Vec<pathsweep_core::path::PathVertex>)>)> = vec![
+        ("no vertices", Box::new(|v| v.clear())),
+        ("the eye alone", Box::new(|v| v.truncate(1))),
+        ("no light at the end", Box::new(|v| v.truncate(v.len() - 1))),
+        ("reversed", Box::new(|v| v.reverse())),
+        ("an instance that does not exist", Box::new(|v| v[1].surface.as_mut().unwrap().instance = 9999)),
+        ("a primitive that does not exist", Box::new(|v| v[1].surface.as_mut().unwrap().prim = u32::MAX)),
+        ("barycentrics outside the triangle", Box::new(|v| v[1].surface.as_mut().unwrap().b1 = 1.5)),
+        ("NaN barycentrics", Box::new(|v| v[1].surface.as_mut().unwrap().b2 = f32::NAN)),
+        ("a light vertex without a light", Box::new(|v| {
+            let n = v.len() - 1;
+            v[n].surface = None;
+            v[n].light = Some(77);
+        })),
+        ("a scattering vertex without an address", Box::new(|v| v[1].surface = None)),
+        ("a second eye", Box::new(|v| v[1].kind = VertexKind::Eye)),
+    ];
+    for (what, f) in broken {
+        let mut v = r.vertices.clone();
+        f(&mut v);
+        assert_eq!(eval_path(&scene, &camera, &v, time).err(), Some(NoPath::Malformed), "{what}");
+    }
+}
