@@ -3,6 +3,8 @@
 //! map, and a thin translucent sheet lit from both sides by the default environment of radiance
 //! 1 shows exactly what it reflects plus what it transmits, from the front and from behind.
 
+mod common;
+
 use pathsweep_core::animation::Motion;
 use pathsweep_core::glam::{Affine3A, Quat, Vec2, Vec3};
 use pathsweep_core::material::{bsdf_at, uniform_bsdf, SurfaceBsdf, Translucent};
@@ -21,14 +23,6 @@ fn translucent_at(d: &SceneDesc, material: &str, uv: Vec2) -> Translucent {
     }
 }
 
-fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
 #[test]
 fn factors_and_textures_are_read_and_the_rest_is_warned_about() {
     let d = load_gltf(FILE).unwrap();
@@ -43,7 +37,7 @@ fn factors_and_textures_are_read_and_the_rest_is_warned_about() {
     // linear alpha, the colour in sRGB, multiplying the factors 0.8 and (1, 1, 0.5).
     let left = translucent_at(&d, "paper", Vec2::new(0.25, 0.5));
     assert!((left.transmission - 0.8 * 128.0 / 255.0).abs() < 1e-5, "{}", left.transmission);
-    let want = Vec3::new(srgb_to_linear(188.0 / 255.0), srgb_to_linear(64.0 / 255.0), 0.0);
+    let want = common::first_texel_as_colour();
     assert!((left.color - want).abs().max_element() < 1e-5, "{} vs {want}", left.color);
     let right = translucent_at(&d, "paper", Vec2::new(0.75, 0.5));
     assert!((right.transmission - 0.8).abs() < 1e-6 && (right.color - Vec3::new(1.0, 1.0, 0.5)).abs().max_element() < 1e-6, "{right:?}");

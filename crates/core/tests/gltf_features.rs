@@ -268,10 +268,9 @@ fn extension_textures_modulate_their_factors() {
     let d = load("factor_textures.gltf");
     let glass = "materials[2] (\"brushed_glass\"): KHR_materials_anisotropy is not supported on transmissive materials";
     assert!(d.warnings.len() == 1 && d.warnings[0].contains(glass), "{:?}", d.warnings);
-    let srgb = |c: f32| ((c / 255.0 + 0.055) / 1.055).powf(2.4);
     let at = |m: usize, u: f32| bsdf_at(&d.materials[m], &d.textures, Vec2::new(u, 0.5));
     let f0 = 0.04f32;
-    for (u, s, color) in [(0.25, 0.8 * 128.0 / 255.0, Vec3::new(srgb(188.0), srgb(64.0), 0.0)), (0.75, 0.8, Vec3::new(1.0, 1.0, 2.0))] {
+    for (u, s, color) in [(0.25, 0.8 * 128.0 / 255.0, common::first_texel_as_colour()), (0.75, 0.8, Vec3::new(1.0, 1.0, 2.0))] {
         match at(0, u) {
             SurfaceBsdf::MetallicRoughness(m) => {
                 assert!((m.specular - s).abs() < 1e-5, "u {u}: specular {}", m.specular);
@@ -334,8 +333,7 @@ fn textures_read_through_tex_coord_1() {
 fn webp_textures_are_decoded_and_preferred() {
     let d = load("webp.gltf");
     assert!(d.warnings.is_empty(), "{:?}", d.warnings);
-    let srgb = |c: f32| if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) };
-    let left = Vec3::new(srgb(188.0 / 255.0), srgb(64.0 / 255.0), 0.0);
+    let left = common::first_texel_as_colour();
     for m in &d.materials[..2] {
         for (u, want) in [(0.25, left), (0.75, Vec3::ONE)] {
             match pathsweep_core::material::bsdf_at(m, &d.textures, pathsweep_core::glam::Vec2::new(u, 0.5)) {

@@ -2,6 +2,8 @@
 //! reads factors and textures and warns about what it cannot map, and a sheen over black, lit by
 //! the default environment of radiance 1, shows exactly sheenColor times the lobe's albedo.
 
+mod common;
+
 use pathsweep_core::glam::{Vec2, Vec3};
 use pathsweep_core::material::{bsdf_at, uniform_bsdf, Sheened, SurfaceBsdf};
 use pathsweep_core::render::{render_frame, RenderSettings};
@@ -19,14 +21,6 @@ fn sheen_at(d: &SceneDesc, material: &str, uv: Vec2) -> Sheened {
     }
 }
 
-fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
 #[test]
 fn factors_and_textures_are_read_and_the_rest_is_warned_about() {
     let d = load_gltf(FILE).unwrap();
@@ -40,7 +34,7 @@ fn factors_and_textures_are_read_and_the_rest_is_warned_about() {
     // The texture is 2 × 1 texels, RGBA (188, 64, 0, 128) then white; colour in sRGB, roughness
     // from the linear alpha, both multiplying the factors (1, 1, 0.5) and 0.8.
     let left = sheen_at(&d, "cushion", Vec2::new(0.25, 0.5));
-    let want = Vec3::new(srgb_to_linear(188.0 / 255.0), srgb_to_linear(64.0 / 255.0), 0.0);
+    let want = common::first_texel_as_colour();
     assert!((left.color - want).abs().max_element() < 1e-5, "{} vs {want}", left.color);
     assert!((left.lobe.roughness - 0.8 * 128.0 / 255.0).abs() < 1e-5, "{}", left.lobe.roughness);
     let right = sheen_at(&d, "cushion", Vec2::new(0.75, 0.5));

@@ -77,3 +77,18 @@ pub fn furnace_sphere(albedo: f32, emission: f32) -> Scene {
     };
     Scene::build(desc, None).expect("scene builds")
 }
+
+/// sRGB decoding, for the expected values of colour textures.
+pub fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// The first texel of make_files.py's 2 × 1 test texture, RGBA (188, 64, 0, 128), read as an
+/// sRGB colour.
+pub fn first_texel_as_colour() -> Vec3 {
+    Vec3::new(srgb_to_linear(188.0 / 255.0), srgb_to_linear(64.0 / 255.0), 0.0)
+}
