@@ -908,6 +908,48 @@ def diffuse_transmission():
     write("diffuse_transmission.gltf", d)
 
 
+# --- iridescence.gltf: KHR_materials_iridescence. The clearcoat file's floor and camera: a
+# soap film (strength 1, ior 1.33, 450 nm) on a black dielectric; an oil film whose strength
+# (red) and thickness (green, between 100 and 400 nm) come from a 2 x 1 texture; a film on glass
+# and a film under a clear coat (not supported: warned).
+def iridescence():
+    b = Buf()
+    floor = textured_floor(b)
+    soap = {"iridescenceFactor": 1.0, "iridescenceIor": 1.33, "iridescenceThicknessMaximum": 450.0}
+    d = doc(
+        b,
+        **floor_under_camera(floor),
+        materials=[
+            {"name": "soap", "pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0, "roughnessFactor": 0.2}, "extensions": {"KHR_materials_iridescence": soap}},
+            {
+                "name": "oil",
+                "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.3},
+                "extensions": {
+                    "KHR_materials_iridescence": {
+                        "iridescenceFactor": 0.8,
+                        "iridescenceTexture": {"index": 0},
+                        "iridescenceThicknessTexture": {"index": 0},
+                    }
+                },
+            },
+            {
+                "name": "film_on_glass",
+                "pbrMetallicRoughness": {"metallicFactor": 0.0},
+                "extensions": {"KHR_materials_iridescence": soap, "KHR_materials_transmission": {"transmissionFactor": 1.0}},
+            },
+            {
+                "name": "coated_film",
+                "pbrMetallicRoughness": {"metallicFactor": 0.0},
+                "extensions": {"KHR_materials_iridescence": soap, "KHR_materials_clearcoat": {"clearcoatFactor": 1.0}},
+            },
+        ],
+        **one_texture([[(188, 64, 0, 128), (255, 255, 255, 255)]]),
+        cameras=[NARROW_CAMERA],
+        extensionsUsed=["KHR_materials_iridescence", "KHR_materials_transmission", "KHR_materials_clearcoat"],
+    )
+    write("iridescence.gltf", d)
+
+
 # --- webp.gltf: EXT_texture_webp, as Blender's exporter writes it. The clearcoat file's floor
 # in two Lambert materials whose base colour texture is the 2 x 1 RGBA image (188, 64, 0, 128),
 # white as lossless WebP: the first texture has only the WebP source (the file requires the
@@ -1246,6 +1288,7 @@ if __name__ == "__main__":
     sheen()
     diffuse_transmission()
     webp()
+    iridescence()
     factor_textures()
     tex_coord_1()
     morph()

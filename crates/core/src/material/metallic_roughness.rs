@@ -83,11 +83,7 @@ impl MetallicRoughness {
     /// albedos (luminance of their coefficients at VdotH = cos θo). Zero below the surface.
     #[inline]
     pub fn lobe_weights(&self, wo: Vec3) -> (f32, f32) {
-        if wo.z <= 0.0 {
-            return (0.0, 0.0);
-        }
-        let (kd, ks) = self.coefficients(wo.z);
-        (luminance(kd).max(0.0), luminance(ks).max(0.0))
+        lobe_weights_of(|c| self.coefficients(c), wo)
     }
 
     /// An estimate of the directional albedo at `wo`, for lobe selection in mixtures.
@@ -99,12 +95,7 @@ impl MetallicRoughness {
 
     #[inline]
     fn probs(&self, wo: Vec3) -> Option<(f32, f32)> {
-        let (wd, ws) = self.lobe_weights(wo);
-        let t = wd + ws;
-        if !(t > 0.0) {
-            return None;
-        }
-        Some((wd / t, ws / t))
+        probs_of(|c| self.coefficients(c), wo)
     }
 
     /// The discrete probability with which `sample` picks delta component `c`.
@@ -114,6 +105,27 @@ impl MetallicRoughness {
         }
         self.probs(wo).map_or(0.0, |p| p.1)
     }
+}
+
+/// `MetallicRoughness::lobe_weights` for the coefficients `k` (a function of VdotH).
+#[inline(always)]
+fn lobe_weights_of(k: impl Fn(f32) -> (Rgb, Rgb), wo: Vec3) -> (f32, f32) {
+    if wo.z <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let (kd, ks) = k(wo.z);
+    (luminance(kd).max(0.0), luminance(ks).max(0.0))
+}
+
+/// The lobe probabilities (diffuse, specular) for the coefficients `k`.
+#[inline(always)]
+fn probs_of(k: impl Fn(f32) -> (Rgb, Rgb), wo: Vec3) -> Option<(f32, f32)> {
+    let (wd, ws) = lobe_weights_of(k, wo);
+    let t = wd + ws;
+    if !(t > 0.0) {
+        return None;
+    }
+    Some((wd / t, ws / t))
 }
 
 /// What [`MetallicRoughness::draw_with`] drew: a direction from a smooth lobe, whose value and
@@ -129,25 +141,43 @@ pub enum Drawn {
 impl MetallicRoughness {
     #[inline(always)]
     pub fn eval_with<G: Microfacet>(&self, g: G, wo: Vec3, wi: Vec3) -> Rgb {
-        if wo.z <= 0.0 || wi.z <= 0.0 {
-            return Rgb::ZERO;
-        }
-        if self.is_delta() {
-            let (kd, _) = self.coefficients(wo.z);
-            return kd * FRAC_1_PI;
-        }
-        let h = (wo + wi).normalize();
-        let c = wo.dot(h);
-        let (kd, ks) = self.coefficients(c);
-        kd * FRAC_1_PI + ks * g.specular_brdf(wo, wi)
+        self.eval_coefficients(g, |c| self.coefficients(c), wo, wi)
     }
 
     #[inline(always)]
     pub fn pdf_with<G: Microfacet>(&self, g: G, wo: Vec3, wi: Vec3) -> f32 {
+        self.pdf_coefficients(g, |c| self.coefficients(c), wo, wi)
+    }
+
+    /// Chooses a lobe and draws from it.
+    #[inline(always)]
+    pub fn draw_with<G: Microfacet>(&self, g: G, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<Drawn> {
+        self.draw_coefficients(g, |c| self.coefficients(c), wo, u_lobe, u)
+    }
+
+    /// The model with the diffuse and specular coefficients `k` at VdotH (the plain model's are
+    /// `coefficients`; a thin film changes them, `iridescence`).
+    #[inline(always)]
+    pub fn eval_coefficients<G: Microfacet>(&self, g: G, k: impl Fn(f32) -> (Rgb, Rgb), wo: Vec3, wi: Vec3) -> Rgb {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return Rgb::ZERO;
+        }
+        if self.is_delta() {
+            let (kd, _) = k(wo.z);
+            return kd * FRAC_1_PI;
+        }
+        let h = (wo + wi).normalize();
+        let c = wo.dot(h);
+        let (kd, ks) = k(c);
+        kd * FRAC_1_PI + ks * g.specular_brdf(wo, wi)
+    }
+
+    #[inline(always)]
+    pub fn pdf_coefficients<G: Microfacet>(&self, g: G, k: impl Fn(f32) -> (Rgb, Rgb), wo: Vec3, wi: Vec3) -> f32 {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return 0.0;
         }
-        let Some((pd, ps)) = self.probs(wo) else { return 0.0 };
+        let Some((pd, ps)) = probs_of(k, wo) else { return 0.0 };
         let mut p = pd * cosine_hemisphere_pdf(wi.z);
         if !self.is_delta() && ps > 0.0 {
             p += ps * g.reflection_pdf(wo, wi);
@@ -155,17 +185,16 @@ impl MetallicRoughness {
         p
     }
 
-    /// Chooses a lobe and draws from it.
     #[inline(always)]
-    pub fn draw_with<G: Microfacet>(&self, g: G, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<Drawn> {
+    pub fn draw_coefficients<G: Microfacet>(&self, g: G, k: impl Fn(f32) -> (Rgb, Rgb), wo: Vec3, u_lobe: f32, u: Vec2) -> Option<Drawn> {
         if wo.z <= 0.0 {
             return None;
         }
-        let (pd, ps) = self.probs(wo)?;
+        let (pd, ps) = probs_of(&k, wo)?;
         Some(if u_lobe < pd || ps == 0.0 {
             Drawn::Smooth(cosine_hemisphere(u), Component::DiffuseReflection)
         } else if self.is_delta() {
-            let (_, ks) = self.coefficients(wo.z);
+            let (_, ks) = k(wo.z);
             Drawn::Mirror(BsdfSample { wi: reflect(wo), weight: ks / ps, pdf: ps, component: Component::SpecularReflection, eta: 1.0 })
         } else {
             Drawn::Smooth(reflect_about(wo, g.sample_visible(wo, u)), Component::GlossyReflection)

@@ -8,6 +8,7 @@ pub mod bsdf;
 pub mod clearcoat;
 pub mod dielectric;
 pub mod fresnel;
+pub mod iridescence;
 pub mod lambert;
 pub mod metallic_roughness;
 pub mod microfacet;
@@ -88,6 +89,14 @@ pub struct MaterialDesc {
     pub diffuse_transmission_texture: Option<TextureRef>,
     pub diffuse_transmission_color: Rgb,
     pub diffuse_transmission_color_texture: Option<TextureRef>,
+    /// KHR_materials_iridescence: iridescenceFactor and its texture (R), iridescenceIor, and
+    /// the film's thickness range in nanometres with its texture (G; the maximum without one).
+    /// A factor of 0 is no film.
+    pub iridescence: f32,
+    pub iridescence_texture: Option<TextureRef>,
+    pub iridescence_ior: f32,
+    pub iridescence_thickness: (f32, f32),
+    pub iridescence_thickness_texture: Option<TextureRef>,
 }
 
 /// glTF alphaMode.
@@ -196,6 +205,11 @@ impl Default for MaterialDesc {
             diffuse_transmission_texture: None,
             diffuse_transmission_color: Rgb::ONE,
             diffuse_transmission_color_texture: None,
+            iridescence: 0.0,
+            iridescence_texture: None,
+            iridescence_ior: 1.3,
+            iridescence_thickness: (100.0, 400.0),
+            iridescence_thickness_texture: None,
         }
     }
 }
@@ -241,13 +255,18 @@ impl MaterialDesc {
     pub fn is_layered(&self) -> bool {
         self.clearcoat > 0.0 || self.has_sheen() || self.has_anisotropy()
     }
+    /// Whether the model is [`iridescence::Iridescent`]: a thin film on an opaque material with
+    /// no other extension layer (the importer warns where it drops one).
+    pub fn is_iridescent(&self) -> bool {
+        self.iridescence > 0.0 && !self.is_transmissive() && !self.is_layered()
+    }
     /// A closed solid with an interior medium (KHR_materials_volume with thickness > 0).
     pub fn has_volume(&self) -> bool {
         self.transmission > 0.0 && self.thickness > 0.0
     }
     /// The textures the BSDF reads (by slot name), which may use TEXCOORD_0 or TEXCOORD_1;
     /// normal and emissive textures read TEXCOORD_0.
-    pub fn shading_textures(&self) -> [(&'static str, Option<TextureRef>); 12] {
+    pub fn shading_textures(&self) -> [(&'static str, Option<TextureRef>); 14] {
         [
             ("baseColorTexture", self.base_color_texture),
             ("metallicRoughnessTexture", self.metallic_roughness_texture),
@@ -261,6 +280,8 @@ impl MaterialDesc {
             ("anisotropyTexture", self.anisotropy_texture),
             ("diffuseTransmissionTexture", self.diffuse_transmission_texture),
             ("diffuseTransmissionColorTexture", self.diffuse_transmission_color_texture),
+            ("iridescenceTexture", self.iridescence_texture),
+            ("iridescenceThicknessTexture", self.iridescence_thickness_texture),
         ]
     }
     /// Whether some texture of the BSDF reads TEXCOORD_1.
@@ -293,6 +314,7 @@ pub use metallic_roughness::MetallicRoughness;
 pub use mixture::{Interface, Mixture};
 pub use anisotropic::Anisotropic;
 pub use sheen::Sheened;
+pub use iridescence::Iridescent;
 pub use translucent::Translucent;
 
 /// The BSDF of one surface point (static dispatch over the closed set of models).
@@ -317,6 +339,7 @@ pub enum SurfaceBsdf {
     Anisotropic(Anisotropic),
     CoatedAnisotropic(Coated<Anisotropic>),
     Translucent(Translucent),
+    Iridescent(Iridescent),
 }
 
 macro_rules! dispatch {
@@ -333,6 +356,7 @@ macro_rules! dispatch {
             SurfaceBsdf::Anisotropic($b) => $e,
             SurfaceBsdf::CoatedAnisotropic($b) => $e,
             SurfaceBsdf::Translucent($b) => $e,
+            SurfaceBsdf::Iridescent($b) => $e,
         }
     };
 }
@@ -456,7 +480,9 @@ pub fn point_params(desc: &MaterialDesc, textures: &[Texture], uv: impl Into<Tex
 /// * transmission > 0, no thickness: a thin wall, [`ThinDielectric`], mixed likewise.
 /// * otherwise the glTF metallic-roughness BRDF ([`MetallicRoughness`]), or exactly [`Lambert`]
 ///   when specularFactor is 0 and metallic is 0; with KHR_materials_diffuse_transmission (and
-///   no layer), its diffuse base shared with a Lambertian transmission ([`Translucent`]); under a sheen (KHR_materials_sheen, opaque
+///   no layer), its diffuse base shared with a Lambertian transmission ([`Translucent`]); with
+///   KHR_materials_iridescence (and no layer), its Fresnel term a thin film's
+///   ([`Iridescent`]); under a sheen (KHR_materials_sheen, opaque
 ///   materials only), that BRDF layered with it ([`Sheened`]); with KHR_materials_anisotropy
 ///   (opaque materials without a sheen), its specular lobes anisotropic ([`Anisotropic`]);
 ///   under a clear coat (KHR_materials_clearcoat, opaque materials only), any of these layered
@@ -490,6 +516,9 @@ pub fn bsdf_tinted(desc: &MaterialDesc, textures: &[Texture], uv: impl Into<TexC
     }
     if desc.is_translucent() {
         return translucent(desc, textures, uv, opaque);
+    }
+    if desc.is_iridescent() {
+        return iridescent(desc, textures, uv, opaque);
     }
     if p.metallic == 0.0 && clamp01(desc.specular) == 0.0 {
         return SurfaceBsdf::Lambert(Lambert { albedo: p.base_color });
@@ -540,6 +569,23 @@ fn translucent(desc: &MaterialDesc, textures: &[Texture], uv: TexCoords, opaque:
         color *= Vec3::new(t.x, t.y, t.z);
     }
     SurfaceBsdf::Translucent(Translucent::new(opaque, weight, color))
+}
+
+/// The glTF model under a thin film: strength iridescenceFactor × its texture's R, thickness
+/// mix(minimum, maximum, the thickness texture's G), or the maximum without a texture. Out of
+/// line, as `layered` is.
+#[inline(never)]
+fn iridescent(desc: &MaterialDesc, textures: &[Texture], uv: TexCoords, opaque: MetallicRoughness) -> SurfaceBsdf {
+    let mut strength = clamp01(desc.iridescence);
+    if let Some(t) = lookup(textures, &desc.iridescence_texture, uv) {
+        strength *= clamp01(t.x);
+    }
+    let (thinnest, thickest) = desc.iridescence_thickness;
+    let thickness = match lookup(textures, &desc.iridescence_thickness_texture, uv) {
+        Some(t) => thinnest + (thickest - thinnest) * clamp01(t.y),
+        None => thickest,
+    };
+    SurfaceBsdf::Iridescent(Iridescent::new(opaque, strength, desc.iridescence_ior, thickness))
 }
 
 /// The clear coat's weight (clearcoatFactor × its texture's R) and roughness
@@ -747,10 +793,21 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
     } else {
         String::new()
     };
+    let film_note = if desc.is_iridescent() {
+        let (thinnest, thickest) = desc.iridescence_thickness;
+        let thickness = match desc.iridescence_thickness_texture {
+            Some(_) => format!("{}–{} nm", num(thinnest), num(thickest)),
+            None => format!("{} nm", num(thickest)),
+        };
+        let tex = textured_note(&[("iridescence", desc.iridescence_texture), ("iridescenceThickness", desc.iridescence_thickness_texture)]);
+        format!(", under an iridescent thin film {} ior {} thickness {thickness}{tex}", num(clamp01(desc.iridescence)), num(desc.iridescence_ior))
+    } else {
+        String::new()
+    };
     let mask_note = match desc.alpha_mode {
         AlphaMode::Mask { cutoff } => format!(", cut out where alpha < {} (alphaMode MASK)", num(cutoff)),
         AlphaMode::Blend if desc.has_cutouts() => ", covering the fraction alpha of each point (alphaMode BLEND)".to_string(),
         _ => String::new(),
     };
-    (text + &tex_note + &translucent_note + &sheen_note + &coat_note + &mask_note, issues)
+    (text + &tex_note + &translucent_note + &film_note + &sheen_note + &coat_note + &mask_note, issues)
 }

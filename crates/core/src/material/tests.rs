@@ -403,6 +403,10 @@ fn furnace_sampling_matches_quadrature_and_conserves_energy() {
     for &(r, m, dt) in &[(1.0f32, 0.0f32, 0.5f32), (0.4, 0.3, 0.8), (0.0, 0.0, 0.3)] {
         mats.push((format!("translucent white r {r} m {m} dt {dt}"), translucent(mr_of(white, m, r, 1.0), dt, white)));
     }
+    for &(r, m, t) in &[(0.4f32, 0.0f32, 300.0f32), (0.0, 0.5, 500.0), (0.8, 1.0, 250.0)] {
+        // "col": the film colours a white base, so every channel is integrated.
+        mats.push((format!("iridescent col white r {r} m {m} film {t} nm"), SurfaceBsdf::Iridescent(Iridescent::new(mr_of(white, m, r, 1.0), 1.0, 1.3, t))));
+    }
     mats.push(("translucent col r .5 dt .6".into(), translucent(mr_of(col, 0.0, 0.5, 0.7), 0.6, Rgb::new(0.3, 0.8, 0.6))));
     for &(r, cr) in &[(0.5f32, 0.0f32), (0.5, 0.3), (0.0, 0.3), (0.0, 0.0), (1.0, 1.0)] {
         mats.push((format!("coated white r {r} m .5 coat r {cr}"), coated(mr_of(white, 0.5, r, 1.0), 1.0, cr)));
@@ -414,6 +418,7 @@ fn furnace_sampling_matches_quadrature_and_conserves_energy() {
             SurfaceBsdf::Mixture(x) if x.weight < 1.0 => x.opaque,
             SurfaceBsdf::Coated(c) => c.base,
             SurfaceBsdf::Translucent(t) => t.base,
+            SurfaceBsdf::Iridescent(i) => i.base,
             _ => return None,
         };
         (!m.is_delta() && m.metallic < 1.0 && m.specular > 0.0).then_some(m.specular as f64)
@@ -1305,4 +1310,15 @@ fn translucent_follows_the_extension() {
             }
         }
     }
+}
+
+#[test]
+fn chi2_iridescent() {
+    let mut cases = Vec::new();
+    for &t in &ANGLES {
+        let film = |m: f32, r: f32, nm: f32| SurfaceBsdf::Iridescent(Iridescent::new(mr_of(Rgb::new(0.7, 0.5, 0.3), m, r, 1.0), 0.8, 1.4, nm));
+        cases.push(case(format!("iridescent r .4 m .3 350 nm θo {t}"), film(0.3, 0.4, 350.0), sph(t, 0.4), R));
+        cases.push(case(format!("iridescent smooth m 0 600 nm θo {t}"), film(0.0, 0.0, 600.0), sph(t, 0.4), I));
+    }
+    run_chi2(&cases, 1_000_000);
 }

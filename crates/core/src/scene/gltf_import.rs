@@ -20,7 +20,8 @@
 //!   default material, appended after the file's materials. Textures: baseColor,
 //!   metallicRoughness, emissive, normal and those of the extensions read (specular,
 //!   specularColor, transmission, clearcoat, clearcoatRoughness, sheenColor, sheenRoughness,
-//!   anisotropy, diffuseTransmission, diffuseTransmissionColor), through TEXCOORD_0 or
+//!   anisotropy, diffuseTransmission, diffuseTransmissionColor, iridescence,
+//!   iridescenceThickness), through TEXCOORD_0 or
 //!   TEXCOORD_1 (normal and emissive textures: TEXCOORD_0) and each one's KHR_texture_transform;
 //!   PNG, JPEG and WebP images (EXT_texture_webp's source preferred to the fallback).
 //!   A primitive whose material has a normalTexture or an anisotropy but no TANGENT gets
@@ -29,7 +30,8 @@
 //!   KHR_materials_sheen (`material::sheen`) and KHR_materials_clearcoat
 //!   (`material::clearcoat`) layer opaque materials, the coat over the sheen;
 //!   KHR_materials_anisotropy (`material::anisotropic`) stretches their specular lobes;
-//!   KHR_materials_diffuse_transmission (`material::translucent`) lets the diffuse base through.
+//!   KHR_materials_diffuse_transmission (`material::translucent`) lets the diffuse base through;
+//!   KHR_materials_iridescence (`material::iridescence`) puts a thin film on it.
 //! - **Lights**: KHR_lights_punctual point, spot and directional lights on nodes (colour ×
 //!   intensity: candela 1:1 as W/sr, lux 1:1 as W/m² for directional lights).
 //! - **Animation**: every translation/rotation/scale/weights channel of every animation, all on one clock

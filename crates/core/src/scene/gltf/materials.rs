@@ -26,6 +26,7 @@ pub(super) const MATERIAL_EXTENSIONS: &[&str] = &[
     "KHR_materials_sheen",
     "KHR_materials_anisotropy",
     "KHR_materials_diffuse_transmission",
+    "KHR_materials_iridescence",
 ];
 
 /// Decodes each (texture, colour space) once.
@@ -367,6 +368,9 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
     if let Some(translucency) = raw_ext("KHR_materials_diffuse_transmission") {
         load_diffuse_transmission(textures, &translucency, &mut d);
     }
+    if let Some(film) = raw_ext("KHR_materials_iridescence") {
+        load_iridescence(textures, &film, &mut d);
+    }
     unsupported_extensions(ctx, i, mel);
     d
 }
@@ -510,6 +514,34 @@ fn load_diffuse_transmission(textures: &mut Textures, ext: &RawExtension, d: &mu
     }
     d.diffuse_transmission_texture = ext.texture(textures, "diffuseTransmissionTexture", false);
     d.diffuse_transmission_color_texture = ext.texture(textures, "diffuseTransmissionColorTexture", true);
+}
+
+/// KHR_materials_iridescence: strength (its texture's red), the film's index and its thickness
+/// range (its texture's green). Read after the other extensions, which decide whether it is
+/// rendered.
+fn load_iridescence(textures: &mut Textures, ext: &RawExtension, d: &mut MaterialDesc) {
+    d.iridescence = ext.factor("iridescenceFactor", 1.0, 0.0);
+    d.iridescence_ior = ext.number("iridescenceIor", 1.0, 10.0, 1.3);
+    let thinnest = ext.number("iridescenceThicknessMinimum", 0.0, 1e5, 100.0);
+    let thickest = ext.number("iridescenceThicknessMaximum", 0.0, 1e5, 400.0);
+    d.iridescence_thickness = (thinnest, thickest);
+    if d.iridescence == 0.0 {
+        return;
+    }
+    let unsupported_with = if d.is_transmissive() {
+        Some("transmissive or translucent materials")
+    } else if d.is_layered() {
+        Some("materials with a clear coat, a sheen or an anisotropy")
+    } else {
+        None
+    };
+    if let Some(what) = unsupported_with {
+        ext.ctx.warn(ext.mel, format!("KHR_materials_iridescence is not supported on {what}; the film is ignored"));
+        d.iridescence = 0.0;
+        return;
+    }
+    d.iridescence_texture = ext.texture(textures, "iridescenceTexture", false);
+    d.iridescence_thickness_texture = ext.texture(textures, "iridescenceThicknessTexture", false);
 }
 
 /// All materials of the file in order (so glTF material i is `materials[i]`).
