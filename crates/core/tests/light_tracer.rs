@@ -130,3 +130,10 @@ fn light_tracing_matches_path_tracing_for_distant_light_and_motion() {
     };
     compare("distant light", &Scene::build(desc, None).unwrap(), 4, 0.8);
 }
+
+/// An orthographic camera, whose importance is a delta in direction: light paths deposit where
+/// the film plane's foot of each point is.
+#[test]
+fn light_tracing_matches_path_tracing_through_an_orthographic_camera() {
+    compare("orthographic camera", &common::orthographic_floor(), 3, 0.0);
+}

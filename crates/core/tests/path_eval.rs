@@ -147,6 +147,9 @@ fn records_are_what_eval_path_gives_for_delta_and_distant_lights() {
     desc.environment = Some(Environment::map(16, 8, texels, 30.0));
     let scene = Scene::build(desc, None).unwrap();
     check("chess with an environment map", &scene, 0, &settings(5, 0.0, 13));
+
+    // An orthographic camera: its first vertex's density is the film plane's.
+    check("orthographic camera", &common::orthographic_floor(), 0, &settings(4, 0.0, 15));
 }
 
 /// Re-posing: a path among static objects seen by a static camera is worth the same at any time;

@@ -92,3 +92,22 @@ pub fn srgb_to_linear(c: f32) -> f32 {
 pub fn first_texel_as_colour() -> Vec3 {
     Vec3::new(srgb_to_linear(188.0 / 255.0), srgb_to_linear(64.0 / 255.0), 0.0)
 }
+
+/// A rough floor lit by a point light, seen from above through an orthographic camera.
+pub fn orthographic_floor() -> Scene {
+    use pathsweep_core::math::Quat;
+    use pathsweep_core::scene::{PunctualKind, PunctualLightDesc};
+    let p = |x: f32, z: f32| Vec3::new(x, 0.0, z);
+    let floor = TriangleMesh::new("floor", vec![p(-5.0, -5.0), p(5.0, -5.0), p(5.0, 5.0), p(-5.0, 5.0)], vec![[0, 2, 1], [0, 3, 2]]);
+    let looking_down = Affine3A::from_rotation_translation(Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2), Vec3::new(0.3, 3.0, 0.0));
+    let desc = SceneDesc {
+        source: "orthographic floor".into(),
+        meshes: vec![floor],
+        instances: vec![Instance::new("floor", 0, 0, Motion::fixed(Affine3A::IDENTITY))],
+        materials: vec![MaterialDesc { name: "floor".into(), base_color: Rgb::new(0.7, 0.5, 0.3), metallic: 0.0, roughness: 0.5, ..MaterialDesc::default() }],
+        punctual_lights: vec![PunctualLightDesc { name: "bulb".into(), kind: PunctualKind::Point, intensity: Rgb::splat(3.0), motion: Motion::fixed(Affine3A::from_translation(Vec3::new(-0.5, 1.0, 0.4))) }],
+        cameras: vec![CameraDesc { name: "plan".into(), lens: Lens::Orthographic { ymag: 2.0 }, aspect: Some(1.0), motion: Motion::fixed(looking_down) }],
+        ..SceneDesc::default()
+    };
+    Scene::build(desc, None).unwrap()
+}
