@@ -11,7 +11,7 @@ use pathsweep_core::camera::Lens;
 use pathsweep_core::geometry::accel::Instance;
 use pathsweep_core::geometry::TriangleMesh;
 use pathsweep_core::light::environment::Environment;
-use pathsweep_core::material::MaterialDesc;
+use pathsweep_core::material::{Bsdf, MaterialDesc};
 use pathsweep_core::math::{Affine3A, Quat, Rgb, Vec3};
 use pathsweep_core::render::{render_frame, render_frame_light_traced, FrameResult, RenderSettings};
 use pathsweep_core::scene::gltf_import::load_gltf;
@@ -50,12 +50,20 @@ fn statistics(runs: &[Vec<f64>]) -> Vec<(f64, f64)> {
 
 /// Renders `scene` both ways and checks every block and the whole image; returns the largest |z|.
 fn compare(label: &str, scene: &Scene, max_depth: u32, shutter: f64) -> f64 {
+    compare_blocks(label, scene, max_depth, shutter, &[true; ((SIZE / BLOCK) * (SIZE / BLOCK)) as usize], (16, 16))
+}
+
+/// `compare` on the blocks marked in `compared` (the image mean over them too), with the
+/// samples per pixel of each run of each method.
+fn compare_blocks(label: &str, scene: &Scene, max_depth: u32, shutter: f64, compared: &[bool], (pt_spp, lt_spp): (u32, u32)) -> f64 {
     let settings = |spp: u32, seed: u64| RenderSettings { width: SIZE, height: SIZE, spp_start: 0, spp_count: spp, max_depth, seed, nee: true, time: TimeDomain::new(24.0, shutter) };
-    let (pt_spp, lt_spp) = (16, 16);
     let pt: Vec<Vec<f64>> = (0..RUNS).map(|k| block_means(&render_frame(scene, 3, &settings(pt_spp, 100 + k)), pt_spp)).collect();
     let lt: Vec<Vec<f64>> = (0..RUNS).map(|k| block_means(&render_frame_light_traced(scene, 3, &settings(lt_spp, 200 + k)), lt_spp)).collect();
     let (pt, lt) = (statistics(&pt), statistics(&lt));
     let mut worst = 0.0f64;
+    let keep = |s: Vec<(f64, f64)>| s.into_iter().zip(compared).filter(|(_, &c)| c).map(|(v, _)| v).collect::<Vec<_>>();
+    let (pt, lt) = (keep(pt), keep(lt));
+    assert!(pt.len() >= 4, "{label}: only {} blocks to compare", pt.len());
     for (b, ((m_pt, se_pt), (m_lt, se_lt))) in pt.iter().zip(&lt).enumerate() {
         let se = (se_pt * se_pt + se_lt * se_lt).sqrt();
         assert!(se > 0.0 || (m_pt - m_lt).abs() < 1e-12, "{label}: block {b} has no spread");
@@ -69,6 +77,41 @@ fn compare(label: &str, scene: &Scene, max_depth: u32, shutter: f64) -> f64 {
     assert!(z.abs() < 4.0, "{label}: image means {:.5} (path tracing) and {:.5} (light tracing), z = {z:.2}", mean(&pt), mean(&lt));
     assert!(mean(&pt) > 0.0, "{label}: a black image proves nothing");
     worst
+}
+
+/// The blocks where no camera ray of frame 3 (16 per pixel) meets a surface that only a camera
+/// ray can see: one with no smooth lobe (a mirror, smooth glass).
+fn blocks_without_delta_surfaces(scene: &Scene) -> Vec<bool> {
+    let camera = scene.camera.with_resolution(SIZE, SIZE);
+    let time = TimeDomain::new(24.0, 0.0).frame_open(3);
+    let blocks = SIZE / BLOCK;
+    let mut compared = vec![true; (blocks * blocks) as usize];
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            for k in 0..16 {
+                let film = pathsweep_core::math::Vec2::new(x as f32 + (k % 4) as f32 / 4.0 + 0.125, y as f32 + (k / 4) as f32 / 4.0 + 0.125);
+                if let Some(hit) = scene.intersect(&camera.generate_ray(film, time)) {
+                    if !scene.bsdf_at(&scene.pose_hit(&hit, time)).has_smooth() {
+                        compared[((y / BLOCK) * blocks + x / BLOCK) as usize] = false;
+                    }
+                }
+            }
+        }
+    }
+    compared
+}
+
+/// The Cornell box as it is: the smooth glass sphere's caustic, which light tracing finds by
+/// refraction chains from the light (delta vertices with shading normals), compared wherever
+/// the camera does not see the sphere itself. The path tracer finds the caustic only by
+/// hitting the light through the glass, so it gets 16 times the samples: then the worst block
+/// is at |z| = 2.9, and light paths 10 % too bright at each delta vertex fail (z = −5.2).
+#[test]
+fn light_tracing_matches_path_tracing_through_smooth_glass() {
+    let scene = Scene::build(load_gltf(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/cornell_static.gltf")).unwrap(), None).unwrap();
+    let compared = blocks_without_delta_surfaces(&scene);
+    assert!(compared.iter().any(|c| !c), "the camera sees the sphere");
+    compare_blocks("smooth-glass Cornell box", &scene, 5, 0.0, &compared, (256, 16));
 }
 
 /// The Cornell box with its glass sphere made rough, so that the camera can see it from a

@@ -130,9 +130,10 @@ impl Iridescent {
     pub fn coefficients(&self, c: f32) -> (Rgb, Rgb) {
         let b = &self.base;
         let (m, s, k) = (b.metallic, b.specular, self.film.strength);
-        let dielectric_f0 = b.f0 * s;
-        let dielectric = schlick(b.f0, 1.0, c) * (s * (1.0 - k)) + film_fresnel(self.film.ior, self.film.thickness, dielectric_f0, c) * k;
-        let metal = schlick(b.base_color, 1.0, c) * (1.0 - k) + film_fresnel(self.film.ior, self.film.thickness, b.base_color, c) * k;
+        // The film's share, over a base of normal reflectance `f0`; skipped where it has none.
+        let film = |f0: Rgb| if k > 0.0 { film_fresnel(self.film.ior, self.film.thickness, f0, c) * k } else { Rgb::ZERO };
+        let dielectric = if m < 1.0 { schlick(b.f0, 1.0, c) * (s * (1.0 - k)) + film(b.f0 * s) } else { Rgb::ZERO };
+        let metal = if m > 0.0 { schlick(b.base_color, 1.0, c) * (1.0 - k) + film(b.base_color) } else { Rgb::ZERO };
         let kd = b.base_color * ((1.0 - m) * (1.0 - max_component(dielectric))).max(0.0);
         (kd, dielectric * (1.0 - m) + metal * m)
     }
