@@ -19,6 +19,9 @@
 use super::path_tracer::{consistent_side, shade};
 use crate::camera::{Camera, Projection};
 use crate::geometry::{Ray, SurfacePoint};
+use crate::light::area::AreaLight;
+use crate::light::environment::Environment;
+use crate::light::punctual::{DirectionalLight, PunctualLight};
 use crate::light::Light;
 use crate::material::{Bsdf, TransportMode};
 use crate::math::{Rgb, Vec2, Vec3};
@@ -56,11 +59,45 @@ const DELTA_DIRECTION_COS: f32 = 1.0 - 1e-5;
 
 /// The light end of a path, posed at the path's time.
 enum LightEnd<'s> {
-    Surface { sp: SurfacePoint, light: &'s crate::light::area::AreaLight },
-    /// A point or spot light at its position.
-    Point { light: u32 },
-    /// The environment or a directional light: a direction, no position.
-    Direction { light: u32, dir: Vec3 },
+    Surface { sp: SurfacePoint, light: &'s AreaLight },
+    /// A point or spot light at its position `p`.
+    Point { light: &'s PunctualLight, p: Vec3 },
+    /// The environment, seen in direction `dir` (from the scene towards it).
+    Environment { env: &'s Environment, dir: Vec3 },
+    /// A directional light, whose light arrives from direction `dir`.
+    Directional { light: &'s DirectionalLight, dir: Vec3 },
+}
+
+impl LightEnd<'_> {
+    /// Where the light is, for lights with a position.
+    fn position(&self) -> Option<Vec3> {
+        match self {
+            LightEnd::Surface { sp, .. } => Some(sp.p),
+            LightEnd::Point { p, .. } => Some(*p),
+            LightEnd::Environment { .. } | LightEnd::Directional { .. } => None,
+        }
+    }
+
+    /// The direction towards the light, for lights at infinity.
+    fn direction(&self) -> Option<Vec3> {
+        match self {
+            LightEnd::Environment { dir, .. } | LightEnd::Directional { dir, .. } => Some(*dir),
+            LightEnd::Surface { .. } | LightEnd::Point { .. } => None,
+        }
+    }
+
+    /// The geometric normal of an area light's point (what the edge to it is measured by).
+    fn normal(&self) -> Vec3 {
+        match self {
+            LightEnd::Surface { sp, .. } => sp.ng,
+            _ => Vec3::ZERO,
+        }
+    }
+
+    /// Point, spot and directional lights: a traced ray never meets them.
+    fn is_delta(&self) -> bool {
+        matches!(self, LightEnd::Point { .. } | LightEnd::Directional { .. })
+    }
 }
 
 /// The contribution of the path `vertices` (camera first, light last, as the path tracer
@@ -76,7 +113,7 @@ pub fn eval_path(scene: &Scene, camera: &Camera, vertices: &[PathVertex], time: 
     }
     let light = light_end(scene, &vertices[m], time).ok_or(Malformed)?;
     // No camera ray meets a delta light.
-    let delta_light = is_delta_light(scene, &light);
+    let delta_light = light.is_delta();
     if m == 1 && delta_light {
         return Err(Malformed);
     }
@@ -86,29 +123,22 @@ pub fn eval_path(scene: &Scene, camera: &Camera, vertices: &[PathVertex], time: 
         let (true, Some(a)) = (matches!(v.kind, VertexKind::Diffuse | VertexKind::Specular), v.surface) else { return Err(Malformed) };
         points.push(pose_checked(scene, a.instance, a.prim, a.b1, a.b2, time).ok_or(Malformed)?);
     }
-    let light_p = match &light {
-        LightEnd::Surface { sp, .. } => Some(sp.p),
-        LightEnd::Point { light } => match &scene.lights.lights[*light as usize] {
-            Light::Punctual(l) => Some(l.position(time)),
-            _ => return Err(Malformed),
-        },
-        LightEnd::Direction { .. } => None,
-    };
+    let light_p = light.position();
 
     // The camera edge.
     let first_p = points.first().map(|sp| sp.p).or(light_p);
-    let (proj, mut f) = match (first_p, &light) {
+    let (proj, mut f) = match (first_p, light.direction()) {
         (Some(p), _) => {
             let proj = camera.project(p, time).ok_or(OffFilm)?;
-            let ng = points.first().map_or_else(|| light_normal(&light), |sp| sp.ng);
+            let ng = next_normal(&points, 0, &light);
             let density = camera.area_density(&proj, ng);
             (proj, Rgb::splat(density))
         }
-        (None, LightEnd::Direction { dir, .. }) => {
-            let proj = camera.project_direction(*dir, time).ok_or(OffFilm)?;
+        (None, Some(dir)) => {
+            let proj = camera.project_direction(dir, time).ok_or(OffFilm)?;
             (proj, Rgb::splat(camera.solid_angle_density(&proj)))
         }
-        (None, _) => return Err(Malformed),
+        (None, None) => return Err(Malformed),
     };
     if !camera_edge_visible(scene, &proj, points.first(), &light, time) {
         return Err(Hidden);
@@ -122,10 +152,10 @@ pub fn eval_path(scene: &Scene, camera: &Camera, vertices: &[PathVertex], time: 
         let here = sp.p;
         let wo = (prev - here).normalize();
         let next_p = points.get(i + 1).map(|n| n.p).or(light_p);
-        let wi = match (next_p, &light) {
+        let wi = match (next_p, light.direction()) {
             (Some(p), _) => (p - here).normalize(),
-            (None, LightEnd::Direction { dir, .. }) => *dir,
-            (None, _) => return Err(Malformed),
+            (None, Some(dir)) => dir,
+            (None, None) => return Err(Malformed),
         };
         let (bsdf, wo_l) = shade(scene, &mut sp, wo).ok_or(WrongSide)?;
         let wi_l = sp.frame.to_local(wi);
@@ -161,7 +191,7 @@ pub fn eval_path(scene: &Scene, camera: &Camera, vertices: &[PathVertex], time: 
             let d = (p - here).length();
             f *= Rgb::new((-sigma.x * d).exp(), (-sigma.y * d).exp(), (-sigma.z * d).exp());
         }
-        if !edge_visible(scene, &sp, points.get(i + 1), &light, light_p, wi, time) {
+        if !edge_visible(scene, &sp, points.get(i + 1), &light, wi, time) {
             return Err(Hidden);
         }
         prev = here;
@@ -174,15 +204,9 @@ pub fn eval_path(scene: &Scene, camera: &Camera, vertices: &[PathVertex], time: 
     };
     let emitted = match &light {
         LightEnd::Surface { sp, light } => light.emitted_there(sp, towards_eye, &scene.textures),
-        LightEnd::Point { light } => match &scene.lights.lights[*light as usize] {
-            Light::Punctual(l) => l.sample(prev, time).map_or(Rgb::ZERO, |s| s.radiance),
-            _ => return Err(Malformed),
-        },
-        LightEnd::Direction { light, dir } => match (&scene.lights.lights[*light as usize], &scene.environment) {
-            (Light::Environment, Some(env)) => env.radiance(*dir),
-            (Light::Directional(l), _) => l.sample(prev, time).map_or(Rgb::ZERO, |s| s.radiance),
-            _ => return Err(Malformed),
-        },
+        LightEnd::Point { light, .. } => light.sample(prev, time).map_or(Rgb::ZERO, |s| s.radiance),
+        LightEnd::Environment { env, dir } => env.radiance(*dir),
+        LightEnd::Directional { light, .. } => light.sample(prev, time).map_or(Rgb::ZERO, |s| s.radiance),
     };
     f *= emitted;
     Ok(PathContribution { f, film: proj.film })
@@ -203,34 +227,17 @@ fn light_end<'s>(scene: &'s Scene, v: &PathVertex, time: f64) -> Option<LightEnd
         let Light::Area(light) = &scene.lights.lights[index as usize] else { return None };
         return Some(LightEnd::Surface { sp: pose_checked(scene, a.instance, a.prim, a.b1, a.b2, time)?, light });
     }
-    let index = v.light?;
-    match scene.lights.lights.get(index as usize)? {
-        Light::Punctual(_) => Some(LightEnd::Point { light: index }),
-        Light::Environment => Some(LightEnd::Direction { light: index, dir: v.p.normalize() }),
-        Light::Directional(l) => Some(LightEnd::Direction { light: index, dir: -l.direction(time) }),
+    match scene.lights.lights.get(v.light? as usize)? {
+        Light::Punctual(light) => Some(LightEnd::Point { light, p: light.position(time) }),
+        Light::Environment => Some(LightEnd::Environment { env: scene.environment.as_ref()?, dir: v.p.normalize() }),
+        Light::Directional(light) => Some(LightEnd::Directional { light, dir: -light.direction(time) }),
         Light::Area(_) => None,
-    }
-}
-
-/// Point, spot and directional lights: a traced ray never meets them.
-fn is_delta_light(scene: &Scene, light: &LightEnd) -> bool {
-    match light {
-        LightEnd::Surface { .. } => false,
-        LightEnd::Point { .. } => true,
-        LightEnd::Direction { light, .. } => matches!(scene.lights.lights[*light as usize], Light::Directional(_)),
-    }
-}
-
-fn light_normal(light: &LightEnd) -> Vec3 {
-    match light {
-        LightEnd::Surface { sp, .. } => sp.ng,
-        _ => Vec3::ZERO,
     }
 }
 
 /// The geometric normal of interior vertex `j` (0-based among `points`), or of the light.
 fn next_normal(points: &[SurfacePoint], j: usize, light: &LightEnd) -> Vec3 {
-    points.get(j).map_or_else(|| light_normal(light), |sp| sp.ng)
+    points.get(j).map_or_else(|| light.normal(), |sp| sp.ng)
 }
 
 fn camera_edge_visible(scene: &Scene, proj: &Projection, first: Option<&SurfacePoint>, light: &LightEnd, time: f64) -> bool {
@@ -248,16 +255,13 @@ fn camera_edge_visible(scene: &Scene, proj: &Projection, first: Option<&SurfaceP
 
 /// Whether the segment leaving `sp` (turned to the path's side) towards the next interior
 /// vertex, or else the light, is free.
-fn edge_visible(scene: &Scene, sp: &SurfacePoint, next: Option<&SurfacePoint>, light: &LightEnd, light_p: Option<Vec3>, wi: Vec3, time: f64) -> bool {
+fn edge_visible(scene: &Scene, sp: &SurfacePoint, next: Option<&SurfacePoint>, light: &LightEnd, wi: Vec3, time: f64) -> bool {
     let offset = sp.offset();
     let ray = match (next, light) {
         (Some(n), _) => offset.segment_to_surface(&n.offset(), time),
         (None, LightEnd::Surface { sp: l, .. }) => offset.segment_to_surface(&l.offset(), time),
-        (None, LightEnd::Point { .. }) => match light_p {
-            Some(p) => offset.segment_to(p, time),
-            None => return false,
-        },
-        (None, LightEnd::Direction { .. }) => {
+        (None, LightEnd::Point { p, .. }) => offset.segment_to(*p, time),
+        (None, LightEnd::Environment { .. } | LightEnd::Directional { .. }) => {
             let mut r = offset.ray(wi, time);
             r.t_max = f32::INFINITY;
             r
