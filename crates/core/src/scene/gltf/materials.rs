@@ -415,6 +415,14 @@ impl RawExtension<'_> {
         }
     }
 
+    /// Warns that the extension is not supported on `what` (when there is such a reason) and
+    /// what is rendered instead; whether it warned, so the caller drops the layer.
+    fn refused_on(&self, what: Option<&str>, instead: &str) -> bool {
+        let Some(what) = what else { return false };
+        self.ctx.warn(self.mel, format!("{} is not supported on {what}; {instead}", self.name));
+        true
+    }
+
     /// The texture in slot `key`, decoded (sRGB to linear where `srgb`), or None.
     fn texture(&self, textures: &mut Textures, key: &str, srgb: bool) -> Option<TextureRef> {
         let info = self.obj.get(key)?;
@@ -435,8 +443,7 @@ fn load_clearcoat(textures: &mut Textures, coat: &RawExtension, d: &mut Material
     if d.clearcoat == 0.0 {
         return;
     }
-    if d.transmission > 0.0 {
-        coat.ctx.warn(coat.mel, "KHR_materials_clearcoat is not supported on transmissive materials; the coat is ignored");
+    if coat.refused_on((d.transmission > 0.0).then_some("transmissive materials"), "the coat is ignored") {
         d.clearcoat = 0.0;
         return;
     }
@@ -457,8 +464,7 @@ fn load_sheen(textures: &mut Textures, sheen: &RawExtension, d: &mut MaterialDes
     if !d.has_sheen() {
         return;
     }
-    if d.transmission > 0.0 {
-        sheen.ctx.warn(sheen.mel, "KHR_materials_sheen is not supported on transmissive materials; the sheen is ignored");
+    if sheen.refused_on((d.transmission > 0.0).then_some("transmissive materials"), "the sheen is ignored") {
         d.sheen_color = Rgb::ZERO;
         return;
     }
@@ -480,8 +486,7 @@ fn load_anisotropy(textures: &mut Textures, anisotropy: &RawExtension, d: &mut M
     } else {
         None
     };
-    if let Some(what) = unsupported_with {
-        anisotropy.ctx.warn(anisotropy.mel, format!("KHR_materials_anisotropy is not supported on {what}; the specular lobe stays isotropic"));
+    if anisotropy.refused_on(unsupported_with, "the specular lobe stays isotropic") {
         d.anisotropy_strength = 0.0;
         return;
     }
@@ -496,18 +501,14 @@ fn load_diffuse_transmission(textures: &mut Textures, ext: &RawExtension, d: &mu
     if d.diffuse_transmission == 0.0 {
         return;
     }
-    let dropped = if d.transmission > 0.0 {
-        // The extension lets transmission override it; only a partial transmission loses
-        // something (the diffuse part's share of it).
-        (d.transmission < 1.0 || d.transmission_texture.is_some()).then_some("KHR_materials_diffuse_transmission under a transmissionFactor below 1 (or a transmission texture) is not supported; the diffuse part only reflects")
-    } else if d.is_layered() {
-        Some("KHR_materials_diffuse_transmission is not supported with a clear coat, a sheen or an anisotropy; the diffuse base only reflects")
-    } else {
-        None
-    };
-    if d.transmission > 0.0 || dropped.is_some() {
-        if let Some(message) = dropped {
-            ext.ctx.warn(ext.mel, message);
+    if d.transmission > 0.0 || d.is_layered() {
+        // The extension lets a transmission override it: only a partial one (the diffuse
+        // part keeps a share) or a layer loses something.
+        let overridden = d.transmission >= 1.0 && d.transmission_texture.is_none();
+        if d.transmission > 0.0 && !overridden {
+            ext.ctx.warn(ext.mel, "KHR_materials_diffuse_transmission under a transmissionFactor below 1 (or a transmission texture) is not supported; the diffuse part only reflects");
+        } else if !overridden {
+            ext.ctx.warn(ext.mel, "KHR_materials_diffuse_transmission is not supported with a clear coat, a sheen or an anisotropy; the diffuse base only reflects");
         }
         d.diffuse_transmission = 0.0;
         return;
@@ -535,8 +536,7 @@ fn load_iridescence(textures: &mut Textures, ext: &RawExtension, d: &mut Materia
     } else {
         None
     };
-    if let Some(what) = unsupported_with {
-        ext.ctx.warn(ext.mel, format!("KHR_materials_iridescence is not supported on {what}; the film is ignored"));
+    if ext.refused_on(unsupported_with, "the film is ignored") {
         d.iridescence = 0.0;
         return;
     }
