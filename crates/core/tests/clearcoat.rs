@@ -2,6 +2,8 @@
 //! importer reads factors and textures and warns about what it cannot map, and a smooth coat
 //! over black, lit by the default environment of radiance 1, shows exactly its Fresnel share.
 
+mod common;
+
 use pathsweep_core::glam::{Vec2, Vec3};
 use pathsweep_core::material::fresnel::schlick_f;
 use pathsweep_core::material::{bsdf_at, Coated, SurfaceBsdf};
@@ -13,8 +15,7 @@ use pathsweep_core::time::TimeDomain;
 const FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/gltf/clearcoat.gltf");
 
 fn coat_at(d: &SceneDesc, material: &str, uv: Vec2) -> Coated {
-    let m = d.materials.iter().find(|m| m.name == material).unwrap();
-    match bsdf_at(m, &d.textures, uv) {
+    match common::material_bsdf(d, material, uv) {
         SurfaceBsdf::Coated(c) => c,
         other => panic!("{material}: {other:?} is not coated"),
     }
@@ -23,7 +24,7 @@ fn coat_at(d: &SceneDesc, material: &str, uv: Vec2) -> Coated {
 #[test]
 fn factors_and_textures_are_read_and_the_rest_is_warned_about() {
     let d = load_gltf(FILE).unwrap();
-    let warnings = |material: &str| d.warnings.iter().filter(|w| w.contains(&format!("(\"{material}\")"))).cloned().collect::<Vec<_>>();
+    let warnings = |material: &str| common::material_warnings(&d, material);
     assert!(warnings("varnished_black").is_empty() && warnings("satin").is_empty(), "{:?}", d.warnings);
     let varnish = coat_at(&d, "varnished_black", Vec2::splat(0.5));
     assert_eq!((varnish.weight, varnish.alpha), (0.8, 0.0), "a smooth coat of weight 0.8");

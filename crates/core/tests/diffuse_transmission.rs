@@ -16,8 +16,7 @@ use pathsweep_core::time::TimeDomain;
 const FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/gltf/diffuse_transmission.gltf");
 
 fn translucent_at(d: &SceneDesc, material: &str, uv: Vec2) -> Translucent {
-    let m = d.materials.iter().find(|m| m.name == material).unwrap();
-    match bsdf_at(m, &d.textures, uv) {
+    match common::material_bsdf(d, material, uv) {
         SurfaceBsdf::Translucent(t) => t,
         other => panic!("{material}: {other:?} does not transmit diffusely"),
     }
@@ -26,7 +25,7 @@ fn translucent_at(d: &SceneDesc, material: &str, uv: Vec2) -> Translucent {
 #[test]
 fn factors_and_textures_are_read_and_the_rest_is_warned_about() {
     let d = load_gltf(FILE).unwrap();
-    let warnings = |material: &str| d.warnings.iter().filter(|w| w.contains(&format!("(\"{material}\")"))).cloned().collect::<Vec<_>>();
+    let warnings = |material: &str| common::material_warnings(&d, material);
     for m in ["leaf", "paper", "glass_leaf"] {
         assert!(warnings(m).is_empty(), "{m}: {:?}", d.warnings);
     }

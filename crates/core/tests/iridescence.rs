@@ -3,6 +3,8 @@
 //! on black, lit by the default environment of radiance 1, reflects a colour that moves with
 //! the film's thickness, of about the brightness of the bare Fresnel reflection.
 
+mod common;
+
 use pathsweep_core::glam::{Vec2, Vec3};
 use pathsweep_core::material::{bsdf_at, uniform_bsdf, Iridescent, SurfaceBsdf};
 use pathsweep_core::render::{render_frame, RenderSettings};
@@ -13,8 +15,7 @@ use pathsweep_core::time::TimeDomain;
 const FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/gltf/iridescence.gltf");
 
 fn film_at(d: &SceneDesc, material: &str, uv: Vec2) -> Iridescent {
-    let m = d.materials.iter().find(|m| m.name == material).unwrap();
-    match bsdf_at(m, &d.textures, uv) {
+    match common::material_bsdf(d, material, uv) {
         SurfaceBsdf::Iridescent(i) => i,
         other => panic!("{material}: {other:?} has no film"),
     }
@@ -23,7 +24,7 @@ fn film_at(d: &SceneDesc, material: &str, uv: Vec2) -> Iridescent {
 #[test]
 fn factors_and_textures_are_read_and_the_rest_is_warned_about() {
     let d = load_gltf(FILE).unwrap();
-    let warnings = |material: &str| d.warnings.iter().filter(|w| w.contains(&format!("(\"{material}\")"))).cloned().collect::<Vec<_>>();
+    let warnings = |material: &str| common::material_warnings(&d, material);
     for m in ["soap", "oil"] {
         assert!(warnings(m).is_empty(), "{m}: {:?}", d.warnings);
     }

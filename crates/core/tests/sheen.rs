@@ -14,8 +14,7 @@ use pathsweep_core::time::TimeDomain;
 const FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/gltf/sheen.gltf");
 
 fn sheen_at(d: &SceneDesc, material: &str, uv: Vec2) -> Sheened {
-    let m = d.materials.iter().find(|m| m.name == material).unwrap();
-    match bsdf_at(m, &d.textures, uv) {
+    match common::material_bsdf(d, material, uv) {
         SurfaceBsdf::Sheened(s) => s,
         other => panic!("{material}: {other:?} has no sheen"),
     }
@@ -24,7 +23,7 @@ fn sheen_at(d: &SceneDesc, material: &str, uv: Vec2) -> Sheened {
 #[test]
 fn factors_and_textures_are_read_and_the_rest_is_warned_about() {
     let d = load_gltf(FILE).unwrap();
-    let warnings = |material: &str| d.warnings.iter().filter(|w| w.contains(&format!("(\"{material}\")"))).cloned().collect::<Vec<_>>();
+    let warnings = |material: &str| common::material_warnings(&d, material);
     for m in ["velvet", "cushion", "varnished_velvet"] {
         assert!(warnings(m).is_empty(), "{m}: {:?}", d.warnings);
     }

@@ -111,3 +111,14 @@ pub fn orthographic_floor() -> Scene {
     };
     Scene::build(desc, None).unwrap()
 }
+
+/// The warnings about material `name` of `d` (they name it as `("name")`).
+pub fn material_warnings(d: &SceneDesc, name: &str) -> Vec<String> {
+    d.warnings.iter().filter(|w| w.contains(&format!("(\"{name}\")"))).cloned().collect()
+}
+
+/// The BSDF of material `name` of `d` at texture coordinate `uv`.
+pub fn material_bsdf(d: &SceneDesc, name: &str, uv: pathsweep_core::math::Vec2) -> pathsweep_core::material::SurfaceBsdf {
+    let m = d.materials.iter().find(|m| m.name == name).unwrap_or_else(|| panic!("no material {name}"));
+    pathsweep_core::material::bsdf_at(m, &d.textures, uv)
+}
