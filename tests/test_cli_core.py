@@ -262,3 +262,21 @@ def test_light_tracing_through_the_core(real_core, quad):
     np.testing.assert_allclose(split, whole, rtol=1e-9, atol=1e-12)
     with pytest.raises(ValueError, match="method"):
         real_core.render_frame(*common, 0, 1, *settings, 1, method="bdpt")
+
+
+def test_info_lists_pointer_channels(run_cli, real_core):
+    """KHR_animation_pointer channels are listed by what they animate (tests/data/gltf/make_files.py)."""
+    result = run_cli("info", REPO / "tests" / "data" / "gltf" / "animation_pointer.gltf")
+    assert result.status == 0, result.err
+    for line in (
+        "node mover translation, LINEAR",
+        "camera zoom perspective/yfov, CUBICSPLINE",
+        "camera plan orthographic/ymag, LINEAR",
+        "light spot intensity, LINEAR",
+        "light spot spot/outerConeAngle, LINEAR",
+    ):
+        assert line in result.out, result.out
+    # The camera's field of view at t = 0 is the first key's (0.4 rad), not the file's static 0.3.
+    assert "yfov 22.92 deg" in result.out, result.out
+    ignored = [line for line in result.err_lines if "is not supported" in line]
+    assert len(ignored) == 2 and all("the channel is ignored" in line for line in ignored), result.err

@@ -288,8 +288,10 @@ def format_info(path: str, info: dict) -> str:
     lines.append(f"animation channels ({len(channels)}):")
     for ch in channels:
         node = str(ch.get("node"))
-        # Unnamed nodes come named "node N" already.
-        node = node if re.fullmatch(r"node \d+", node) else f"node {node}"
+        # What the channel animates: a node, or through KHR_animation_pointer a camera or a
+        # light. Unnamed ones come named "node N" ("camera N", ...) already.
+        kind = str(ch.get("target", "node"))
+        node = node if re.fullmatch(rf"{kind} \d+", node) else f"{kind} {node}"
         lines.append(
             f"    {ch.get('animation')!s}: {node} {ch.get('path')!s}, {ch.get('interpolation')!s}, "
             f"{int(ch.get('keys', 0))} keys, {float(ch.get('start', 0.0)):.3f}..{float(ch.get('end', 0.0)):.3f} s"

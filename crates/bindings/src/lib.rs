@@ -122,6 +122,7 @@ impl PyScene {
         for c in &s.info.channels {
             let m = PyDict::new(py);
             m.set_item("animation", &c.animation)?;
+            m.set_item("target", &c.target)?;
             m.set_item("node", &c.node)?;
             m.set_item("path", &c.path)?;
             m.set_item("interpolation", &c.interpolation)?;

@@ -1,11 +1,13 @@
 //! The camera, animated like any node: a pinhole perspective camera, or an orthographic one.
+//! Its field of view (or orthographic height) may be animated too (a zoom: KHR_animation_pointer
+//! on yfov or ymag), so everything that depends on the film plane's size takes a time.
 //!
 //! Film coordinates are continuous pixel positions: (0, 0) is the top-left corner of the image,
 //! (W, H) the bottom-right; pixel (i, j) covers [i, i+1) × [j, j+1). Importance is normalised so
 //! that a pixel of area 1 integrates to 1 (notes §1.3): a pixel's value is the mean radiance
 //! arriving through it, which is what the box pixel filter of the path tracer estimates too.
 
-use crate::animation::Motion;
+use crate::animation::{Motion, Track};
 use crate::geometry::Ray;
 use crate::math::{Vec2, Vec3};
 
@@ -20,14 +22,36 @@ pub enum Lens {
     Orthographic { ymag: f32 },
 }
 
+/// The lens at `time` when `keys` animate its yfov or ymag. A key outside the lens's range (a
+/// spline overshooting) is clamped into it: yfov to (0, π), ymag to positive values.
+pub fn lens_at(lens: Lens, keys: Option<&Track<f32>>, time: f64) -> Lens {
+    let Some(keys) = keys else { return lens };
+    let v = keys.sample(time as f32);
+    match lens {
+        Lens::Perspective { .. } => Lens::Perspective { yfov: v.clamp(1e-4, std::f32::consts::PI - 1e-4) },
+        Lens::Orthographic { .. } => Lens::Orthographic { ymag: v.max(1e-6) },
+    }
+}
+
+/// The lens's animatable parameter: yfov or ymag.
+pub fn lens_parameter(lens: Lens) -> f32 {
+    match lens {
+        Lens::Perspective { yfov } => yfov,
+        Lens::Orthographic { ymag } => ymag,
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Camera {
     pub motion: Motion,
     pub lens: Lens,
+    /// The lens's yfov (perspective, radians) or ymag (orthographic) over time, if animated;
+    /// `lens` holds the file's static value.
+    pub lens_keys: Option<Track<f32>>,
     pub width: u32,
     pub height: u32,
-    /// Half the film plane's height and width: on the plane at distance 1 (perspective, the
-    /// tangents of the half angles), or in world units (orthographic).
+    /// Half the film plane's height and width for the static lens: on the plane at distance 1
+    /// (perspective, the tangents of the half angles), or in world units (orthographic).
     half_y: f32,
     half_x: f32,
 }
@@ -51,16 +75,40 @@ pub struct Projection {
 
 impl Camera {
     pub fn new(motion: Motion, lens: Lens, width: u32, height: u32) -> Self {
-        let half_y = match lens {
-            Lens::Perspective { yfov } => (0.5 * yfov).tan(),
-            Lens::Orthographic { ymag } => ymag,
-        };
-        let half_x = half_y * width as f32 / height as f32;
-        Camera { motion, lens, width, height, half_y, half_x }
+        let (half_x, half_y) = Self::half_extents(lens, lens_parameter(lens), width, height);
+        Camera { motion, lens, lens_keys: None, width, height, half_y, half_x }
+    }
+
+    /// The camera with its yfov or ymag animated by `keys` (None: the static lens).
+    pub fn with_lens_keys(self, keys: Option<Track<f32>>) -> Self {
+        Camera { lens_keys: keys, ..self }
     }
 
     pub fn with_resolution(&self, width: u32, height: u32) -> Self {
-        Camera::new(self.motion.clone(), self.lens, width, height)
+        Camera::new(self.motion.clone(), self.lens, width, height).with_lens_keys(self.lens_keys.clone())
+    }
+
+    /// Half the film plane's width and height for a lens of yfov or ymag `parameter`.
+    fn half_extents(lens: Lens, parameter: f32, width: u32, height: u32) -> (f32, f32) {
+        let half_y = match lens {
+            Lens::Perspective { .. } => (0.5 * parameter).tan(),
+            Lens::Orthographic { .. } => parameter,
+        };
+        (half_y * width as f32 / height as f32, half_y)
+    }
+
+    /// Half the film plane's width and height at `time`.
+    #[inline]
+    fn half_extents_at(&self, time: f64) -> (f32, f32) {
+        match &self.lens_keys {
+            None => (self.half_x, self.half_y),
+            Some(keys) => Self::half_extents(self.lens, lens_parameter(lens_at(self.lens, Some(keys), time)), self.width, self.height),
+        }
+    }
+
+    /// Whether the lens itself is animated (not only the camera's node).
+    pub fn is_zooming(&self) -> bool {
+        self.lens_keys.is_some()
     }
 
     /// Whether every ray leaves in the same direction (from points on a film plane).
@@ -70,9 +118,10 @@ impl Camera {
 
     /// The film position's point on the film plane, in camera space (z = −1 for a perspective
     /// camera, the direction through it; z = 0 for an orthographic one).
-    fn film_point(&self, film: Vec2) -> Vec3 {
-        let x = (2.0 * film.x / self.width as f32 - 1.0) * self.half_x;
-        let y = (1.0 - 2.0 * film.y / self.height as f32) * self.half_y;
+    fn film_point(&self, film: Vec2, time: f64) -> Vec3 {
+        let (half_x, half_y) = self.half_extents_at(time);
+        let x = (2.0 * film.x / self.width as f32 - 1.0) * half_x;
+        let y = (1.0 - 2.0 * film.y / self.height as f32) * half_y;
         match self.lens {
             Lens::Perspective { .. } => Vec3::new(x, y, -1.0),
             Lens::Orthographic { .. } => Vec3::new(x, y, 0.0),
@@ -83,30 +132,32 @@ impl Camera {
     #[inline]
     pub fn generate_ray(&self, film: Vec2, time: f64) -> Ray {
         let m = self.motion.at(time);
-        let q = self.film_point(film);
+        let q = self.film_point(film, time);
         match self.lens {
             Lens::Perspective { .. } => Ray::new(m.transform_point3(Vec3::ZERO), m.transform_vector3(q).normalize(), time),
             Lens::Orthographic { .. } => Ray::new(m.transform_point3(q), m.transform_vector3(-Vec3::Z).normalize(), time),
         }
     }
 
-    /// Area of one pixel on the film plane (at distance 1 in front of the pinhole, or in world
-    /// units for an orthographic camera).
-    pub fn pixel_area(&self) -> f32 {
-        4.0 * self.half_x * self.half_y / (self.width * self.height) as f32
+    /// Area of one pixel on the film plane at `time` (at distance 1 in front of the pinhole, or
+    /// in world units for an orthographic camera).
+    pub fn pixel_area(&self, time: f64) -> f32 {
+        let (half_x, half_y) = self.half_extents_at(time);
+        4.0 * half_x * half_y / (self.width * self.height) as f32
     }
 
-    /// W_e for a direction making angle θ with the optical axis (perspective). An orthographic
-    /// camera sees along the axis only, with 1 / pixel area in front of that delta.
-    pub fn importance(&self, cos_theta: f32) -> f32 {
+    /// W_e at `time` for a direction making angle θ with the optical axis (perspective). An
+    /// orthographic camera sees along the axis only, with 1 / pixel area in front of that delta.
+    pub fn importance(&self, cos_theta: f32, time: f64) -> f32 {
         if cos_theta <= 0.0 {
             return 0.0;
         }
+        let pixel_area = self.pixel_area(time);
         if self.is_orthographic() {
-            return 1.0 / self.pixel_area();
+            return 1.0 / pixel_area;
         }
         let c2 = cos_theta * cos_theta;
-        1.0 / (self.pixel_area() * c2 * c2)
+        1.0 / (pixel_area * c2 * c2)
     }
 
     /// Projects a world point at time t onto the film, or None if it is behind or off the film.
@@ -125,10 +176,8 @@ impl Camera {
             Lens::Perspective { .. } => local / -local.z,
             Lens::Orthographic { .. } => local,
         };
-        let film = Vec2::new(
-            (q.x / self.half_x + 1.0) * 0.5 * self.width as f32,
-            (1.0 - q.y / self.half_y) * 0.5 * self.height as f32,
-        );
+        let (half_x, half_y) = self.half_extents_at(time);
+        let film = Vec2::new((q.x / half_x + 1.0) * 0.5 * self.width as f32, (1.0 - q.y / half_y) * 0.5 * self.height as f32);
         if film.x < 0.0 || film.y < 0.0 || film.x >= self.width as f32 || film.y >= self.height as f32 {
             return None;
         }
@@ -140,7 +189,7 @@ impl Camera {
         let dist = dv.length();
         let dir = dv / dist;
         let cos_theta = -local.z / local.length();
-        Some(Projection { film, importance: self.importance(cos_theta), dir, dist, origin, cos_theta: if self.is_orthographic() { 1.0 } else { cos_theta } })
+        Some(Projection { film, importance: self.importance(cos_theta, time), dir, dist, origin, cos_theta: if self.is_orthographic() { 1.0 } else { cos_theta } })
     }
 
     /// Projects a direction from the pinhole at time t (a point at infinity, such as the
@@ -198,10 +247,10 @@ mod tests {
         for i in 0..n {
             for j in 0..n {
                 let film = Vec2::new(3.0 + (i as f32 + 0.5) / n as f32, 5.0 + (j as f32 + 0.5) / n as f32);
-                let d = cam.film_point(film);
+                let d = cam.film_point(film, 0.0);
                 let cos = 1.0 / d.length();
-                let domega = cam.pixel_area() / (n * n) as f32 * cos * cos * cos;
-                acc += (cam.importance(cos) * cos * domega) as f64;
+                let domega = cam.pixel_area(0.0) / (n * n) as f32 * cos * cos * cos;
+                acc += (cam.importance(cos, 0.0) * cos * domega) as f64;
             }
         }
         assert!((acc - 1.0).abs() < 1e-4, "{acc}");

@@ -125,7 +125,7 @@ fn animated_morph_weights_follow_step_and_cubic_keys() {
 fn rays_see_the_pose_at_their_time() {
     let mut d = load("deforming.gltf");
     d.instances.retain(|i| i.name == "skinned");
-    d.cameras.push(CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 0.8 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::IDENTITY) });
+    d.cameras.push(CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 0.8 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::IDENTITY), lens_keys: None });
     let scene = Scene::build(d, None).unwrap();
     // At 1 s the arm's quad (vertices 2, 3, 5, 4 at (−0.1, 0.6), (0.1, 1.4), (−0.25, 1.75),
     // (−1, 0.5)) covers (−0.6, 0.9); at rest nothing does.
@@ -170,7 +170,7 @@ fn motion_blur_integrates_the_deformation() {
             meshes: vec![quad],
             instances: vec![instance],
             materials: vec![glow],
-            cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Orthographic { ymag: 1.0 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::IDENTITY) }],
+            cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Orthographic { ymag: 1.0 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::IDENTITY), lens_keys: None }],
             ..SceneDesc::default()
         };
         let mut scene = Scene::build(desc, None).unwrap();
@@ -249,7 +249,7 @@ fn light_sampling_follows_a_deforming_emitter() {
         meshes: vec![floor, light],
         instances: vec![Instance::new("floor", 0, 0, Motion::fixed(Affine3A::IDENTITY)), light_instance],
         materials: vec![white, glow],
-        cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 0.9 }, aspect: Some(1.0), motion: Motion::fixed(camera) }],
+        cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 0.9 }, aspect: Some(1.0), motion: Motion::fixed(camera), lens_keys: None }],
         ..SceneDesc::default()
     };
     let mut scene = Scene::build(desc, None).unwrap();

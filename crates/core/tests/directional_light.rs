@@ -47,12 +47,14 @@ fn scene(zenith: f32, roof: bool) -> Scene {
             kind: PunctualKind::Directional,
             intensity: Rgb::splat(IRRADIANCE),
             motion: Motion::fixed(Affine3A::from_quat(sun_turn)),
+            keys: None,
         }],
         cameras: vec![CameraDesc {
             name: "above".into(),
             lens: Lens::Perspective { yfov: 0.3 },
             aspect: Some(1.0),
             motion: Motion::fixed(Affine3A::from_rotation_translation(Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2), Vec3::new(0.0, 2.0, 0.0))),
+            lens_keys: None,
         }],
         ..SceneDesc::default()
     };

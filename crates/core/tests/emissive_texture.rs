@@ -60,7 +60,7 @@ fn scene(floor: bool) -> Scene {
         instances,
         materials,
         textures: vec![tex],
-        cameras: vec![CameraDesc { name: "c".into(), lens: Lens::Perspective { yfov: 0.5 }, aspect: Some(1.0), motion: Motion::fixed(cam) }],
+        cameras: vec![CameraDesc { name: "c".into(), lens: Lens::Perspective { yfov: 0.5 }, aspect: Some(1.0), motion: Motion::fixed(cam), lens_keys: None }],
         ..SceneDesc::default()
     };
     Scene::build(desc, None).unwrap()

@@ -321,3 +321,9 @@ fn a_joint_index_beyond_the_skin_is_an_error() {
 fn a_weights_channel_must_animate_every_morph_target() {
     fails("bad_weight_count.gltf", "animations[0].channels[0]", "animates 3 morph target weights per key, but meshes[0] has 2 morph targets");
 }
+
+#[test]
+fn animation_pointers_to_nothing_or_out_of_range() {
+    fails("bad_pointer_target.gltf", "animations[0].channels[0]", "names cameras[3], which does not exist");
+    fails("bad_pointer_yfov.gltf", "animations[0].samplers[0]", "key 1 sets perspective/yfov to 4");
+}

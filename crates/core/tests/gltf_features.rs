@@ -146,11 +146,13 @@ fn properties_the_spec_leaves_optional() {
     assert_eq!(d.meshes[0].uvs.as_deref(), Some(&[pathsweep_core::glam::Vec2::ZERO; 3][..]));
     // Scene 0 is loaded (scene 1, without `nodes`, is valid too).
     assert_eq!(d.instances.len(), 2);
-    // The channel without a target node is left out, with one warning naming it; the channel
-    // after it keeps its index in the file, in the duplicate's warning.
-    assert_eq!(count_warnings(&d, "animations[0].channels[0]: its target names no node (KHR_animation_pointer is not supported)"), 1, "{:?}", d.warnings);
+    // The channel without a target node (a pointer to a property that is not read) is left out,
+    // with one warning naming it; the channel after it keeps its index in the file, in the
+    // duplicate's warning.
+    assert_eq!(count_warnings(&d, "animations[0].channels[0]: pointer /materials/0/emissiveFactor is not supported"), 1, "{:?}", d.warnings);
     assert_eq!(count_warnings(&d, "animations[0].channels[2]: nodes[1] translation is already animated by animations[0].channels[1]"), 1, "{:?}", d.warnings);
-    assert_eq!(count_warnings(&d, "KHR_animation_pointer"), 1, "no second warning from extensionsUsed: {:?}", d.warnings);
+    assert_eq!(count_warnings(&d, "animations[0].channels[3]: its target names no node; the channel is ignored"), 1, "{:?}", d.warnings);
+    assert_eq!(count_warnings(&d, "extensionsUsed"), 0, "KHR_animation_pointer is read: {:?}", d.warnings);
     assert_eq!(d.channels.len(), 2);
     assert_vec(position(&d, "moving", 0.5), Vec3::new(1.0, 0.0, 0.0), "moving at 0.5 s");
     assert_vec(position(&d, "still", 0.5), Vec3::ZERO, "the pointer channel moves nothing");

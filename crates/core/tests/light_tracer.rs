@@ -125,8 +125,8 @@ fn light_tracing_matches_path_tracing_in_the_cornell_box() {
     }
     compare("rough-glass Cornell box", &Scene::build(desc.clone(), None).unwrap(), 5, 0.0);
     let down = Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2);
-    for (name, kind, p) in [("bulb", PunctualKind::Point, Vec3::new(0.25, 1.3, 0.1)), ("spot", PunctualKind::Spot { inner_cone: 0.2, outer_cone: 0.5 }, Vec3::new(-0.3, 1.8, 0.2))] {
-        desc.punctual_lights.push(PunctualLightDesc { name: name.into(), kind, intensity: Rgb::new(1.5, 1.2, 0.8), motion: Motion::fixed(Affine3A::from_rotation_translation(down, p)) });
+    for (name, kind, p) in [("bulb", PunctualKind::Point, Vec3::new(0.25, 0.6, 0.1)), ("spot", PunctualKind::Spot { inner_cone: 0.2, outer_cone: 0.5 }, Vec3::new(-0.3, 0.9, 0.2))] {
+        desc.punctual_lights.push(PunctualLightDesc { name: name.into(), kind, intensity: Rgb::new(1.5, 1.2, 0.8), motion: Motion::fixed(Affine3A::from_rotation_translation(down, p)), keys: None });
     }
     compare("Cornell box with point and spot lights", &Scene::build(desc, None).unwrap(), 4, 0.0);
 }
@@ -139,7 +139,7 @@ fn light_tracing_matches_path_tracing_under_normal_maps() {
     // The file's camera sees a few centimetres, which few light paths reach: look at the
     // authored, generated and mirrored maps from above instead.
     let above = Affine3A::from_rotation_translation(Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2), Vec3::new(1.5, 4.0, 0.0));
-    desc.cameras = vec![CameraDesc { name: "above".into(), lens: Lens::Perspective { yfov: 1.4 }, aspect: Some(1.0), motion: Motion::fixed(above) }];
+    desc.cameras = vec![CameraDesc { name: "above".into(), lens: Lens::Perspective { yfov: 1.4 }, aspect: Some(1.0), motion: Motion::fixed(above), lens_keys: None }];
     compare("normal maps", &Scene::build(desc, None).unwrap(), 4, 0.0);
 }
 
@@ -166,8 +166,8 @@ fn light_tracing_matches_path_tracing_for_distant_light_and_motion() {
             // Thin and translucent (KHR_materials_diffuse_transmission): light goes through it both ways.
             MaterialDesc { name: "block".into(), base_color: Rgb::splat(0.8), metallic: 0.0, roughness: 0.4, diffuse_transmission: 0.5, diffuse_transmission_color: Rgb::new(0.9, 0.5, 0.3), ..MaterialDesc::default() },
         ],
-        punctual_lights: vec![PunctualLightDesc { name: "sun".into(), kind: PunctualKind::Directional, intensity: Rgb::new(1.0, 0.9, 0.7), motion: Motion::fixed(Affine3A::from_quat(Quat::from_rotation_x(-1.0) * Quat::from_rotation_y(0.4))) }],
-        cameras: vec![CameraDesc { name: "camera".into(), lens: Lens::Perspective { yfov: 0.6 }, aspect: Some(1.0), motion: Motion::fixed(camera) }],
+        punctual_lights: vec![PunctualLightDesc { name: "sun".into(), kind: PunctualKind::Directional, intensity: Rgb::new(1.0, 0.9, 0.7), motion: Motion::fixed(Affine3A::from_quat(Quat::from_rotation_x(-1.0) * Quat::from_rotation_y(0.4))), keys: None }],
+        cameras: vec![CameraDesc { name: "camera".into(), lens: Lens::Perspective { yfov: 0.6 }, aspect: Some(1.0), motion: Motion::fixed(camera), lens_keys: None }],
         environment: Some(Environment::Constant(Rgb::new(0.3, 0.4, 0.6))),
         ..SceneDesc::default()
     };
@@ -179,4 +179,47 @@ fn light_tracing_matches_path_tracing_for_distant_light_and_motion() {
 #[test]
 fn light_tracing_matches_path_tracing_through_an_orthographic_camera() {
     compare("orthographic camera", &common::orthographic_floor(), 3, 0.0);
+}
+
+/// Animated lens and light parameters (KHR_animation_pointer) through an open shutter: the
+/// field of view widens by half during the exposure, so every path's camera importance and film
+/// position belong to its own time, and a spot light brightens, changes colour and opens its
+/// cone meanwhile (its selection weight is its peak power). Then the same for an orthographic
+/// camera whose height grows. Importance taken at the static lens instead is off by the ratio
+/// of the pixel areas and fails.
+#[test]
+fn light_tracing_matches_path_tracing_while_the_lens_and_a_spot_light_animate() {
+    use pathsweep_core::light::punctual::LightKeys;
+    // Frame 3 at 24 fps with shutter 0.8 is open over [0.125, 0.158] s.
+    let (open, close) = (0.125f32, 0.125 + 0.8 / 24.0);
+    let ramp = |a: f32, b: f32| Some(Track { interpolation: Interpolation::Linear, times: vec![open, close], values: vec![a, b] });
+    let mut desc = load_gltf(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/cornell_static.gltf")).unwrap();
+    for m in desc.materials.iter_mut().filter(|m| m.transmission > 0.0) {
+        m.roughness = 0.3;
+    }
+    let Lens::Perspective { yfov } = desc.cameras[0].lens else { panic!("the Cornell box camera is perspective") };
+    desc.cameras[0].lens_keys = ramp(0.8 * yfov, 1.2 * yfov);
+    let keys = LightKeys {
+        color: Rgb::new(1.0, 0.8, 0.6),
+        intensity: 1.0,
+        cone: (0.2, 0.5),
+        color_keys: Some(Track { interpolation: Interpolation::Step, times: vec![open, 0.14], values: vec![Vec3::new(1.0, 0.8, 0.6), Vec3::new(0.4, 0.9, 1.0)] }),
+        intensity_keys: ramp(2.0, 30.0),
+        inner_cone_keys: None,
+        outer_cone_keys: ramp(0.3, 0.8),
+    };
+    let down = Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2);
+    desc.punctual_lights.push(PunctualLightDesc {
+        name: "spot".into(),
+        kind: PunctualKind::Spot { inner_cone: 0.2, outer_cone: 0.5 },
+        intensity: Rgb::new(1.0, 0.8, 0.6),
+        motion: Motion::fixed(Affine3A::from_rotation_translation(down, Vec3::new(-0.3, 0.9, 0.2))),
+        keys: Some(Box::new(keys)),
+    });
+    compare("zooming Cornell box with an animated spot", &Scene::build(desc, None).unwrap(), 4, 0.8);
+
+    let mut scene = common::orthographic_floor();
+    let Lens::Orthographic { ymag } = scene.camera.lens else { panic!("the floor's camera is orthographic") };
+    scene.camera = scene.camera.clone().with_lens_keys(ramp(0.7 * ymag, 1.3 * ymag));
+    compare("widening orthographic camera", &scene, 3, 0.8);
 }

@@ -34,7 +34,7 @@ fn jumping_wall() -> Scene {
         meshes: vec![quad],
         instances: vec![Instance::new("wall", 0, 0, animated(node))],
         materials: vec![mat],
-        cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 0.8 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::IDENTITY) }],
+        cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 0.8 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::IDENTITY), lens_keys: None }],
         ..SceneDesc::default()
     };
     Scene::build(desc, None).unwrap()

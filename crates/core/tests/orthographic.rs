@@ -36,8 +36,9 @@ fn scene() -> Scene {
             kind: PunctualKind::Point,
             intensity: Rgb::splat(INTENSITY),
             motion: Motion::fixed(Affine3A::from_translation(LIGHT)),
+            keys: None,
         }],
-        cameras: vec![CameraDesc { name: "plan".into(), lens: Lens::Orthographic { ymag: YMAG }, aspect: Some(1.0), motion: Motion::fixed(looking_down(3.0)) }],
+        cameras: vec![CameraDesc { name: "plan".into(), lens: Lens::Orthographic { ymag: YMAG }, aspect: Some(1.0), motion: Motion::fixed(looking_down(3.0)), lens_keys: None }],
         ..SceneDesc::default()
     };
     Scene::build(desc, None).unwrap()
@@ -90,7 +91,7 @@ fn rays_are_parallel_and_project_inverts_them() {
         let seen = camera.project(ray.at(2.5), 0.0).expect("in view");
         assert!((seen.film - film).length() < 1e-4, "{film}: projected to {}", seen.film);
         assert!((seen.dist - 2.5).abs() < 1e-5 && (seen.dir - forward).length() < 1e-5, "{seen:?}");
-        assert!((seen.importance * camera.pixel_area() - 1.0).abs() < 1e-5, "{}", seen.importance);
+        assert!((seen.importance * camera.pixel_area(0.0) - 1.0).abs() < 1e-5, "{}", seen.importance);
     }
     assert!(camera.project(Vec3::new(0.0, 4.0, 0.0), 0.0).is_none(), "behind the film plane");
     assert!(camera.project(Vec3::new(9.0, 0.0, 0.0), 0.0).is_none(), "beside the film");

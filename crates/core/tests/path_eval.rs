@@ -134,7 +134,7 @@ fn records_are_what_eval_path_gives_for_delta_and_distant_lights() {
         ("spot", PunctualKind::Spot { inner_cone: 0.3, outer_cone: 0.6 }, Vec3::new(-0.3, 1.7, 0.2), down),
         ("sun", PunctualKind::Directional, Vec3::ZERO, Quat::from_rotation_x(-1.2)),
     ] {
-        desc.punctual_lights.push(PunctualLightDesc { name: name.into(), kind, intensity: Rgb::new(2.0, 1.5, 1.0), motion: at(p, q) });
+        desc.punctual_lights.push(PunctualLightDesc { name: name.into(), kind, intensity: Rgb::new(2.0, 1.5, 1.0), motion: at(p, q), keys: None });
     }
     desc.environment = Some(Environment::Constant(Rgb::new(0.2, 0.3, 0.4)));
     let scene = Scene::build(desc, None).unwrap();

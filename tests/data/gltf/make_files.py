@@ -188,6 +188,8 @@ def hierarchy():
                 "channels": [
                     {"sampler": 0, "target": {"node": 0, "path": "rotation"}},
                     {"sampler": 1, "target": {"node": 1, "path": "translation"}},
+                    # No node and no extension that names a target: ignored with a warning.
+                    {"sampler": 0, "target": {"path": "translation"}},
                 ],
             }
         ],
@@ -448,7 +450,7 @@ def optional_properties():
     other = b.vec3([(0, 0, 0), (0, 5, 0)])
     pointer = {
         "sampler": 0,
-        "target": {"path": "pointer", "extensions": {"KHR_animation_pointer": {"pointer": "/nodes/0/translation"}}},
+        "target": {"path": "pointer", "extensions": {"KHR_animation_pointer": {"pointer": "/materials/0/emissiveFactor"}}},
     }
     d = doc(
         b,
@@ -460,12 +462,15 @@ def optional_properties():
         animations=[
             {
                 "samplers": [{"input": times, "output": moves}, {"input": times, "output": other}],
-                # Channel 0 names no node (KHR_animation_pointer): ignored. Channel 2 animates what
-                # channel 1 does: ignored with a warning that must name the file's indices.
+                # Channel 0 names no node (a KHR_animation_pointer channel to a property that is
+                # not read): ignored. Channel 2 animates what channel 1 does: ignored with a
+                # warning that must name the file's indices.
                 "channels": [
                     pointer,
                     {"sampler": 0, "target": {"node": 1, "path": "translation"}},
                     {"sampler": 1, "target": {"node": 1, "path": "translation"}},
+                    # No node and no extension that names a target: ignored with a warning.
+                    {"sampler": 0, "target": {"path": "translation"}},
                 ],
             }
         ],
@@ -1173,6 +1178,66 @@ def deforming():
 
 
 # --- bad inputs: each must give an error naming the element, never a panic.
+def pointer_channel(sampler, pointer):
+    return {"sampler": sampler, "target": {"path": "pointer", "extensions": {"KHR_animation_pointer": {"pointer": pointer}}}}
+
+
+def animated_pointers(b, keys):
+    """One animation whose channels are KHR_animation_pointer channels: ``keys`` lists
+    (pointer, times, values, accessor writer, interpolation)."""
+    samplers, channels = [], []
+    for i, (pointer, times, values, writer, interp) in enumerate(keys):
+        samplers.append({"input": b.scalars(times), "output": writer(values), "interpolation": interp})
+        channels.append(pointer_channel(i, pointer))
+    return {"name": "pointers", "samplers": samplers, "channels": channels}
+
+
+# --- animation_pointer.gltf: KHR_animation_pointer channels on a node's translation, a
+# perspective camera's yfov (CUBICSPLINE), an orthographic camera's ymag and a spot light's
+# intensity, colour and outer cone; two pointers that are not read (a material factor and a
+# camera's znear, whose keys run to 3 s).
+def animation_pointer():
+    b = Buf()
+    mesh = triangle_mesh(b)
+    keys = [
+        ("/nodes/0/translation", [0.0, 2.0], [(0, 0, 0), (4, 0, 0)], b.vec3, "LINEAR"),
+        # in-tangent, value, out-tangent per key: at t = 1 (s = 1/2, dt = 2) the spline gives
+        # 0.4·½ + 0.2·⅛·2 (key 0's out-tangent) + 0.8·½ + 0.2·(−⅛)·2 (key 1's in-tangent) = 0.6.
+        ("/cameras/0/perspective/yfov", [0.0, 2.0], [0.0, 0.4, 0.2, 0.2, 0.8, 0.0], b.scalars, "CUBICSPLINE"),
+        ("/cameras/1/orthographic/ymag", [0.0, 1.0], [1.0, 3.0], b.scalars, "LINEAR"),
+        ("/extensions/KHR_lights_punctual/lights/0/intensity", [0.0, 1.0], [10.0, 30.0], b.scalars, "LINEAR"),
+        ("/extensions/KHR_lights_punctual/lights/0/color", [0.0, 1.0], [(1, 1, 1), (1, 0.5, 0)], b.vec3, "STEP"),
+        ("/extensions/KHR_lights_punctual/lights/0/spot/outerConeAngle", [0.0, 2.0], [0.4, 0.8], b.scalars, "LINEAR"),
+        ("/materials/0/pbrMetallicRoughness/baseColorFactor", [0.0, 1.0], [(1, 1, 1, 1), (1, 0, 0, 1)], b.vec4, "LINEAR"),
+        ("/cameras/0/perspective/znear", [0.0, 3.0], [0.1, 0.2], b.scalars, "LINEAR"),
+    ]
+    d = doc(
+        b,
+        scenes=[{"nodes": [0, 1, 2, 3]}],
+        nodes=[
+            {"name": "mover", "mesh": 0},
+            {"name": "zoom node", "camera": 0, "translation": [0, 0, 5]},
+            {"name": "plan node", "camera": 1, "translation": [0, 0, 5]},
+            # Pointing straight down from 2 units up.
+            {"name": "spot node", "translation": [0, 2, 0], "rotation": q_axis((1, 0, 0), -90), "extensions": {"KHR_lights_punctual": {"light": 0}}},
+        ],
+        meshes=[mesh],
+        materials=[{"name": "plain"}],
+        cameras=[
+            {"name": "zoom", "type": "perspective", "perspective": {"yfov": 0.3, "znear": 0.1, "aspectRatio": 1.0}},
+            {"name": "plan", "type": "orthographic", "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 0.0, "zfar": 10.0}},
+        ],
+        animations=[animated_pointers(b, keys)],
+        extensionsUsed=["KHR_lights_punctual", "KHR_animation_pointer"],
+        extensions={
+            "KHR_lights_punctual": {
+                "lights": [{"name": "spot", "type": "spot", "color": [1, 1, 1], "intensity": 10.0, "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.4}}]
+            }
+        },
+    )
+    write("animation_pointer.gltf", d)
+
+
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
         f.write('{"asset": {"version": "2.0"}, "nodes": [ {"mesh": 0 ]\n')
@@ -1268,6 +1333,16 @@ def bad():
     anim = [{"samplers": [sampler], "channels": [channel]}]
     write("bad_weight_count.gltf", doc(b, nodes=[{"mesh": 0}], meshes=[{"primitives": [prim]}], animations=anim))
 
+    # KHR_animation_pointer: a pointer to a camera that does not exist, and a yfov key of 4 rad.
+    cams = [{"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.1}}]
+    for name, pointer, values in [
+        ("bad_pointer_target.gltf", "/cameras/3/perspective/yfov", [0.5, 0.6]),
+        ("bad_pointer_yfov.gltf", "/cameras/0/perspective/yfov", [0.5, 4.0]),
+    ]:
+        b = Buf()
+        anim = animated_pointers(b, [(pointer, [0.0, 1.0], values, b.scalars, "LINEAR")])
+        write(name, doc(b, nodes=[{"camera": 0}], cameras=cams, animations=[anim], extensionsUsed=["KHR_animation_pointer"]))
+
 
 if __name__ == "__main__":
     interpolation()
@@ -1293,4 +1368,5 @@ if __name__ == "__main__":
     tex_coord_1()
     morph()
     deforming()
+    animation_pointer()
     bad()

@@ -6,6 +6,7 @@
 //! outer cone. Distant light (the environment, directional lights) enters through a disk
 //! across the scene's bounds, perpendicular to its direction, as pbrt's infinite lights do.
 
+use super::punctual::spot_falloff;
 use super::{Light, LightSampler};
 use crate::geometry::{Accel, GeometricPoint};
 use crate::material::Texture;
@@ -72,11 +73,12 @@ impl LightSampler {
                 let m = l.motion.at(time);
                 let p = m.transform_point3(Vec3::ZERO);
                 let axis = m.transform_vector3(-Vec3::Z).normalize();
-                let (dir, pdf_dir) = match l.cone {
+                let cone = l.cone_at(time);
+                let (dir, pdf_dir) = match cone {
                     None => (uniform_sphere(u_dir), UNIFORM_SPHERE_PDF),
                     Some((cos_outer, _)) => (Frame::from_normal(axis).to_world(uniform_cone(u_dir, cos_outer)), uniform_cone_pdf(cos_outer)),
                 };
-                let weight = l.intensity * (l.falloff(dir.dot(axis)) / (pmf * pdf_dir));
+                let weight = l.intensity_at(time) * (spot_falloff(cone, dir.dot(axis)) / (pmf * pdf_dir));
                 Some(Emission { p, dir, weight, ..none })
             }
             Light::Directional(l) => {
@@ -85,7 +87,7 @@ impl LightSampler {
                     return None;
                 }
                 let (p, pdf_disk) = entry_point(accel, dir, u_point);
-                Some(Emission { p, dir, weight: l.irradiance / (pmf * pdf_disk), ..none })
+                Some(Emission { p, dir, weight: l.irradiance_at(time) / (pmf * pdf_disk), ..none })
             }
             Light::Environment => {
                 let s = env?.sample(Vec3::ZERO, u_dir)?;

@@ -1,31 +1,104 @@
 //! KHR_lights_punctual point and spot lights (delta positions) and directional lights (a delta
-//! direction).
+//! direction). Their colour, intensity and spot cone may be animated (KHR_animation_pointer,
+//! [`LightKeys`]); their position and direction follow their node.
 
 use super::environment::ENVIRONMENT_DISTANCE;
 use super::LightSample;
-use crate::animation::Motion;
+use crate::animation::{Motion, Track};
 use crate::math::{Rgb, Vec3};
+
+/// The animated parameters of a punctual light, with the file's static values for those that
+/// are not animated. Intensity is colour × intensity at the same time, as the extension defines
+/// it; cone angles are clamped at every time the way the static ones are
+/// (0 ≤ inner ≤ outer, 1e-4 ≤ outer ≤ π/2).
+#[derive(Clone, Debug)]
+pub struct LightKeys {
+    pub color: Rgb,
+    pub intensity: f32,
+    /// Spot cone angles in radians (inner, outer); unused for point and directional lights.
+    pub cone: (f32, f32),
+    pub color_keys: Option<Track<Vec3>>,
+    pub intensity_keys: Option<Track<f32>>,
+    pub inner_cone_keys: Option<Track<f32>>,
+    pub outer_cone_keys: Option<Track<f32>>,
+}
+
+impl LightKeys {
+    /// Colour × intensity at `time`; a spline that overshoots below zero gives no light.
+    pub fn intensity_at(&self, time: f64) -> Rgb {
+        let t = time as f32;
+        let color = self.color_keys.as_ref().map_or(self.color, |k| k.sample(t));
+        let intensity = self.intensity_keys.as_ref().map_or(self.intensity, |k| k.sample(t));
+        (color * intensity).max(Rgb::ZERO)
+    }
+
+    /// (cos outer, cos inner) at `time`.
+    pub fn cone_at(&self, time: f64) -> (f32, f32) {
+        let t = time as f32;
+        let inner = self.inner_cone_keys.as_ref().map_or(self.cone.0, |k| k.sample(t));
+        let outer = self.outer_cone_keys.as_ref().map_or(self.cone.1, |k| k.sample(t));
+        let (inner, outer) = clamp_cone(inner, outer);
+        (outer.cos(), inner.cos())
+    }
+
+    /// An upper bound of `intensity_at` over all times, component by component (for light
+    /// selection, which only needs a weight that is positive wherever the light shines): the
+    /// largest magnitudes of the keys, tangents included, times those of the other factor.
+    pub fn peak_intensity(&self) -> Rgb {
+        let color = self.color_keys.as_ref().map_or(self.color, |k| k.values.iter().fold(Rgb::ZERO, |m, v| m.max(v.abs())));
+        let intensity = self.intensity_keys.as_ref().map_or(self.intensity, |k| k.values.iter().fold(0.0f32, |m, v| m.max(v.abs())));
+        color * intensity
+    }
+}
+
+/// The spot cone angles the extension allows, from any pair: 0 ≤ inner ≤ outer and
+/// 1e-4 ≤ outer ≤ π/2 (radians).
+pub fn clamp_cone(inner: f32, outer: f32) -> (f32, f32) {
+    let outer = outer.clamp(1e-4, std::f32::consts::FRAC_PI_2);
+    (inner.clamp(0.0, outer), outer)
+}
+
+/// The spot falloff of KHR_lights_punctual: smooth in cos θ between the outer and inner cone
+/// ((cos outer, cos inner); None for a point light).
+pub fn spot_falloff(cone: Option<(f32, f32)>, cos_theta: f32) -> f32 {
+    match cone {
+        None => 1.0,
+        Some((cos_outer, cos_inner)) => {
+            let scale = 1.0 / (cos_inner - cos_outer).max(1e-4);
+            let a = ((cos_theta - cos_outer) * scale).clamp(0.0, 1.0);
+            a * a
+        }
+    }
+}
 
 #[derive(Clone, Debug)]
 pub struct PunctualLight {
     pub name: String,
+    /// Colour × intensity when not animated.
     pub intensity: Rgb,
     pub motion: Motion,
-    /// (cos outer, cos inner) for spot lights.
+    /// (cos outer, cos inner) for spot lights, when not animated.
     pub cone: Option<(f32, f32)>,
+    pub keys: Option<Box<LightKeys>>,
 }
 
 impl PunctualLight {
-    /// The spot falloff of KHR_lights_punctual: smooth in cos θ between the outer and inner cone.
-    pub fn falloff(&self, cos_theta: f32) -> f32 {
-        match self.cone {
-            None => 1.0,
-            Some((cos_outer, cos_inner)) => {
-                let scale = 1.0 / (cos_inner - cos_outer).max(1e-4);
-                let a = ((cos_theta - cos_outer) * scale).clamp(0.0, 1.0);
-                a * a
-            }
+    /// Radiant intensity (W/sr) along the axis at `time`.
+    pub fn intensity_at(&self, time: f64) -> Rgb {
+        self.keys.as_ref().map_or(self.intensity, |k| k.intensity_at(time))
+    }
+
+    /// (cos outer, cos inner) at `time` for a spot light, None for a point light.
+    pub fn cone_at(&self, time: f64) -> Option<(f32, f32)> {
+        match &self.keys {
+            Some(k) if self.cone.is_some() => Some(k.cone_at(time)),
+            _ => self.cone,
         }
+    }
+
+    /// The spot falloff at `time` for a direction making cos θ with the axis.
+    pub fn falloff(&self, cos_theta: f32, time: f64) -> f32 {
+        spot_falloff(self.cone_at(time), cos_theta)
     }
 
     pub fn position(&self, time: f64) -> Vec3 {
@@ -43,20 +116,30 @@ impl PunctualLight {
         let dist = dist2.sqrt();
         let wi = d / dist;
         let axis = m.transform_vector3(-Vec3::Z).normalize();
-        let f = self.falloff((-wi).dot(axis));
+        let f = self.falloff((-wi).dot(axis), time);
         if f <= 0.0 {
             return None;
         }
-        Some(LightSample { radiance: self.intensity * f / dist2, wi, dist, pdf: 1.0, delta: true, surface: None, p: pos, light: 0 })
+        Some(LightSample { radiance: self.intensity_at(time) * f / dist2, wi, dist, pdf: 1.0, delta: true, surface: None, p: pos, light: 0 })
     }
 
-    /// Approximate emitted power, for light selection.
-    pub fn power_scale(&self) -> f32 {
-        match self.cone {
-            None => 4.0 * std::f32::consts::PI,
-            Some((co, ci)) => 2.0 * std::f32::consts::PI * (1.0 - 0.5 * (co + ci)),
-        }
+    /// Approximate emitted power over the whole animation, for light selection: with animated
+    /// keys the peak intensity, and a sphere's solid angle for a cone that is animated too.
+    pub fn selection_power(&self) -> f32 {
+        let sphere = 4.0 * std::f32::consts::PI;
+        let scale = match (self.cone, &self.keys) {
+            (None, _) => sphere,
+            (Some(cone), None) => spot_scale(cone),
+            (Some(_), Some(k)) if k.inner_cone_keys.is_none() && k.outer_cone_keys.is_none() => spot_scale(k.cone_at(0.0)),
+            (Some(_), Some(_)) => sphere,
+        };
+        super::LightSampler::power_of(self.keys.as_ref().map_or(self.intensity, |k| k.peak_intensity()), scale)
     }
+}
+
+/// ∫ falloff dω of a spot cone (cos outer, cos inner), approximately.
+fn spot_scale((cos_outer, cos_inner): (f32, f32)) -> f32 {
+    2.0 * std::f32::consts::PI * (1.0 - 0.5 * (cos_outer + cos_inner))
 }
 
 /// A KHR_lights_punctual directional light: parallel light down its node's local −Z, with
@@ -64,14 +147,26 @@ impl PunctualLight {
 #[derive(Clone, Debug)]
 pub struct DirectionalLight {
     pub name: String,
+    /// Colour × intensity when not animated.
     pub irradiance: Rgb,
     pub motion: Motion,
+    pub keys: Option<Box<LightKeys>>,
 }
 
 impl DirectionalLight {
     /// The unit direction the light travels in at `time`.
     pub fn direction(&self, time: f64) -> Vec3 {
         self.motion.at(time).transform_vector3(-Vec3::Z).normalize_or_zero()
+    }
+
+    /// Irradiance (W/m²) on a surface facing the light at `time`.
+    pub fn irradiance_at(&self, time: f64) -> Rgb {
+        self.keys.as_ref().map_or(self.irradiance, |k| k.intensity_at(time))
+    }
+
+    /// Irradiance over the whole animation, for light selection (the peak when animated).
+    pub fn peak_irradiance(&self) -> Rgb {
+        self.keys.as_ref().map_or(self.irradiance, |k| k.peak_intensity())
     }
 
     /// From any point the light arrives from one direction: the shadow ray runs to infinity
@@ -81,6 +176,6 @@ impl DirectionalLight {
         if wi == Vec3::ZERO {
             return None;
         }
-        Some(LightSample { radiance: self.irradiance, wi, dist: f32::INFINITY, pdf: 1.0, delta: true, surface: None, p: p + wi * ENVIRONMENT_DISTANCE, light: 0 })
+        Some(LightSample { radiance: self.irradiance_at(time), wi, dist: f32::INFINITY, pdf: 1.0, delta: true, surface: None, p: p + wi * ENVIRONMENT_DISTANCE, light: 0 })
     }
 }

@@ -183,6 +183,7 @@ fn spot_and_point_lights_follow_khr_lights_punctual() {
         intensity: Rgb::splat(5.0),
         motion: Motion::fixed(Affine3A::from_translation(Vec3::new(0.0, 3.0, 0.0)) * Affine3A::from_rotation_x(-std::f32::consts::FRAC_PI_2)),
         cone: Some((outer.cos(), inner.cos())),
+        keys: None,
     };
     // Straight below: full intensity over distance squared.
     let s = spot.sample(Vec3::ZERO, 0.0).unwrap();
@@ -198,7 +199,7 @@ fn spot_and_point_lights_follow_khr_lights_punctual() {
     }
     // Outside the outer cone: nothing.
     assert!(spot.sample(Vec3::new(3.0 * 0.7f32.tan(), 0.0, 0.0), 0.0).is_none());
-    let point = PunctualLight { name: "p".into(), intensity: Rgb::splat(2.0), motion: Motion::fixed(Affine3A::from_translation(Vec3::X * 2.0)), cone: None };
+    let point = PunctualLight { name: "p".into(), intensity: Rgb::splat(2.0), motion: Motion::fixed(Affine3A::from_translation(Vec3::X * 2.0)), cone: None, keys: None };
     let s = point.sample(Vec3::ZERO, 0.0).unwrap();
     assert!((s.radiance.x - 0.5).abs() < 1e-6 && s.delta);
 }
@@ -253,7 +254,7 @@ fn only(accel: &Accel, light: Light) -> LightSampler {
 fn spot_light() -> PunctualLight {
     let (inner, outer) = (0.3f32, 0.7f32);
     let turned = Affine3A::from_rotation_translation(Quat::from_rotation_x(-1.2) * Quat::from_rotation_z(0.4), Vec3::new(0.3, 1.0, -0.2));
-    PunctualLight { name: "spot".into(), intensity: Rgb::new(4.0, 2.0, 1.0), motion: Motion::fixed(turned), cone: Some((outer.cos(), inner.cos())) }
+    PunctualLight { name: "spot".into(), intensity: Rgb::new(4.0, 2.0, 1.0), motion: Motion::fixed(turned), cone: Some((outer.cos(), inner.cos())), keys: None }
 }
 
 #[test]
@@ -284,7 +285,7 @@ fn emission_directions_follow_their_pdf() {
     let cone = |w: Vec3| if (w.dot(axis) as f64) >= cos_outer { 1.0 / (2.0 * std::f64::consts::PI * (1.0 - cos_outer)) } else { 0.0 };
     let out = chi2_test(&cfg, |rng| emit(&lights, rng), cone);
     assert!(out.passes(level()), "spot light: {}", out.report(&cfg));
-    let point = PunctualLight { name: "bulb".into(), intensity: Rgb::ONE, motion: Motion::fixed(Affine3A::IDENTITY), cone: None };
+    let point = PunctualLight { name: "bulb".into(), intensity: Rgb::ONE, motion: Motion::fixed(Affine3A::IDENTITY), cone: None, keys: None };
     let lights = only(&accel, Light::Punctual(point));
     let out = chi2_test(&cfg, |rng| emit(&lights, rng), |_| 1.0 / (4.0 * std::f64::consts::PI));
     assert!(out.passes(level()), "point light: {}", out.report(&cfg));
@@ -306,11 +307,11 @@ fn emission_weights_average_to_the_emitted_power() {
     let spot = spot_light();
     let (cos_outer, _) = spot.cone.unwrap();
     let steps = 20_000;
-    let falloff: f64 = (0..steps).map(|k| spot.falloff(cos_outer + (1.0 - cos_outer) * (k as f32 + 0.5) / steps as f32) as f64).sum::<f64>() * (1.0 - cos_outer as f64) / steps as f64;
+    let falloff: f64 = (0..steps).map(|k| spot.falloff(cos_outer + (1.0 - cos_outer) * (k as f32 + 0.5) / steps as f32, 0.0) as f64).sum::<f64>() * (1.0 - cos_outer as f64) / steps as f64;
     let bounds = accel.world_bounds();
     let r = 0.5 * bounds.extent().length() as f64;
     let disk = std::f64::consts::PI * r * r;
-    let sun = DirectionalLight { name: "sun".into(), irradiance: Rgb::splat(0.8), motion: Motion::fixed(Affine3A::from_rotation_x(-0.9)) };
+    let sun = DirectionalLight { name: "sun".into(), irradiance: Rgb::splat(0.8), motion: Motion::fixed(Affine3A::from_rotation_x(-0.9)), keys: None };
     let sky = 0.25f32;
     let expected = [
         area(0),
@@ -323,7 +324,7 @@ fn emission_weights_average_to_the_emitted_power() {
     let lights = vec![
         areas.lights[0].clone(),
         areas.lights[1].clone(),
-        Light::Punctual(PunctualLight { name: "bulb".into(), intensity: Rgb::splat(1.5), motion: Motion::fixed(Affine3A::IDENTITY), cone: None }),
+        Light::Punctual(PunctualLight { name: "bulb".into(), intensity: Rgb::splat(1.5), motion: Motion::fixed(Affine3A::IDENTITY), cone: None, keys: None }),
         Light::Punctual(spot),
         Light::Directional(sun),
         Light::Environment,

@@ -4,7 +4,7 @@ use std::collections::BTreeSet;
 
 use super::{Scene, SceneDesc, SceneInfo};
 use crate::animation::Motion;
-use crate::camera::{Camera, Lens};
+use crate::camera::{lens_at, Camera, Lens};
 use crate::error::{SceneError, SceneResult};
 use crate::geometry::Accel;
 use crate::light::area::AreaLight;
@@ -37,28 +37,28 @@ impl Scene {
         } = desc;
         let accel = Accel::new(meshes, instances);
 
-        let (camera_motion, lens, camera_name) = match camera {
+        let (camera_motion, lens, lens_keys, camera_name) = match camera {
             Some(name) => {
                 let c = cameras.iter().find(|c| c.name == name).ok_or_else(|| {
                     let known: Vec<&str> = cameras.iter().map(|c| c.name.as_str()).collect();
                     let known = if known.is_empty() { "none".into() } else { known.join(", ") };
                     SceneError::new(&source, format!("camera \"{name}\""), format!("no such camera (the file has: {known})"))
                 })?;
-                (c.motion.clone(), c.lens, c.name.clone())
+                (c.motion.clone(), c.lens, c.lens_keys.clone(), c.name.clone())
             }
             None => match cameras.first() {
-                Some(c) => (c.motion.clone(), c.lens, c.name.clone()),
+                Some(c) => (c.motion.clone(), c.lens, c.lens_keys.clone(), c.name.clone()),
                 None => {
                     warnings.push(format!("{source}: scene has no camera; using one that frames the scene's bounds at t = 0"));
                     let (m, yfov) = framing_camera(&accel);
-                    (Motion::fixed(m), Lens::Perspective { yfov }, "auto".to_string())
+                    (Motion::fixed(m), Lens::Perspective { yfov }, None, "auto".to_string())
                 }
             },
         };
         let aspect = cameras.iter().find(|c| c.name == camera_name).and_then(|c| c.aspect).unwrap_or(1.0);
         let width = DEFAULT_RES;
         let height = ((DEFAULT_RES as f32 / aspect).round() as u32).max(1);
-        let camera = Camera::new(camera_motion, lens, width, height);
+        let camera = Camera::new(camera_motion, lens, width, height).with_lens_keys(lens_keys);
 
         let (mut lights, mut light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref());
         if lights.is_empty() {
@@ -78,7 +78,7 @@ impl Scene {
             warnings.push(format!("{source}: mesh \"{mesh}\" has no TEXCOORD_1, which material \"{material}\" reads; TEXCOORD_0 is used instead"));
         }
         let info = SceneInfo {
-            cameras: cameras.iter().map(|c| (c.name.clone(), c.lens, c.aspect, c.motion.is_animated())).collect(),
+            cameras: cameras.iter().map(|c| (c.name.clone(), lens_at(c.lens, c.lens_keys.as_ref(), 0.0), c.aspect, c.motion.is_animated() || c.lens_keys.is_some())).collect(),
             meshes: accel.meshes.iter().enumerate().map(|(k, m)| (m.name.clone(), m.triangle_count(), deformation_note(&accel, k))).collect(),
             materials: materials
                 .iter()
@@ -164,18 +164,19 @@ fn build_lights(
             PunctualKind::Spot { inner_cone, outer_cone } => Some((outer_cone.cos(), inner_cone.cos())),
             PunctualKind::Directional => {
                 // Power through a disc of the scene's radius facing the light.
-                powers.push(LightSampler::power_of(l.intensity, std::f32::consts::PI * scene_radius * scene_radius));
-                info.push(("directional".to_string(), l.name.clone(), format!("irradiance {:?} W/m²", l.intensity.to_array())));
-                lights.push(Light::Directional(DirectionalLight { name: l.name.clone(), irradiance: l.intensity, motion: l.motion.clone() }));
+                let sun = DirectionalLight { name: l.name.clone(), irradiance: l.intensity, motion: l.motion.clone(), keys: l.keys.clone() };
+                powers.push(LightSampler::power_of(sun.peak_irradiance(), std::f32::consts::PI * scene_radius * scene_radius));
+                info.push(("directional".to_string(), l.name.clone(), format!("irradiance {:?} W/m²{}", sun.irradiance_at(0.0).to_array(), animated_note(l))));
+                lights.push(Light::Directional(sun));
                 continue;
             }
         };
-        let p = PunctualLight { name: l.name.clone(), intensity: l.intensity, motion: l.motion.clone(), cone };
-        powers.push(LightSampler::power_of(l.intensity, p.power_scale()));
+        let p = PunctualLight { name: l.name.clone(), intensity: l.intensity, motion: l.motion.clone(), cone, keys: l.keys.clone() };
+        powers.push(p.selection_power());
         info.push((
             if cone.is_some() { "spot" } else { "point" }.to_string(),
             l.name.clone(),
-            format!("intensity {:?} W/sr", l.intensity.to_array()),
+            format!("intensity {:?} W/sr{}", p.intensity_at(0.0).to_array(), animated_note(l)),
         ));
         lights.push(Light::Punctual(p));
     }
@@ -194,6 +195,15 @@ fn build_lights(
         lights.push(Light::Environment);
     }
     (LightSampler::new(lights, powers, accel.instances.len()), info)
+}
+
+/// What `info` adds to a light whose colour, intensity or cone is animated.
+fn animated_note(light: &super::PunctualLightDesc) -> &'static str {
+    if light.keys.is_some() {
+        " at t = 0, animated (KHR_animation_pointer)"
+    } else {
+        ""
+    }
 }
 
 /// How the instances of mesh `mesh` deform, for `info` ("" when none does).

@@ -36,10 +36,13 @@
 //!   intensity: candela 1:1 as W/sr, lux 1:1 as W/m² for directional lights).
 //! - **Animation**: every translation/rotation/scale/weights channel of every animation, all on one clock
 //!   starting at 0 s; the duration is the latest key time of any channel. Key times must be
-//!   finite, non-negative and non-decreasing, values finite.
+//!   finite, non-negative and non-decreasing, values finite. KHR_animation_pointer channels
+//!   (`gltf/pointers.rs`) animate the same node properties, a camera's yfov or ymag, and a
+//!   punctual light's colour, intensity and spot cone.
 //! - **Optional properties** the `gltf` crate's types would refuse are accepted as the spec
 //!   reads them: a scene without `nodes` is empty, an accessor without a buffer view is zeros,
-//!   and a channel whose target names no node (KHR_animation_pointer) is ignored with a warning.
+//!   and a channel whose target names no node (and is no KHR_animation_pointer channel) is
+//!   ignored with a warning.
 //! - **Extensions**: an unknown required extension is a warning, except compression that an
 //!   element uses (Draco, meshopt): that data cannot be read, which is an error.
 //!
@@ -60,6 +63,8 @@ mod data;
 mod materials;
 #[path = "gltf/nodes.rs"]
 mod nodes;
+#[path = "gltf/pointers.rs"]
+mod pointers;
 #[path = "gltf/skins.rs"]
 mod skins;
 
@@ -145,7 +150,7 @@ fn load(path: &str) -> SceneResult<SceneDesc> {
     let anims = animation::load_animations(&ctx)?;
     let mut textures = materials::Textures::new();
     let mut mats = materials::load_materials(&ctx, &mut textures)?;
-    let walk = nodes::walk(&ctx, anims.tracks, &mats)?;
+    let walk = nodes::walk(&ctx, anims.tracks, &anims.pointed, &mats)?;
     if walk.uses_default_material {
         mats.push(MaterialDesc::default());
     }

@@ -6,10 +6,11 @@ pub mod build;
 pub mod environment_io;
 pub mod gltf_import;
 
-use crate::animation::Motion;
+use crate::animation::{Motion, Track};
 use crate::geometry::accel::Instance;
 use crate::geometry::{Accel, Hit, Ray, SurfacePoint, TriangleMesh};
 use crate::light::environment::Environment;
+use crate::light::punctual::LightKeys;
 use crate::light::LightSampler;
 use crate::material::{bsdf_tinted, normal_map, MaterialDesc, SurfaceBsdf, TexCoords, Texture};
 use crate::camera::{Camera, Lens};
@@ -27,6 +28,9 @@ pub struct CameraDesc {
     pub aspect: Option<f32>,
     /// Camera-to-world over time; the camera looks down its local −Z with +Y up (glTF).
     pub motion: Motion,
+    /// The lens's yfov (perspective) or ymag (orthographic) over time, when a
+    /// KHR_animation_pointer channel animates it.
+    pub lens_keys: Option<Track<f32>>,
 }
 
 #[derive(Clone, Debug)]
@@ -47,12 +51,17 @@ pub struct PunctualLightDesc {
     /// directional lights irradiance in W/m² per lux 1:1.
     pub intensity: Rgb,
     pub motion: Motion,
+    /// Colour, intensity and cone over time, when KHR_animation_pointer channels animate them.
+    pub keys: Option<Box<LightKeys>>,
 }
 
 /// An animation channel, kept for `info`.
 #[derive(Clone, Debug)]
 pub struct ChannelInfo {
     pub animation: String,
+    /// What the channel animates: "node", or (KHR_animation_pointer) "camera" or "light".
+    pub target: String,
+    /// The node's (camera's, light's) name.
     pub node: String,
     pub path: String,
     pub interpolation: String,
@@ -264,7 +273,7 @@ impl Scene {
 /// What `pathsweep info` prints.
 #[derive(Clone, Debug, Default)]
 pub struct SceneInfo {
-    /// (name, lens, aspect, animated).
+    /// (name, lens at t = 0, aspect, whether its node or its lens is animated).
     pub cameras: Vec<(String, Lens, Option<f32>, bool)>,
     /// (name, triangles, how its instances deform: "" when rigid).
     pub meshes: Vec<(String, usize, String)>,

@@ -72,7 +72,7 @@ pub fn furnace_sphere(albedo: f32, emission: f32) -> Scene {
         meshes: vec![inward_sphere(2.0, 24, 48)],
         instances: vec![Instance::new("enclosure", 0, 0, Motion::fixed(Affine3A::IDENTITY))],
         materials: vec![lambert_emitter(albedo, emission)],
-        cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 1.2 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::from_translation(Vec3::new(0.3, -0.2, 0.1))) }],
+        cameras: vec![CameraDesc { name: "cam".into(), lens: Lens::Perspective { yfov: 1.2 }, aspect: Some(1.0), motion: Motion::fixed(Affine3A::from_translation(Vec3::new(0.3, -0.2, 0.1))), lens_keys: None }],
         ..SceneDesc::default()
     };
     Scene::build(desc, None).expect("scene builds")
@@ -105,8 +105,8 @@ pub fn orthographic_floor() -> Scene {
         meshes: vec![floor],
         instances: vec![Instance::new("floor", 0, 0, Motion::fixed(Affine3A::IDENTITY))],
         materials: vec![MaterialDesc { name: "floor".into(), base_color: Rgb::new(0.7, 0.5, 0.3), metallic: 0.0, roughness: 0.5, ..MaterialDesc::default() }],
-        punctual_lights: vec![PunctualLightDesc { name: "bulb".into(), kind: PunctualKind::Point, intensity: Rgb::splat(3.0), motion: Motion::fixed(Affine3A::from_translation(Vec3::new(-0.5, 1.0, 0.4))) }],
-        cameras: vec![CameraDesc { name: "plan".into(), lens: Lens::Orthographic { ymag: 2.0 }, aspect: Some(1.0), motion: Motion::fixed(looking_down) }],
+        punctual_lights: vec![PunctualLightDesc { name: "bulb".into(), kind: PunctualKind::Point, intensity: Rgb::splat(3.0), motion: Motion::fixed(Affine3A::from_translation(Vec3::new(-0.5, 1.0, 0.4))), keys: None }],
+        cameras: vec![CameraDesc { name: "plan".into(), lens: Lens::Orthographic { ymag: 2.0 }, aspect: Some(1.0), motion: Motion::fixed(looking_down), lens_keys: None }],
         ..SceneDesc::default()
     };
     Scene::build(desc, None).unwrap()

@@ -57,13 +57,16 @@ impl WeightKeys {
     }
 }
 
+#[derive(Default)]
 pub(super) struct Animations {
     pub tracks: HashMap<usize, NodeTracks>,
+    /// What KHR_animation_pointer channels animate besides nodes.
+    pub pointed: super::pointers::PointedTracks,
     pub channels: Vec<ChannelInfo>,
     pub duration: f32,
 }
 
-enum Values {
+pub(super) enum Values {
     Vec3(Vec<Vec3>),
     Quat(Vec<Quat>),
     Weights(Vec<f32>),
@@ -101,7 +104,7 @@ fn read_times(ctx: &Ctx, el: &str, acc: usize) -> SceneResult<Vec<f32>> {
     Ok(t)
 }
 
-fn read_values(ctx: &Ctx, el: &str, acc: usize, path: Property, expect: usize, cubic: bool) -> SceneResult<Values> {
+pub(super) fn read_values(ctx: &Ctx, el: &str, acc: usize, path: Property, expect: usize, cubic: bool) -> SceneResult<Values> {
     let usage = format!("output of {el}");
     let d = match path {
         Property::Translation | Property::Scale => read_floats(ctx, acc, &[Type::Vec3], false, &usage)?,
@@ -146,15 +149,111 @@ fn read_values(ctx: &Ctx, el: &str, acc: usize, path: Property, expect: usize, c
     })
 }
 
+/// A channel's sampler, read: interpolation and key times, with the output accessor still to
+/// read (its type depends on what the channel animates).
+pub(super) struct Keys {
+    pub interpolation: Interpolation,
+    pub name: &'static str,
+    pub times: Vec<f32>,
+    pub output: usize,
+    /// The sampler's element name, for messages about its data.
+    pub element: String,
+}
+
+impl Keys {
+    pub fn cubic(&self) -> bool {
+        self.interpolation == Interpolation::CubicSpline
+    }
+
+    /// The number of output values a property of one value per key needs.
+    pub fn expected_values(&self) -> usize {
+        self.times.len() * if self.cubic() { 3 } else { 1 }
+    }
+}
+
+/// Reads sampler `si` of animation `ai`, which channel `channel` names.
+pub(super) fn sampler_keys(ctx: &Ctx, ai: usize, si: usize, channel: &str) -> SceneResult<Keys> {
+    let element = format!("animations[{ai}].samplers[{si}]");
+    let sampler = ctx.root.animations[ai].samplers.get(si).ok_or_else(|| ctx.err(channel, format!("samplers[{si}] does not exist")))?;
+    let (interpolation, name) = match sampler.interpolation {
+        Checked::Valid(JInterp::Step) => (Interpolation::Step, "STEP"),
+        Checked::Valid(JInterp::Linear) => (Interpolation::Linear, "LINEAR"),
+        Checked::Valid(JInterp::CubicSpline) => (Interpolation::CubicSpline, "CUBICSPLINE"),
+        Checked::Invalid => return Err(ctx.err(&element, "invalid interpolation")),
+    };
+    let times = read_times(ctx, &element, sampler.input.value())?;
+    Ok(Keys { interpolation, name, times, output: sampler.output.value(), element })
+}
+
+impl Animations {
+    /// Records a channel for `info` and the scene's duration.
+    pub(super) fn record(&mut self, animation: &str, target: &str, name: String, path: &str, keys: &Keys) {
+        let (start, end) = (keys.times[0], *keys.times.last().unwrap_or(&0.0));
+        self.duration = self.duration.max(end);
+        self.channels.push(ChannelInfo {
+            animation: animation.to_string(),
+            target: target.to_string(),
+            node: name,
+            path: path.to_string(),
+            interpolation: keys.name.into(),
+            keys: keys.times.len(),
+            start,
+            end,
+        });
+    }
+
+    /// Reads the values of a channel on `node`'s `path` (from a node target or a
+    /// KHR_animation_pointer to the node) and keeps them as the node's track for that path,
+    /// unless an earlier channel animates it already.
+    pub(super) fn add_node_channel(&mut self, ctx: &Ctx, animation: &str, channel: &str, node: usize, path: Property, keys: Keys) -> SceneResult<()> {
+        let values = read_values(ctx, &keys.element, keys.output, path, keys.expected_values(), keys.cubic())?;
+        let pname = match path {
+            Property::Translation => "translation",
+            Property::Rotation => "rotation",
+            Property::Scale => "scale",
+            Property::MorphTargetWeights => "weights",
+        };
+        let node_name = ctx.root.nodes[node].name.clone().unwrap_or_else(|| format!("node {node}"));
+        self.record(animation, "node", node_name, pname, &keys);
+        let entry = self.tracks.entry(node).or_default();
+        let dup = |prev: &String| ctx.warn(channel, format!("nodes[{node}] {pname} is already animated by {prev}; this channel is ignored"));
+        let Keys { interpolation, times, .. } = keys;
+        match values {
+            Values::Weights(values) => match &entry.weights {
+                Some((_, prev)) => dup(prev),
+                None => entry.weights = Some((WeightKeys { interpolation, times, values }, channel.to_string())),
+            },
+            Values::Vec3(v) => {
+                let slot = if path == Property::Translation { &mut entry.translation } else { &mut entry.scale };
+                match slot {
+                    Some((_, prev)) => dup(prev),
+                    None => *slot = Some((Track { interpolation, times, values: v }, channel.to_string())),
+                }
+            }
+            Values::Quat(v) => match &entry.rotation {
+                Some((_, prev)) => dup(prev),
+                None => entry.rotation = Some((Track { interpolation, times, values: v }, channel.to_string())),
+            },
+        }
+        Ok(())
+    }
+}
+
+/// The name an animation goes by in `info`.
+pub(super) fn animation_name(ctx: &Ctx, ai: usize) -> String {
+    ctx.root.animations[ai].name.clone().unwrap_or_else(|| format!("animation {ai}"))
+}
+
 pub(super) fn load_animations(ctx: &Ctx) -> SceneResult<Animations> {
-    let mut out = Animations { tracks: HashMap::new(), channels: Vec::new(), duration: 0.0 };
+    let mut out = Animations::default();
     for (ai, anim) in ctx.root.animations.iter().enumerate() {
-        let anim_name = anim.name.clone().unwrap_or_else(|| format!("animation {ai}"));
+        let anim_name = animation_name(ctx, ai);
         for (ci, ch) in anim.channels.iter().enumerate() {
             let cel = format!("animations[{ai}].channels[{}]", ctx.leniency.channel(ai, ci));
             let si = ch.sampler.value();
-            let el = format!("animations[{ai}].samplers[{si}]");
-            let sampler = anim.samplers.get(si).ok_or_else(|| ctx.err(&cel, format!("samplers[{si}] does not exist")))?;
+            if si >= anim.samplers.len() {
+                return Err(ctx.err(&cel, format!("samplers[{si}] does not exist")));
+            }
             let node = ch.target.node.value();
             if node >= ctx.root.nodes.len() {
                 return Err(ctx.err(&cel, format!("target node {node} does not exist")));
@@ -163,55 +262,10 @@ pub(super) fn load_animations(ctx: &Ctx) -> SceneResult<Animations> {
                 Checked::Valid(p) => p,
                 Checked::Invalid => return Err(ctx.err(&cel, "invalid target path")),
             };
-            let (interp, iname) = match sampler.interpolation {
-                Checked::Valid(JInterp::Step) => (Interpolation::Step, "STEP"),
-                Checked::Valid(JInterp::Linear) => (Interpolation::Linear, "LINEAR"),
-                Checked::Valid(JInterp::CubicSpline) => (Interpolation::CubicSpline, "CUBICSPLINE"),
-                Checked::Invalid => return Err(ctx.err(&el, "invalid interpolation")),
-            };
-            let cubic = interp == Interpolation::CubicSpline;
-            let times = read_times(ctx, &el, sampler.input.value())?;
-            let expect = times.len() * if cubic { 3 } else { 1 };
-            let values = read_values(ctx, &el, sampler.output.value(), path, expect, cubic)?;
-            let pname = match path {
-                Property::Translation => "translation",
-                Property::Rotation => "rotation",
-                Property::Scale => "scale",
-                Property::MorphTargetWeights => "weights",
-            };
-            let node_name = ctx.root.nodes[node].name.clone().unwrap_or_else(|| format!("node {node}"));
-            let (start, end) = (times[0], *times.last().unwrap_or(&0.0));
-            out.duration = out.duration.max(end);
-            out.channels.push(ChannelInfo {
-                animation: anim_name.clone(),
-                node: node_name,
-                path: pname.into(),
-                interpolation: iname.into(),
-                keys: times.len(),
-                start,
-                end,
-            });
-            let entry = out.tracks.entry(node).or_default();
-            let dup =
-                |prev: &String| ctx.warn(&cel, format!("nodes[{node}] {pname} is already animated by {prev}; this channel is ignored"));
-            match values {
-                Values::Weights(values) => match &entry.weights {
-                    Some((_, prev)) => dup(prev),
-                    None => entry.weights = Some((WeightKeys { interpolation: interp, times, values }, cel.clone())),
-                },
-                Values::Vec3(v) => {
-                    let slot = if path == Property::Translation { &mut entry.translation } else { &mut entry.scale };
-                    match slot {
-                        Some((_, prev)) => dup(prev),
-                        None => *slot = Some((Track { interpolation: interp, times, values: v }, cel.clone())),
-                    }
-                }
-                Values::Quat(v) => match &entry.rotation {
-                    Some((_, prev)) => dup(prev),
-                    None => entry.rotation = Some((Track { interpolation: interp, times, values: v }, cel.clone())),
-                },
-            }
+            let keys = sampler_keys(ctx, ai, si, &cel)?;
+            out.add_node_channel(ctx, &anim_name, &cel, node, path, keys)?;
         }
     }
+    super::pointers::load_pointer_channels(ctx, &mut out)?;
     Ok(out)
 }

@@ -58,6 +58,8 @@ const KNOWN_EXTENSIONS: &[&str] = &[
     "KHR_mesh_quantization",
     // WebP textures (Blender's exporter writes them on request).
     "EXT_texture_webp",
+    // Animated camera, light and node properties (`pointers`; others are warned about there).
+    "KHR_animation_pointer",
 ];
 
 /// Whether extension `ext` is read (the material extensions are listed with the materials).
@@ -212,7 +214,8 @@ impl Leniency {
 /// A copy of the document the typed one can hold, or `None` where it can hold it as it is:
 /// a scene without `nodes` gets an empty list (spec: optional), and an animation channel whose
 /// target has no `node` (spec: then an extension, such as KHR_animation_pointer, names what it
-/// animates) is left out with a warning.
+/// animates) is left out: with a warning, unless it is a KHR_animation_pointer channel, which
+/// `pointers` reads.
 fn lenient_copy(raw: &json::Value) -> (Option<json::Value>, Leniency) {
     let targetless = |channel: &json::Value| channel.get("target").is_some_and(|t| t.is_object() && t.get("node").is_none());
     let animations = json_list(raw, "animations");
@@ -232,9 +235,10 @@ fn lenient_copy(raw: &json::Value) -> (Option<json::Value>, Leniency) {
         let (mut kept, mut index) = (Vec::new(), Vec::new());
         for (ci, channel) in channels.iter().enumerate() {
             if targetless(channel) {
-                let path = channel["target"].get("path").and_then(|p| p.as_str());
-                let by = if path == Some("pointer") { " (KHR_animation_pointer is not supported)" } else { "" };
-                leniency.warnings.push((format!("animations[{ai}].channels[{ci}]"), format!("its target names no node{by}; the channel is ignored")));
+                // KHR_animation_pointer channels are read from the raw document (`pointers`).
+                if channel["target"].get("path").and_then(|p| p.as_str()) != Some("pointer") {
+                    leniency.warnings.push((format!("animations[{ai}].channels[{ci}]"), "its target names no node; the channel is ignored".to_string()));
+                }
             } else {
                 kept.push(channel.clone());
                 index.push(ci);

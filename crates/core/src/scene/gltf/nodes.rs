@@ -17,6 +17,7 @@ use gltf::json::validation::Checked;
 
 use super::animation::{NodeTracks, WeightKeys};
 use super::data::{first_non_finite, read_floats, read_indices, Ctx};
+use super::pointers::{LightTracks, PointedTracks};
 use super::skins;
 use crate::animation::{Motion, NodeGraph, NodeId, NodeMotion, Track};
 use crate::camera::Lens;
@@ -24,6 +25,7 @@ use crate::error::SceneResult;
 use crate::geometry::accel::Instance;
 use crate::geometry::deform::{Deformation, Morph, MorphTarget, Skin, VertexPose};
 use crate::geometry::{tangents, TriangleMesh};
+use crate::light::punctual::LightKeys;
 use crate::material::MaterialDesc;
 use crate::math::{Affine3A, Mat4, Quat, Rgb, Vec2, Vec3, Vec4};
 use crate::scene::{CameraDesc, PunctualKind, PunctualLightDesc};
@@ -346,7 +348,7 @@ fn build_primitive(ctx: &Ctx, materials: &[MaterialDesc], mi: usize, pi: usize, 
 }
 
 /// Walks the chosen scene and collects what it places.
-pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, materials: &[MaterialDesc]) -> SceneResult<Walk> {
+pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &PointedTracks, materials: &[MaterialDesc]) -> SceneResult<Walk> {
     let root = &ctx.root;
     let n = root.nodes.len();
     let mut parent: Vec<Option<usize>> = vec![None; n];
@@ -493,7 +495,8 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, materials:
             if out.cameras.iter().any(|c| c.name == name) {
                 name = format!("{name} (nodes[{ni}])");
             }
-            out.cameras.push(CameraDesc { name, lens, aspect, motion: Motion::from_graph(&graph, id) });
+            let lens_keys = pointed.cameras.get(&ci).map(|(keys, _)| keys.clone());
+            out.cameras.push(CameraDesc { name, lens, aspect, motion: Motion::from_graph(&graph, id), lens_keys });
         }
 
         if let Some(l) = node.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()) {
@@ -529,11 +532,13 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, materials:
                 ctx.warn(&lel, "range is ignored (physically based inverse-square falloff)");
             }
             let name = light.name.clone().or_else(|| node_name.clone()).unwrap_or_else(|| format!("light {li}"));
+            let keys = pointed.lights.get(&li).map(|tracks| light_keys(light, &kind, tracks));
             out.lights.push(PunctualLightDesc {
                 name,
                 kind,
                 intensity: Rgb::from_array(light.color) * light.intensity,
                 motion: Motion::from_graph(&graph, id),
+                keys,
             });
         }
 
@@ -543,6 +548,25 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, materials:
     }
     attach_deformations(ctx, &mut out, &moving, &mesh_targets, &graph, &node_ids)?;
     Ok(out)
+}
+
+/// A light's animated parameters: the pointer channels' tracks, and the file's static values
+/// for the rest (the spot cone as already clamped).
+fn light_keys(light: &json::extensions::scene::khr_lights_punctual::Light, kind: &PunctualKind, tracks: &LightTracks) -> Box<LightKeys> {
+    let cone = match kind {
+        PunctualKind::Spot { inner_cone, outer_cone } => (*inner_cone, *outer_cone),
+        _ => (0.0, std::f32::consts::FRAC_PI_4),
+    };
+    let track = |k: &Option<(Track<f32>, String)>| k.as_ref().map(|(t, _)| t.clone());
+    Box::new(LightKeys {
+        color: Rgb::from_array(light.color),
+        intensity: light.intensity,
+        cone,
+        color_keys: tracks.color.as_ref().map(|(t, _)| t.clone()),
+        intensity_keys: track(&tracks.intensity),
+        inner_cone_keys: track(&tracks.inner_cone),
+        outer_cone_keys: track(&tracks.outer_cone),
+    })
 }
 
 /// An instance whose vertices move: skinned by `skin`, or with animated morph weights.

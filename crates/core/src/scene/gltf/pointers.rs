@@ -1,0 +1,313 @@
+//! KHR_animation_pointer: channels whose target is a JSON pointer into the document (glTF 2.0
+//! Asset Object Model) rather than a node.
+//!
+//! Read: a node's `translation`, `rotation`, `scale` and `weights` (the same tracks as node
+//! channels), a camera's `perspective/yfov` and `orthographic/ymag` (a zoom), and a
+//! KHR_lights_punctual light's `color`, `intensity`, `spot/innerConeAngle` and
+//! `spot/outerConeAngle`. Any other pointer is ignored with one warning naming the channel and
+//! the pointer; its key times still count towards the animation's duration. A pointer to an
+//! element that does not exist is an error, as a node channel's target is.
+//!
+//! The typed document never holds these channels (`data::lenient_copy` leaves them out, since
+//! their target has no node): they are read here from the raw JSON, their samplers from the
+//! typed document.
+
+use std::collections::HashMap;
+
+use gltf::json;
+use gltf::json::accessor::Type;
+use gltf::json::animation::Property;
+use gltf::json::camera::Type as CameraType;
+use gltf::json::extensions::scene::khr_lights_punctual::Type as LightType;
+use gltf::json::validation::Checked;
+
+use super::animation::{animation_name, sampler_keys, Animations, Keys};
+use super::data::{first_non_finite, read_floats, Ctx};
+use crate::animation::Track;
+use crate::error::SceneResult;
+use crate::math::Vec3;
+
+/// An animated property with the channel that animates it (for messages).
+pub(super) type Keyed<T> = Option<(Track<T>, String)>;
+
+/// What pointer channels animate on one punctual light.
+#[derive(Clone, Default)]
+pub(super) struct LightTracks {
+    pub color: Keyed<Vec3>,
+    pub intensity: Keyed<f32>,
+    pub inner_cone: Keyed<f32>,
+    pub outer_cone: Keyed<f32>,
+}
+
+/// The tracks of pointer channels on things other than nodes, by the index of what they animate.
+#[derive(Default)]
+pub(super) struct PointedTracks {
+    /// A camera's yfov (perspective) or ymag (orthographic).
+    pub cameras: HashMap<usize, (Track<f32>, String)>,
+    pub lights: HashMap<usize, LightTracks>,
+}
+
+/// A property that a pointer names and this importer animates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Target {
+    Node(usize, Property),
+    CameraYfov(usize),
+    CameraYmag(usize),
+    LightColor(usize),
+    LightIntensity(usize),
+    LightInnerCone(usize),
+    LightOuterCone(usize),
+}
+
+/// The document's top-level collection a pointer starts in, and the property path after the
+/// element's index.
+fn target_of(pointer: &str) -> Option<(&'static str, usize, Result<Target, ()>)> {
+    let tokens: Vec<String> = pointer.strip_prefix('/')?.split('/').map(|t| t.replace("~1", "/").replace("~0", "~")).collect();
+    let tokens: Vec<&str> = tokens.iter().map(String::as_str).collect();
+    let index = |s: &str| -> Option<usize> { (s == "0" || !s.starts_with('0')).then(|| s.parse().ok()).flatten() };
+    match tokens.as_slice() {
+        ["nodes", i, rest @ ..] => {
+            let i = index(i)?;
+            let t = match rest {
+                ["translation"] => Ok(Target::Node(i, Property::Translation)),
+                ["rotation"] => Ok(Target::Node(i, Property::Rotation)),
+                ["scale"] => Ok(Target::Node(i, Property::Scale)),
+                ["weights"] => Ok(Target::Node(i, Property::MorphTargetWeights)),
+                _ => Err(()),
+            };
+            Some(("nodes", i, t))
+        }
+        ["cameras", i, rest @ ..] => {
+            let i = index(i)?;
+            let t = match rest {
+                ["perspective", "yfov"] => Ok(Target::CameraYfov(i)),
+                ["orthographic", "ymag"] => Ok(Target::CameraYmag(i)),
+                _ => Err(()),
+            };
+            Some(("cameras", i, t))
+        }
+        ["extensions", "KHR_lights_punctual", "lights", i, rest @ ..] => {
+            let i = index(i)?;
+            let t = match rest {
+                ["color"] => Ok(Target::LightColor(i)),
+                ["intensity"] => Ok(Target::LightIntensity(i)),
+                ["spot", "innerConeAngle"] => Ok(Target::LightInnerCone(i)),
+                ["spot", "outerConeAngle"] => Ok(Target::LightOuterCone(i)),
+                _ => Err(()),
+            };
+            Some(("extensions.KHR_lights_punctual.lights", i, t))
+        }
+        _ => None,
+    }
+}
+
+fn lights(ctx: &Ctx) -> &[json::extensions::scene::khr_lights_punctual::Light] {
+    ctx.root.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map_or(&[], |l| &l.lights[..])
+}
+
+/// How many elements the collection `top` (as `target_of` names it) has.
+fn collection_len(ctx: &Ctx, top: &str) -> usize {
+    match top {
+        "nodes" => ctx.root.nodes.len(),
+        "cameras" => ctx.root.cameras.len(),
+        _ => lights(ctx).len(),
+    }
+}
+
+/// The key values of a float property of `comps` components (1 or 3), one per key (three for
+/// CUBICSPLINE), finite.
+fn read_keyed_floats(ctx: &Ctx, keys: &Keys, comps: usize) -> SceneResult<Vec<f32>> {
+    let ty = if comps == 3 { Type::Vec3 } else { Type::Scalar };
+    let acc = keys.output;
+    let d = read_floats(ctx, acc, &[ty], false, &format!("output of {}", keys.element))?;
+    let expect = keys.expected_values();
+    if d.count != expect {
+        let per = if keys.cubic() { " (3 per key for CUBICSPLINE: in-tangent, value, out-tangent)" } else { "" };
+        return Err(ctx.err(&keys.element, format!("output (accessors[{acc}]) has {} values, expected {expect}{per}", d.count)));
+    }
+    if let Some((i, v)) = first_non_finite(&d) {
+        return Err(ctx.err(&keys.element, format!("output (accessors[{acc}]) value {i} is {v}, which is not finite")));
+    }
+    Ok(d.data.iter().map(|&v| v as f32).collect())
+}
+
+/// The key values (not the tangents) of a track's raw values, with their key numbers.
+fn key_values<T: Copy>(keys: &Keys, values: &[T]) -> Vec<(usize, T)> {
+    let stride = if keys.cubic() { 3 } else { 1 };
+    let offset = if keys.cubic() { 1 } else { 0 };
+    (0..keys.times.len()).map(|k| (k, values[k * stride + offset])).collect()
+}
+
+fn scalar_track(keys: &Keys, values: Vec<f32>) -> Track<f32> {
+    Track { interpolation: keys.interpolation, times: keys.times.clone(), values }
+}
+
+/// Keeps `track` in `slot` unless an earlier channel animates the property already.
+fn keep<T: crate::animation::Keyable>(ctx: &Ctx, slot: &mut Keyed<T>, track: Track<T>, channel: &str, what: &str) {
+    match slot {
+        Some((_, prev)) => ctx.warn(channel, format!("{what} is already animated by {prev}; this channel is ignored")),
+        None => *slot = Some((track, channel.to_string())),
+    }
+}
+
+/// The raw channel's pointer string, or an error naming what is missing.
+fn pointer_of<'a>(ctx: &Ctx, channel: &'a json::Value, element: &str) -> SceneResult<&'a str> {
+    channel
+        .get("target")
+        .and_then(|t| t.get("extensions"))
+        .and_then(|e| e.get("KHR_animation_pointer"))
+        .and_then(|p| p.get("pointer"))
+        .and_then(|p| p.as_str())
+        .ok_or_else(|| ctx.err(element, "target path is \"pointer\" but target.extensions.KHR_animation_pointer.pointer is missing"))
+}
+
+/// Reads every channel whose target path is "pointer" into `out`.
+pub(super) fn load_pointer_channels(ctx: &Ctx, out: &mut Animations) -> SceneResult<()> {
+    let raw_animations = ctx.raw.get("animations").and_then(|a| a.as_array()).map_or(&[][..], |a| &a[..]);
+    for (ai, raw) in raw_animations.iter().enumerate().take(ctx.root.animations.len()) {
+        let channels = raw.get("channels").and_then(|c| c.as_array()).map_or(&[][..], |c| &c[..]);
+        for (ci, channel) in channels.iter().enumerate() {
+            let target = channel.get("target");
+            if target.and_then(|t| t.get("path")).and_then(|p| p.as_str()) != Some("pointer") || target.is_some_and(|t| t.get("node").is_some()) {
+                continue;
+            }
+            let element = format!("animations[{ai}].channels[{ci}]");
+            let pointer = pointer_of(ctx, channel, &element)?;
+            let si = channel
+                .get("sampler")
+                .and_then(|s| s.as_u64())
+                .ok_or_else(|| ctx.err(&element, "sampler is missing or not an index"))? as usize;
+            let keys = sampler_keys(ctx, ai, si, &element)?;
+            load_channel(ctx, out, ai, &element, pointer, keys)?;
+        }
+    }
+    Ok(())
+}
+
+const READ: &str = "node translation, rotation, scale and weights, camera perspective/yfov and orthographic/ymag, \
+                    KHR_lights_punctual color, intensity and spot cone angles";
+
+fn load_channel(ctx: &Ctx, out: &mut Animations, ai: usize, element: &str, pointer: &str, keys: Keys) -> SceneResult<()> {
+    let ignored = |out: &mut Animations, keys: &Keys, why: String| {
+        ctx.warn(element, format!("pointer {pointer} {why}; the channel is ignored"));
+        out.duration = out.duration.max(*keys.times.last().unwrap_or(&0.0));
+    };
+    let Some((top, index, target)) = target_of(pointer) else {
+        ignored(out, &keys, format!("is not supported (read: {READ})"));
+        return Ok(());
+    };
+    if index >= collection_len(ctx, top) {
+        return Err(ctx.err(element, format!("pointer {pointer} names {top}[{index}], which does not exist")));
+    }
+    let Ok(target) = target else {
+        ignored(out, &keys, format!("is not supported (read: {READ})"));
+        return Ok(());
+    };
+    let animation = animation_name(ctx, ai);
+    match target {
+        Target::Node(node, path) => out.add_node_channel(ctx, &animation, element, node, path, keys)?,
+        Target::CameraYfov(ci) | Target::CameraYmag(ci) => {
+            let camera = &ctx.root.cameras[ci];
+            let (wanted, property) = match target {
+                Target::CameraYfov(_) => (CameraType::Perspective, "perspective/yfov"),
+                _ => (CameraType::Orthographic, "orthographic/ymag"),
+            };
+            if camera.type_ != Checked::Valid(wanted) {
+                ignored(out, &keys, format!("animates a {} camera's property, but cameras[{ci}] is not one", property.split('/').next().unwrap_or("")));
+                return Ok(());
+            }
+            let mut values = read_keyed_floats(ctx, &keys, 1)?;
+            for (k, v) in key_values(&keys, &values) {
+                let fine = match wanted {
+                    CameraType::Perspective => v > 0.0 && v < std::f32::consts::PI,
+                    CameraType::Orthographic => v != 0.0,
+                };
+                if !fine {
+                    let range = if wanted == CameraType::Perspective { "between 0 and pi radians" } else { "other than zero" };
+                    return Err(ctx.err(&keys.element, format!("key {k} sets {property} to {v}, which must be {range}")));
+                }
+            }
+            if wanted == CameraType::Orthographic && values.iter().any(|&v| v < 0.0) {
+                ctx.warn(&keys.element, "orthographic/ymag has negative keys; using their magnitudes");
+                values.iter_mut().for_each(|v| *v = v.abs());
+            }
+            let name = camera.name.clone().unwrap_or_else(|| format!("camera {ci}"));
+            out.record(&animation, "camera", name, property, &keys);
+            let track = scalar_track(&keys, values);
+            match out.pointed.cameras.get(&ci) {
+                Some((_, prev)) => ctx.warn(element, format!("cameras[{ci}] {property} is already animated by {prev}; this channel is ignored")),
+                None => {
+                    out.pointed.cameras.insert(ci, (track, element.to_string()));
+                }
+            }
+        }
+        Target::LightColor(li) | Target::LightIntensity(li) | Target::LightInnerCone(li) | Target::LightOuterCone(li) => {
+            let light = &lights(ctx)[li];
+            let property = match target {
+                Target::LightColor(_) => "color",
+                Target::LightIntensity(_) => "intensity",
+                Target::LightInnerCone(_) => "spot/innerConeAngle",
+                _ => "spot/outerConeAngle",
+            };
+            let cone = matches!(target, Target::LightInnerCone(_) | Target::LightOuterCone(_));
+            if cone && light.type_ != Checked::Valid(LightType::Spot) {
+                ignored(out, &keys, format!("animates a spot cone, but extensions.KHR_lights_punctual.lights[{li}] is not a spot light"));
+                return Ok(());
+            }
+            let values = read_keyed_floats(ctx, &keys, if target == Target::LightColor(li) { 3 } else { 1 })?;
+            let slots = out.pointed.lights.entry(li).or_default();
+            let what = format!("extensions.KHR_lights_punctual.lights[{li}] {property}");
+            match target {
+                Target::LightColor(_) => {
+                    let colors: Vec<Vec3> = values.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
+                    if let Some((k, c)) = key_values(&keys, &colors).into_iter().find(|(_, c)| c.min_element() < 0.0) {
+                        return Err(ctx.err(&keys.element, format!("key {k} sets color to {:?}, which must be non-negative", c.to_array())));
+                    }
+                    let track = Track { interpolation: keys.interpolation, times: keys.times.clone(), values: colors };
+                    keep(ctx, &mut slots.color, track, element, &what);
+                }
+                _ => {
+                    if target == Target::LightIntensity(li) {
+                        if let Some((k, v)) = key_values(&keys, &values).into_iter().find(|(_, v)| *v < 0.0) {
+                            return Err(ctx.err(&keys.element, format!("key {k} sets intensity to {v}, which must be non-negative")));
+                        }
+                    } else if key_values(&keys, &values).iter().any(|(_, v)| !(0.0..=std::f32::consts::FRAC_PI_2).contains(v)) {
+                        ctx.warn(&keys.element, format!("{property} has keys outside 0..pi/2; they are clamped there (and the inner angle to the outer one)"));
+                    }
+                    let track = scalar_track(&keys, values);
+                    let slot = match target {
+                        Target::LightIntensity(_) => &mut slots.intensity,
+                        Target::LightInnerCone(_) => &mut slots.inner_cone,
+                        _ => &mut slots.outer_cone,
+                    };
+                    keep(ctx, slot, track, element, &what);
+                }
+            }
+            let name = light.name.clone().unwrap_or_else(|| format!("light {li}"));
+            out.record(&animation, "light", name, property, &keys);
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pointers_name_their_targets() {
+        assert_eq!(target_of("/nodes/3/rotation"), Some(("nodes", 3, Ok(Target::Node(3, Property::Rotation)))));
+        assert_eq!(target_of("/cameras/0/perspective/yfov"), Some(("cameras", 0, Ok(Target::CameraYfov(0)))));
+        assert_eq!(target_of("/cameras/1/orthographic/ymag"), Some(("cameras", 1, Ok(Target::CameraYmag(1)))));
+        assert_eq!(
+            target_of("/extensions/KHR_lights_punctual/lights/2/spot/outerConeAngle"),
+            Some(("extensions.KHR_lights_punctual.lights", 2, Ok(Target::LightOuterCone(2))))
+        );
+        assert_eq!(target_of("/cameras/0/perspective/znear"), Some(("cameras", 0, Err(()))));
+        assert_eq!(target_of("/materials/0/emissiveFactor"), None);
+        // Indices are decimal without leading zeros (JSON pointer array indices).
+        assert_eq!(target_of("/nodes/01/scale"), None);
+        assert_eq!(target_of("/nodes/x/scale"), None);
+        assert_eq!(target_of("nodes/0/scale"), None);
+    }
+}

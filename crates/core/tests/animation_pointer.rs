@@ -1,0 +1,97 @@
+//! KHR_animation_pointer (tests/data/gltf/animation_pointer.gltf, written by make_files.py
+//! there): channels that animate a node, a camera's zoom and a spot light's colour, intensity
+//! and cone. Every expected number is worked out by hand from the keys in make_files.py.
+
+mod common;
+
+use pathsweep_core::glam::{Vec2, Vec3};
+use pathsweep_core::scene::{Scene, SceneDesc};
+
+use common::{instance, load_test_file};
+
+fn load() -> SceneDesc {
+    load_test_file("animation_pointer.gltf")
+}
+
+fn close(got: f32, want: f32, what: &str) {
+    assert!((got - want).abs() < 1e-5 * want.abs().max(1.0), "{what}: got {got}, want {want}");
+}
+
+#[test]
+fn pointer_channels_are_read_and_the_others_named_in_one_warning_each() {
+    let d = load();
+    // The node's translation runs LINEAR from 0 to (4, 0, 0) over 2 s.
+    let p = instance(&d, "mover").motion.at(0.5).transform_point3(Vec3::ZERO);
+    assert!((p - Vec3::new(1.0, 0.0, 0.0)).length() < 1e-6, "{p:?}");
+    let listed: Vec<(String, String, String)> = d.channels.iter().map(|c| (c.target.clone(), c.node.clone(), c.path.clone())).collect();
+    let want = [
+        ("node", "mover", "translation"),
+        ("camera", "zoom", "perspective/yfov"),
+        ("camera", "plan", "orthographic/ymag"),
+        ("light", "spot", "intensity"),
+        ("light", "spot", "color"),
+        ("light", "spot", "spot/outerConeAngle"),
+    ];
+    assert_eq!(listed, want.map(|(a, b, c)| (a.to_string(), b.to_string(), c.to_string())).to_vec());
+    // The znear channel is not read, but its keys (to 3 s) are part of the animation.
+    assert_eq!(d.duration, 3.0);
+    for (channel, pointer) in [(6, "/materials/0/pbrMetallicRoughness/baseColorFactor"), (7, "/cameras/0/perspective/znear")] {
+        let about: Vec<&String> = d.warnings.iter().filter(|w| w.contains(pointer)).collect();
+        assert_eq!(about.len(), 1, "{:?}", d.warnings);
+        assert!(about[0].contains(&format!("animations[0].channels[{channel}]")) && about[0].contains("ignored"), "{}", about[0]);
+    }
+    assert_eq!(d.warnings.len(), 2, "{:?}", d.warnings);
+}
+
+#[test]
+fn an_animated_field_of_view_zooms_the_camera_and_its_importance() {
+    let mut scene = Scene::build(load(), Some("zoom")).unwrap();
+    scene.set_resolution(8, 8);
+    let camera = &scene.camera;
+    // yfov: CUBICSPLINE from 0.4 to 0.8 over 2 s (0.6 at 1 s); the file's static 0.3 is unused.
+    for (t, yfov) in [(0.0, 0.4f32), (1.0, 0.6), (2.0, 0.8), (5.0, 0.8)] {
+        let h = (0.5 * yfov).tan();
+        let corner = camera.generate_ray(Vec2::ZERO, t);
+        let want = Vec3::new(-h, h, -1.0).normalize();
+        assert!((corner.d - want).length() < 1e-5, "t = {t}: {:?}, want {want:?}", corner.d);
+        // The film position comes back, and a pixel's importance integrates to one at t.
+        let film = Vec2::new(2.3, 6.6);
+        let ray = camera.generate_ray(film, t);
+        let seen = camera.project(ray.at(3.0), t).unwrap();
+        assert!((seen.film - film).length() < 1e-3, "t = {t}: {:?}", seen.film);
+        close(camera.pixel_area(t), 4.0 * h * h / 64.0, "pixel area");
+        close(seen.importance * camera.pixel_area(t) * seen.cos_theta.powi(4), 1.0, "W_e");
+    }
+}
+
+#[test]
+fn an_animated_orthographic_height_widens_the_view() {
+    let mut scene = Scene::build(load(), Some("plan")).unwrap();
+    scene.set_resolution(8, 8);
+    // ymag LINEAR from 1 to 3 over 1 s: 2 at 0.5 s; rays start on the film plane at z = 5.
+    for (t, ymag) in [(0.0, 1.0f32), (0.5, 2.0), (1.0, 3.0)] {
+        let corner = scene.camera.generate_ray(Vec2::ZERO, t);
+        assert!((corner.o - Vec3::new(-ymag, ymag, 5.0)).length() < 1e-5, "t = {t}: {:?}", corner.o);
+        close(scene.camera.pixel_area(t), 4.0 * ymag * ymag / 64.0, "pixel area");
+    }
+}
+
+#[test]
+fn a_spot_lights_colour_intensity_and_cone_follow_their_keys() {
+    let scene = Scene::build(load(), None).unwrap();
+    let pathsweep_core::light::Light::Punctual(spot) = &scene.lights.lights[0] else { panic!("the spot light comes first") };
+    // 2 units below the light, on its axis: intensity (LINEAR 10 → 30 over 1 s) × colour
+    // (STEP: white, then (1, 0.5, 0) from 1 s) / 4.
+    for (t, want) in [(0.25, Vec3::splat(3.75)), (0.5, Vec3::splat(5.0)), (1.5, Vec3::new(7.5, 3.75, 0.0))] {
+        let s = spot.sample(Vec3::ZERO, t).unwrap();
+        assert!((s.radiance - want).length() < 1e-5, "t = {t}: {:?}, want {want:?}", s.radiance);
+    }
+    // 0.5 rad off the axis: outside the cone at first (outer angle 0.4), inside it at 1 s
+    // (LINEAR 0.4 → 0.8 over 2 s: 0.6), where the falloff is ((cos 0.5 − cos 0.6) / (cos 0.2 − cos 0.6))².
+    let off_axis = Vec3::new(2.0 * 0.5f32.tan(), 0.0, 0.0);
+    assert!(spot.sample(off_axis, 0.0).is_none());
+    let s = spot.sample(off_axis, 1.0).unwrap();
+    let falloff = ((0.5f32.cos() - 0.6f32.cos()) / (0.2f32.cos() - 0.6f32.cos())).powi(2);
+    let d2 = off_axis.length_squared() + 4.0;
+    close(s.radiance.x, 30.0 * falloff / d2, "off-axis radiance");
+}
