@@ -7,7 +7,7 @@
 
 use std::ops::{Add, Mul};
 
-use crate::math::{Aabb, Affine3A, Quat, Vec3};
+use crate::math::{Aabb, Affine3A, Quat, Rgb, Vec3};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Interpolation {
@@ -139,6 +139,39 @@ impl<T: Keyable> Track<T> {
 }
 
 /// A node's local transform: static TRS or matrix, with optional animated channels.
+
+/// A colour times a scalar, either of which may be keyed: a light's colour × intensity, a
+/// material's emissiveFactor × emissive strength (KHR_animation_pointer). The static values
+/// stand in for the factor that is not keyed.
+#[derive(Clone, Debug)]
+pub struct KeyedColor {
+    pub color: Rgb,
+    pub scale: f32,
+    pub color_keys: Option<Track<Vec3>>,
+    pub scale_keys: Option<Track<f32>>,
+}
+
+impl KeyedColor {
+    /// The product at `time`; a spline that overshoots below zero gives zero, not a negative
+    /// colour.
+    pub fn at(&self, time: f64) -> Rgb {
+        let t = time as f32;
+        let color = self.color_keys.as_ref().map_or(self.color, |k| k.sample(t));
+        let scale = self.scale_keys.as_ref().map_or(self.scale, |k| k.sample(t));
+        (color * scale).max(Rgb::ZERO)
+    }
+
+    /// An upper bound of `at` over all times, component by component: the largest magnitudes
+    /// of the keys (tangents included, which bounds a spline between its keys only roughly),
+    /// times those of the other factor. For light selection, which needs a weight that is
+    /// positive wherever the light shines, not an exact one.
+    pub fn peak(&self) -> Rgb {
+        let color = self.color_keys.as_ref().map_or(self.color, |k| k.values.iter().fold(Rgb::ZERO, |m, v| m.max(v.abs())));
+        let scale = self.scale_keys.as_ref().map_or(self.scale, |k| k.values.iter().fold(0.0f32, |m, v| m.max(v.abs())));
+        color * scale
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct NodeMotion {
     pub name: String,

@@ -1,6 +1,6 @@
 //! KHR_animation_pointer (tests/data/gltf/animation_pointer.gltf, written by make_files.py
-//! there): channels that animate a node, a camera's zoom and a spot light's colour, intensity
-//! and cone. Every expected number is worked out by hand from the keys in make_files.py.
+//! there): channels that animate a node, a camera's zoom, a spot light's colour, intensity
+//! and cone, and a material's emission. Every expected number is worked out by hand from the keys in make_files.py.
 
 mod common;
 
@@ -31,6 +31,8 @@ fn pointer_channels_are_read_and_the_others_named_in_one_warning_each() {
         ("light", "spot", "intensity"),
         ("light", "spot", "color"),
         ("light", "spot", "spot/outerConeAngle"),
+        ("material", "glow", "extensions/KHR_materials_emissive_strength/emissiveStrength"),
+        ("material", "glow", "emissiveFactor"),
     ];
     assert_eq!(listed, want.map(|(a, b, c)| (a.to_string(), b.to_string(), c.to_string())).to_vec());
     // The znear channel is not read, but its keys (to 3 s) are part of the animation.
@@ -79,7 +81,11 @@ fn an_animated_orthographic_height_widens_the_view() {
 #[test]
 fn a_spot_lights_colour_intensity_and_cone_follow_their_keys() {
     let scene = Scene::build(load(), None).unwrap();
-    let pathsweep_core::light::Light::Punctual(spot) = &scene.lights.lights[0] else { panic!("the spot light comes first") };
+    let spot = scene.lights.lights.iter().find_map(|l| match l {
+        pathsweep_core::light::Light::Punctual(p) => Some(p),
+        _ => None,
+    });
+    let spot = spot.expect("the spot light");
     // 2 units below the light, on its axis: intensity (LINEAR 10 → 30 over 1 s) × colour
     // (STEP: white, then (1, 0.5, 0) from 1 s) / 4.
     for (t, want) in [(0.25, Vec3::splat(3.75)), (0.5, Vec3::splat(5.0)), (1.5, Vec3::new(7.5, 3.75, 0.0))] {
@@ -94,4 +100,26 @@ fn a_spot_lights_colour_intensity_and_cone_follow_their_keys() {
     let falloff = ((0.5f32.cos() - 0.6f32.cos()) / (0.2f32.cos() - 0.6f32.cos())).powi(2);
     let d2 = off_axis.length_squared() + 4.0;
     close(s.radiance.x, 30.0 * falloff / d2, "off-axis radiance");
+}
+
+#[test]
+fn an_emissive_materials_strength_and_factor_follow_their_keys() {
+    let scene = Scene::build(load(), None).unwrap();
+    // The lamp emits nothing at t = 0 (strength key 0) but is a light: its keys rise later.
+    let area = scene.lights.lights.iter().find_map(|l| match l {
+        pathsweep_core::light::Light::Area(a) => Some(a),
+        _ => None,
+    });
+    let area = area.expect("the lamp is an area light");
+    // strength LINEAR 0 → 4 over 1 s; factor STEP white, then (0, 1, 0) from 1 s; the static
+    // factor (1, 0.5, 0.25) and strength 2 are not used.
+    for (t, want) in [(0.0, Vec3::ZERO), (0.5, Vec3::splat(2.0)), (1.0, Vec3::new(0.0, 4.0, 0.0)), (2.0, Vec3::new(0.0, 4.0, 0.0))] {
+        assert!((area.radiance_at(t) - want).length() < 1e-6, "t = {t}: {:?}", area.radiance_at(t));
+    }
+    // What a ray that meets the lamp's front at t sees.
+    for (t, want) in [(0.25, Vec3::splat(1.0)), (1.5, Vec3::new(0.0, 4.0, 0.0))] {
+        let sp = scene.pose(area.instance, 0, 0.2, 0.2, t);
+        let seen = area.emitted(&sp, Vec3::Z, &scene.textures);
+        assert!((seen - want).length() < 1e-6, "t = {t}: {seen:?}");
+    }
 }

@@ -149,7 +149,7 @@ fn properties_the_spec_leaves_optional() {
     // The channel without a target node (a pointer to a property that is not read) is left out,
     // with one warning naming it; the channel after it keeps its index in the file, in the
     // duplicate's warning.
-    assert_eq!(count_warnings(&d, "animations[0].channels[0]: pointer /materials/0/emissiveFactor is not supported"), 1, "{:?}", d.warnings);
+    assert_eq!(count_warnings(&d, "animations[0].channels[0]: pointer /meshes/0/weights is not supported"), 1, "{:?}", d.warnings);
     assert_eq!(count_warnings(&d, "animations[0].channels[2]: nodes[1] translation is already animated by animations[0].channels[1]"), 1, "{:?}", d.warnings);
     assert_eq!(count_warnings(&d, "animations[0].channels[3]: its target names no node; the channel is ignored"), 1, "{:?}", d.warnings);
     assert_eq!(count_warnings(&d, "extensionsUsed"), 0, "KHR_animation_pointer is read: {:?}", d.warnings);

@@ -184,11 +184,13 @@ fn light_tracing_matches_path_tracing_through_an_orthographic_camera() {
 /// Animated lens and light parameters (KHR_animation_pointer) through an open shutter: the
 /// field of view widens by half during the exposure, so every path's camera importance and film
 /// position belong to its own time, and a spot light brightens, changes colour and opens its
-/// cone meanwhile (its selection weight is its peak power). Then the same for an orthographic
+/// cone meanwhile, while the ceiling light fades in and changes colour (selection weighs both
+/// by their peak power). Then the same for an orthographic
 /// camera whose height grows. Importance taken at the static lens instead is off by the ratio
 /// of the pixel areas and fails.
 #[test]
 fn light_tracing_matches_path_tracing_while_the_lens_and_a_spot_light_animate() {
+    use pathsweep_core::animation::KeyedColor;
     use pathsweep_core::light::punctual::LightKeys;
     // Frame 3 at 24 fps with shutter 0.8 is open over [0.125, 0.158] s.
     let (open, close) = (0.125f32, 0.125 + 0.8 / 24.0);
@@ -200,11 +202,13 @@ fn light_tracing_matches_path_tracing_while_the_lens_and_a_spot_light_animate() 
     let Lens::Perspective { yfov } = desc.cameras[0].lens else { panic!("the Cornell box camera is perspective") };
     desc.cameras[0].lens_keys = ramp(0.8 * yfov, 1.2 * yfov);
     let keys = LightKeys {
-        color: Rgb::new(1.0, 0.8, 0.6),
-        intensity: 1.0,
+        intensity: KeyedColor {
+            color: Rgb::new(1.0, 0.8, 0.6),
+            scale: 1.0,
+            color_keys: Some(Track { interpolation: Interpolation::Step, times: vec![open, 0.14], values: vec![Vec3::new(1.0, 0.8, 0.6), Vec3::new(0.4, 0.9, 1.0)] }),
+            scale_keys: ramp(2.0, 30.0),
+        },
         cone: (0.2, 0.5),
-        color_keys: Some(Track { interpolation: Interpolation::Step, times: vec![open, 0.14], values: vec![Vec3::new(1.0, 0.8, 0.6), Vec3::new(0.4, 0.9, 1.0)] }),
-        intensity_keys: ramp(2.0, 30.0),
         inner_cone_keys: None,
         outer_cone_keys: ramp(0.3, 0.8),
     };
@@ -216,7 +220,16 @@ fn light_tracing_matches_path_tracing_while_the_lens_and_a_spot_light_animate() 
         motion: Motion::fixed(Affine3A::from_rotation_translation(down, Vec3::new(-0.3, 0.9, 0.2))),
         keys: Some(Box::new(keys)),
     });
-    compare("zooming Cornell box with an animated spot", &Scene::build(desc, None).unwrap(), 4, 0.8);
+    // The ceiling light fades in and changes colour meanwhile.
+    for m in desc.materials.iter_mut().filter(|m| m.is_emissive()) {
+        m.emission_keys = Some(Box::new(KeyedColor {
+            color: m.emission,
+            scale: 1.0,
+            color_keys: Some(Track { interpolation: Interpolation::Linear, times: vec![open, close], values: vec![m.emission, Vec3::new(4.0, 12.0, 16.0)] }),
+            scale_keys: ramp(0.1, 1.5),
+        }));
+    }
+    compare("zooming Cornell box with an animated spot and a fading ceiling light", &Scene::build(desc, None).unwrap(), 4, 0.8);
 
     let mut scene = common::orthographic_floor();
     let Lens::Orthographic { ymag } = scene.camera.lens else { panic!("the floor's camera is orthographic") };

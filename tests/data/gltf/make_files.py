@@ -450,7 +450,7 @@ def optional_properties():
     other = b.vec3([(0, 0, 0), (0, 5, 0)])
     pointer = {
         "sampler": 0,
-        "target": {"path": "pointer", "extensions": {"KHR_animation_pointer": {"pointer": "/materials/0/emissiveFactor"}}},
+        "target": {"path": "pointer", "extensions": {"KHR_animation_pointer": {"pointer": "/meshes/0/weights"}}},
     }
     d = doc(
         b,
@@ -1193,9 +1193,9 @@ def animated_pointers(b, keys):
 
 
 # --- animation_pointer.gltf: KHR_animation_pointer channels on a node's translation, a
-# perspective camera's yfov (CUBICSPLINE), an orthographic camera's ymag and a spot light's
-# intensity, colour and outer cone; two pointers that are not read (a material factor and a
-# camera's znear, whose keys run to 3 s).
+# perspective camera's yfov (CUBICSPLINE), an orthographic camera's ymag, a spot light's
+# intensity, colour and outer cone, and an emissive material's strength and factor; two
+# pointers that are not read (a base colour factor and a camera's znear, whose keys run to 3 s).
 def animation_pointer():
     b = Buf()
     mesh = triangle_mesh(b)
@@ -1210,25 +1210,33 @@ def animation_pointer():
         ("/extensions/KHR_lights_punctual/lights/0/spot/outerConeAngle", [0.0, 2.0], [0.4, 0.8], b.scalars, "LINEAR"),
         ("/materials/0/pbrMetallicRoughness/baseColorFactor", [0.0, 1.0], [(1, 1, 1, 1), (1, 0, 0, 1)], b.vec4, "LINEAR"),
         ("/cameras/0/perspective/znear", [0.0, 3.0], [0.1, 0.2], b.scalars, "LINEAR"),
+        # The lamp's emission: strength LINEAR 0 → 4 over 1 s, factor white until 1 s, then green.
+        ("/materials/1/extensions/KHR_materials_emissive_strength/emissiveStrength", [0.0, 1.0], [0.0, 4.0], b.scalars, "LINEAR"),
+        ("/materials/1/emissiveFactor", [0.0, 1.0], [(1, 1, 1), (0, 1, 0)], b.vec3, "STEP"),
     ]
     d = doc(
         b,
-        scenes=[{"nodes": [0, 1, 2, 3]}],
+        scenes=[{"nodes": [0, 1, 2, 3, 4]}],
         nodes=[
             {"name": "mover", "mesh": 0},
             {"name": "zoom node", "camera": 0, "translation": [0, 0, 5]},
             {"name": "plan node", "camera": 1, "translation": [0, 0, 5]},
             # Pointing straight down from 2 units up.
             {"name": "spot node", "translation": [0, 2, 0], "rotation": q_axis((1, 0, 0), -90), "extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"name": "lamp", "mesh": 1, "translation": [0, 0, -1]},
         ],
-        meshes=[mesh],
-        materials=[{"name": "plain"}],
+        meshes=[mesh, {"name": "lamp", "primitives": [dict(mesh["primitives"][0], material=1)]}],
+        materials=[
+            {"name": "plain"},
+            # Emits nothing at t = 0 (strength key 0), though the static strength is 2.
+            {"name": "glow", "emissiveFactor": [1.0, 0.5, 0.25], "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 2.0}}},
+        ],
         cameras=[
             {"name": "zoom", "type": "perspective", "perspective": {"yfov": 0.3, "znear": 0.1, "aspectRatio": 1.0}},
             {"name": "plan", "type": "orthographic", "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 0.0, "zfar": 10.0}},
         ],
         animations=[animated_pointers(b, keys)],
-        extensionsUsed=["KHR_lights_punctual", "KHR_animation_pointer"],
+        extensionsUsed=["KHR_lights_punctual", "KHR_animation_pointer", "KHR_materials_emissive_strength"],
         extensions={
             "KHR_lights_punctual": {
                 "lights": [{"name": "spot", "type": "spot", "color": [1, 1, 1], "intensity": 10.0, "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.4}}]

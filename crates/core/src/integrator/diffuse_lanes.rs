@@ -641,6 +641,7 @@ unsafe fn run_avx512<const STAGE: u8>(lanes: &mut DiffuseLanes, pt: &PathTracer)
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::animation::{Interpolation, KeyedColor, Track};
     use crate::geometry::isa::Isa;
     use crate::light::environment::Environment;
     use crate::material::texture::Wrap;
@@ -686,7 +687,13 @@ mod tests {
         for m in textured.materials.iter_mut().filter(|m| m.is_emissive()) {
             m.emissive_texture = Some(TextureRef::new(textured.textures.len() - 1));
         }
-        let scenes = [load("scenes/cornell_static.gltf"), load("scenes/cornell.gltf"), load("scenes/chess.gltf"), with_other_lights, turned, textured];
+        // A light whose emission is animated (KHR_animation_pointer): lanes take it at their time.
+        let mut fading = load("scenes/cornell_static.gltf");
+        for m in fading.materials.iter_mut().filter(|m| m.is_emissive()) {
+            let ramp = Track { interpolation: Interpolation::Linear, times: vec![0.4, 0.5], values: vec![0.2, 1.7] };
+            m.emission_keys = Some(Box::new(KeyedColor { color: m.emission, scale: 1.0, color_keys: None, scale_keys: Some(ramp) }));
+        }
+        let scenes = [load("scenes/cornell_static.gltf"), load("scenes/cornell.gltf"), load("scenes/chess.gltf"), with_other_lights, turned, textured, fading];
         for (s, desc) in scenes.into_iter().enumerate() {
             let scene = Scene::build(desc, None).unwrap();
             let camera = scene.camera.with_resolution(64, 64);

@@ -1,6 +1,7 @@
 //! Emissive triangle meshes: uniform points by area at the query's time.
 
 use super::LightSample;
+use crate::animation::KeyedColor;
 use crate::geometry::{Accel, GeometricPoint, SurfacePoint};
 use crate::material::{AlphaMask, Texture, TextureRef};
 use crate::math::{Rgb, Vec2, Vec3};
@@ -9,8 +10,10 @@ use crate::sampling::{uniform_triangle, Distribution1D};
 #[derive(Clone, Debug)]
 pub struct AreaLight {
     pub instance: u32,
-    /// emissiveFactor × strength.
+    /// emissiveFactor × strength, when not animated.
     pub radiance: Rgb,
+    /// The same over time, when animated (KHR_animation_pointer).
+    pub keys: Option<Box<KeyedColor>>,
     pub two_sided: bool,
     /// emissiveTexture (linear RGB after sRGB decoding), multiplying `radiance`. Points are still
     /// chosen by area: the estimate stays unbiased, only its variance depends on the texture.
@@ -28,16 +31,22 @@ impl AreaLight {
     pub fn new(accel: &Accel, instance: u32, radiance: Rgb, two_sided: bool, texture: Option<TextureRef>) -> Self {
         let mesh = &accel.meshes[accel.instances[instance as usize].mesh];
         let areas = (0..mesh.triangle_count()).map(|i| mesh.triangle_area(i)).collect();
-        AreaLight { instance, radiance, two_sided, texture, mask: None, triangles: Distribution1D::new(areas) }
+        AreaLight { instance, radiance, keys: None, two_sided, texture, mask: None, triangles: Distribution1D::new(areas) }
+    }
+
+    /// emissiveFactor × strength at `time`.
+    #[inline]
+    pub fn radiance_at(&self, time: f64) -> Rgb {
+        self.keys.as_ref().map_or(self.radiance, |k| k.at(time))
     }
 
     /// Emitted radiance leaving the surface towards `w` (unit, world), seen by a ray that hit
-    /// it at `sp`.
+    /// it at `sp` (at the point's time).
     pub fn emitted(&self, sp: &SurfacePoint, w: Vec3, textures: &[Texture]) -> Rgb {
         if !(self.two_sided || w.dot(sp.ng) > 0.0) {
             return Rgb::ZERO;
         }
-        self.emitted_at(sp.uv, textures)
+        self.emitted_at(sp.uv, textures, sp.time)
     }
 
     /// What light sampling finds the point `sp` emits towards `w`: `emitted` times the part of
@@ -51,12 +60,13 @@ impl AreaLight {
         self.mask.map_or(1.0, |mask| mask.covered(textures, uv))
     }
 
-    /// Emitted radiance towards the front at texture coordinate `uv`.
+    /// Emitted radiance towards the front at texture coordinate `uv` and `time`.
     #[inline]
-    fn emitted_at(&self, uv: Vec2, textures: &[Texture]) -> Rgb {
+    fn emitted_at(&self, uv: Vec2, textures: &[Texture], time: f64) -> Rgb {
+        let radiance = self.radiance_at(time);
         match self.texture.and_then(|t| t.texel(textures, uv)) {
-            Some(texel) => self.radiance * texel.truncate(),
-            None => self.radiance,
+            Some(texel) => radiance * texel.truncate(),
+            None => radiance,
         }
     }
 
@@ -103,7 +113,7 @@ impl AreaLight {
         if sp.triangle_area <= 0.0 {
             return None;
         }
-        let mut radiance = self.emitted_at(sp.uv, textures);
+        let mut radiance = self.emitted_at(sp.uv, textures, time);
         if self.mask.is_some() {
             radiance *= self.coverage(sp.uv, textures);
         }

@@ -163,7 +163,7 @@ impl LightSampler {
                     b2,
                     tri_pmf,
                     pmf,
-                    radiance: a.radiance,
+                    radiance: a.radiance_at(time),
                     two_sided: a.two_sided,
                 });
             }

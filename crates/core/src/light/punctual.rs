@@ -4,7 +4,7 @@
 
 use super::environment::ENVIRONMENT_DISTANCE;
 use super::LightSample;
-use crate::animation::{Motion, Track};
+use crate::animation::{KeyedColor, Motion, Track};
 use crate::math::{Rgb, Vec3};
 
 /// The animated parameters of a punctual light, with the file's static values for those that
@@ -13,25 +13,15 @@ use crate::math::{Rgb, Vec3};
 /// (0 ≤ inner ≤ outer, 1e-4 ≤ outer ≤ π/2).
 #[derive(Clone, Debug)]
 pub struct LightKeys {
-    pub color: Rgb,
-    pub intensity: f32,
+    /// Colour × intensity.
+    pub intensity: KeyedColor,
     /// Spot cone angles in radians (inner, outer); unused for point and directional lights.
     pub cone: (f32, f32),
-    pub color_keys: Option<Track<Vec3>>,
-    pub intensity_keys: Option<Track<f32>>,
     pub inner_cone_keys: Option<Track<f32>>,
     pub outer_cone_keys: Option<Track<f32>>,
 }
 
 impl LightKeys {
-    /// Colour × intensity at `time`; a spline that overshoots below zero gives no light.
-    pub fn intensity_at(&self, time: f64) -> Rgb {
-        let t = time as f32;
-        let color = self.color_keys.as_ref().map_or(self.color, |k| k.sample(t));
-        let intensity = self.intensity_keys.as_ref().map_or(self.intensity, |k| k.sample(t));
-        (color * intensity).max(Rgb::ZERO)
-    }
-
     /// (cos outer, cos inner) at `time`.
     pub fn cone_at(&self, time: f64) -> (f32, f32) {
         let t = time as f32;
@@ -39,15 +29,6 @@ impl LightKeys {
         let outer = self.outer_cone_keys.as_ref().map_or(self.cone.1, |k| k.sample(t));
         let (inner, outer) = clamp_cone(inner, outer);
         (outer.cos(), inner.cos())
-    }
-
-    /// An upper bound of `intensity_at` over all times, component by component (for light
-    /// selection, which only needs a weight that is positive wherever the light shines): the
-    /// largest magnitudes of the keys, tangents included, times those of the other factor.
-    pub fn peak_intensity(&self) -> Rgb {
-        let color = self.color_keys.as_ref().map_or(self.color, |k| k.values.iter().fold(Rgb::ZERO, |m, v| m.max(v.abs())));
-        let intensity = self.intensity_keys.as_ref().map_or(self.intensity, |k| k.values.iter().fold(0.0f32, |m, v| m.max(v.abs())));
-        color * intensity
     }
 }
 
@@ -85,7 +66,7 @@ pub struct PunctualLight {
 impl PunctualLight {
     /// Radiant intensity (W/sr) along the axis at `time`.
     pub fn intensity_at(&self, time: f64) -> Rgb {
-        self.keys.as_ref().map_or(self.intensity, |k| k.intensity_at(time))
+        self.keys.as_ref().map_or(self.intensity, |k| k.intensity.at(time))
     }
 
     /// (cos outer, cos inner) at `time` for a spot light, None for a point light.
@@ -133,7 +114,7 @@ impl PunctualLight {
             (Some(_), Some(k)) if k.inner_cone_keys.is_none() && k.outer_cone_keys.is_none() => spot_scale(k.cone_at(0.0)),
             (Some(_), Some(_)) => sphere,
         };
-        super::LightSampler::power_of(self.keys.as_ref().map_or(self.intensity, |k| k.peak_intensity()), scale)
+        super::LightSampler::power_of(self.keys.as_ref().map_or(self.intensity, |k| k.intensity.peak()), scale)
     }
 }
 
@@ -161,12 +142,12 @@ impl DirectionalLight {
 
     /// Irradiance (W/m²) on a surface facing the light at `time`.
     pub fn irradiance_at(&self, time: f64) -> Rgb {
-        self.keys.as_ref().map_or(self.irradiance, |k| k.intensity_at(time))
+        self.keys.as_ref().map_or(self.irradiance, |k| k.intensity.at(time))
     }
 
     /// Irradiance over the whole animation, for light selection (the peak when animated).
     pub fn peak_irradiance(&self) -> Rgb {
-        self.keys.as_ref().map_or(self.irradiance, |k| k.peak_intensity())
+        self.keys.as_ref().map_or(self.irradiance, |k| k.intensity.peak())
     }
 
     /// From any point the light arrives from one direction: the shadow ray runs to infinity

@@ -26,6 +26,7 @@ mod tests;
 pub use bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 pub use texture::{TexCoords, Texture, TextureRef};
 
+use crate::animation::KeyedColor;
 use crate::math::Rgb;
 
 /// A glTF material's parameters (core model plus the KHR extensions we read).
@@ -58,6 +59,8 @@ pub struct MaterialDesc {
     pub attenuation_distance: f32,
     /// emissiveFactor × KHR_materials_emissive_strength, in W·sr⁻¹·m⁻² (linear RGB).
     pub emission: Rgb,
+    /// The same over time, when KHR_animation_pointer channels animate either factor.
+    pub emission_keys: Option<Box<KeyedColor>>,
     pub emissive_texture: Option<TextureRef>,
     pub double_sided: bool,
     /// glTF alphaMode: what the coverage (baseColorFactor's alpha times the base colour
@@ -186,6 +189,7 @@ impl Default for MaterialDesc {
             attenuation_color: Rgb::ONE,
             attenuation_distance: f32::INFINITY,
             emission: Rgb::ZERO,
+            emission_keys: None,
             emissive_texture: None,
             double_sided: false,
             alpha_mode: AlphaMode::Opaque,
@@ -217,7 +221,7 @@ impl Default for MaterialDesc {
 impl MaterialDesc {
     /// Asked at every hit: per-component tests, not `max_element`'s NaN-aware maximum.
     pub fn is_emissive(&self) -> bool {
-        self.emission.cmpgt(Rgb::ZERO).any()
+        self.emission.cmpgt(Rgb::ZERO).any() || self.emission_keys.as_ref().is_some_and(|k| k.peak().cmpgt(Rgb::ZERO).any())
     }
     /// Whether some ray may cross the surface: a MASK or BLEND material with a texture, or
     /// one whose factor alone lets rays through (a MASK factor below the cutoff cuts out all

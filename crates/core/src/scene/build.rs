@@ -146,13 +146,17 @@ fn build_lights(
         let two_sided = m.double_sided;
         let mut a = AreaLight::new(accel, i as u32, m.emission, two_sided, m.emissive_texture);
         a.mask = m.alpha_mask();
-        // doubleSided emitters radiate from both faces: twice the power.
+        a.keys = m.emission_keys.clone();
+        // doubleSided emitters radiate from both faces: twice the power; animated ones are
+        // weighed by their peak.
         let area = a.world_area(accel, 0.0) * if two_sided { 2.0 } else { 1.0 };
-        powers.push(LightSampler::power_of(m.emission, area * std::f32::consts::PI));
+        let peak = m.emission_keys.as_ref().map_or(m.emission, |k| k.peak());
+        powers.push(LightSampler::power_of(peak, area * std::f32::consts::PI));
+        let animated = if m.emission_keys.is_some() { " at t = 0, animated (KHR_animation_pointer)" } else { "" };
         info.push((
             "area".to_string(),
             inst.name.clone(),
-            format!("emissive mesh, radiance {:?}{}", m.emission.to_array(), if two_sided { ", two-sided" } else { "" }),
+            format!("emissive mesh, radiance {:?}{animated}{}", a.radiance_at(0.0).to_array(), if two_sided { ", two-sided" } else { "" }),
         ));
         lights.push(Light::Area(a));
     }

@@ -37,8 +37,8 @@
 //! - **Animation**: every translation/rotation/scale/weights channel of every animation, all on one clock
 //!   starting at 0 s; the duration is the latest key time of any channel. Key times must be
 //!   finite, non-negative and non-decreasing, values finite. KHR_animation_pointer channels
-//!   (`gltf/pointers.rs`) animate the same node properties, a camera's yfov or ymag, and a
-//!   punctual light's colour, intensity and spot cone.
+//!   (`gltf/pointers.rs`) animate the same node properties, a camera's yfov or ymag, a
+//!   punctual light's colour, intensity and spot cone, and a material's emission.
 //! - **Optional properties** the `gltf` crate's types would refuse are accepted as the spec
 //!   reads them: a scene without `nodes` is empty, an accessor without a buffer view is zeros,
 //!   and a channel whose target names no node (and is no KHR_animation_pointer channel) is
@@ -149,7 +149,7 @@ fn load(path: &str) -> SceneResult<SceneDesc> {
 
     let anims = animation::load_animations(&ctx)?;
     let mut textures = materials::Textures::new();
-    let mut mats = materials::load_materials(&ctx, &mut textures)?;
+    let mut mats = materials::load_materials(&ctx, &mut textures, &anims.pointed)?;
     let walk = nodes::walk(&ctx, anims.tracks, &anims.pointed, &mats)?;
     if walk.uses_default_material {
         mats.push(MaterialDesc::default());

@@ -59,9 +59,10 @@ pub struct PunctualLightDesc {
 #[derive(Clone, Debug)]
 pub struct ChannelInfo {
     pub animation: String,
-    /// What the channel animates: "node", or (KHR_animation_pointer) "camera" or "light".
+    /// What the channel animates: "node", or (KHR_animation_pointer) "camera", "light" or
+    /// "material".
     pub target: String,
-    /// The node's (camera's, light's) name.
+    /// The name of the node (camera, light, material) it animates.
     pub node: String,
     pub path: String,
     pub interpolation: String,

@@ -10,6 +10,8 @@ use gltf::json::texture::WrappingMode;
 use gltf::json::validation::Checked;
 
 use super::data::{read_uri, view_bytes, Ctx};
+use super::pointers::{EmissionTracks, PointedTracks};
+use crate::animation::KeyedColor;
 use crate::error::SceneResult;
 use crate::material::texture::Wrap;
 use crate::material::{self, MaterialDesc, Texture, TextureRef};
@@ -269,7 +271,7 @@ fn unsupported_extensions(ctx: &Ctx, i: usize, mel: &str) {
     }
 }
 
-fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Material) -> MaterialDesc {
+fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Material, emission_tracks: Option<&EmissionTracks>) -> MaterialDesc {
     let name = m.name.clone().unwrap_or_else(|| format!("material {i}"));
     let mel = match &m.name {
         Some(n) => format!("materials[{i}] (\"{n}\")"),
@@ -314,7 +316,16 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
     // KHR_materials_emissive_strength (an empty object means 1).
     let strength = ext.and_then(|e| e.emissive_strength.as_ref()).map_or(1.0, |s| s.emissive_strength.0);
     let strength = finite_factor(ctx, mel, "KHR_materials_emissive_strength emissiveStrength", strength, 0.0, f32::MAX, 1.0);
-    d.emission = finite_rgb(ctx, mel, "emissiveFactor", m.emissive_factor.0, 1.0, 0.0) * strength;
+    let factor = finite_rgb(ctx, mel, "emissiveFactor", m.emissive_factor.0, 1.0, 0.0);
+    d.emission = factor * strength;
+    if let Some(tracks) = emission_tracks {
+        d.emission_keys = Some(Box::new(KeyedColor {
+            color: factor,
+            scale: strength,
+            color_keys: tracks.factor.as_ref().map(|(t, _)| t.clone()),
+            scale_keys: tracks.strength.as_ref().map(|(t, _)| t.clone()),
+        }));
+    }
 
     if let Some(s) = ext.and_then(|e| e.specular.as_ref()) {
         d.specular = finite_factor(ctx, mel, "KHR_materials_specular specularFactor", s.specular_factor.0, 0.0, 1.0, 1.0);
@@ -544,7 +555,8 @@ fn load_iridescence(textures: &mut Textures, ext: &RawExtension, d: &mut Materia
     d.iridescence_thickness_texture = ext.texture(textures, "iridescenceThicknessTexture", false);
 }
 
-/// All materials of the file in order (so glTF material i is `materials[i]`).
-pub(super) fn load_materials(ctx: &Ctx, textures: &mut Textures) -> SceneResult<Vec<MaterialDesc>> {
-    Ok(ctx.root.materials.iter().enumerate().map(|(i, m)| load_material(ctx, textures, i, m)).collect())
+/// All materials of the file in order (so glTF material i is `materials[i]`), with their
+/// emission's KHR_animation_pointer tracks.
+pub(super) fn load_materials(ctx: &Ctx, textures: &mut Textures, pointed: &PointedTracks) -> SceneResult<Vec<MaterialDesc>> {
+    Ok(ctx.root.materials.iter().enumerate().map(|(i, m)| load_material(ctx, textures, i, m, pointed.materials.get(&i))).collect())
 }

@@ -19,7 +19,7 @@ use super::animation::{NodeTracks, WeightKeys};
 use super::data::{first_non_finite, read_floats, read_indices, Ctx};
 use super::pointers::{LightTracks, PointedTracks};
 use super::skins;
-use crate::animation::{Motion, NodeGraph, NodeId, NodeMotion, Track};
+use crate::animation::{KeyedColor, Motion, NodeGraph, NodeId, NodeMotion, Track};
 use crate::camera::Lens;
 use crate::error::SceneResult;
 use crate::geometry::accel::Instance;
@@ -559,11 +559,13 @@ fn light_keys(light: &json::extensions::scene::khr_lights_punctual::Light, kind:
     };
     let track = |k: &Option<(Track<f32>, String)>| k.as_ref().map(|(t, _)| t.clone());
     Box::new(LightKeys {
-        color: Rgb::from_array(light.color),
-        intensity: light.intensity,
+        intensity: KeyedColor {
+            color: Rgb::from_array(light.color),
+            scale: light.intensity,
+            color_keys: tracks.color.as_ref().map(|(t, _)| t.clone()),
+            scale_keys: track(&tracks.intensity),
+        },
         cone,
-        color_keys: tracks.color.as_ref().map(|(t, _)| t.clone()),
-        intensity_keys: track(&tracks.intensity),
         inner_cone_keys: track(&tracks.inner_cone),
         outer_cone_keys: track(&tracks.outer_cone),
     })

@@ -4,7 +4,8 @@
 //! Read: a node's `translation`, `rotation`, `scale` and `weights` (the same tracks as node
 //! channels), a camera's `perspective/yfov` and `orthographic/ymag` (a zoom), and a
 //! KHR_lights_punctual light's `color`, `intensity`, `spot/innerConeAngle` and
-//! `spot/outerConeAngle`. Any other pointer is ignored with one warning naming the channel and
+//! `spot/outerConeAngle`, and a material's `emissiveFactor` and
+//! `extensions/KHR_materials_emissive_strength/emissiveStrength`. Any other pointer is ignored with one warning naming the channel and
 //! the pointer; its key times still count towards the animation's duration. A pointer to an
 //! element that does not exist is an error, as a node channel's target is.
 //!
@@ -39,12 +40,20 @@ pub(super) struct LightTracks {
     pub outer_cone: Keyed<f32>,
 }
 
+/// What pointer channels animate on one material: its emission's two factors.
+#[derive(Clone, Default)]
+pub(super) struct EmissionTracks {
+    pub factor: Keyed<Vec3>,
+    pub strength: Keyed<f32>,
+}
+
 /// The tracks of pointer channels on things other than nodes, by the index of what they animate.
 #[derive(Default)]
 pub(super) struct PointedTracks {
     /// A camera's yfov (perspective) or ymag (orthographic).
     pub cameras: HashMap<usize, (Track<f32>, String)>,
     pub lights: HashMap<usize, LightTracks>,
+    pub materials: HashMap<usize, EmissionTracks>,
 }
 
 /// A property that a pointer names and this importer animates.
@@ -57,6 +66,8 @@ enum Target {
     LightIntensity(usize),
     LightInnerCone(usize),
     LightOuterCone(usize),
+    EmissiveFactor(usize),
+    EmissiveStrength(usize),
 }
 
 /// The document's top-level collection a pointer starts in, and the property path after the
@@ -97,6 +108,15 @@ fn target_of(pointer: &str) -> Option<(&'static str, usize, Result<Target, ()>)>
             };
             Some(("extensions.KHR_lights_punctual.lights", i, t))
         }
+        ["materials", i, rest @ ..] => {
+            let i = index(i)?;
+            let t = match rest {
+                ["emissiveFactor"] => Ok(Target::EmissiveFactor(i)),
+                ["extensions", "KHR_materials_emissive_strength", "emissiveStrength"] => Ok(Target::EmissiveStrength(i)),
+                _ => Err(()),
+            };
+            Some(("materials", i, t))
+        }
         _ => None,
     }
 }
@@ -110,6 +130,7 @@ fn collection_len(ctx: &Ctx, top: &str) -> usize {
     match top {
         "nodes" => ctx.root.nodes.len(),
         "cameras" => ctx.root.cameras.len(),
+        "materials" => ctx.root.materials.len(),
         _ => lights(ctx).len(),
     }
 }
@@ -185,7 +206,7 @@ pub(super) fn load_pointer_channels(ctx: &Ctx, out: &mut Animations) -> SceneRes
 }
 
 const READ: &str = "node translation, rotation, scale and weights, camera perspective/yfov and orthographic/ymag, \
-                    KHR_lights_punctual color, intensity and spot cone angles";
+                    KHR_lights_punctual color, intensity and spot cone angles, material emissiveFactor and emissiveStrength";
 
 fn load_channel(ctx: &Ctx, out: &mut Animations, ai: usize, element: &str, pointer: &str, keys: Keys) -> SceneResult<()> {
     let ignored = |out: &mut Animations, keys: &Keys, why: String| {
@@ -286,6 +307,36 @@ fn load_channel(ctx: &Ctx, out: &mut Animations, ai: usize, element: &str, point
             let name = light.name.clone().unwrap_or_else(|| format!("light {li}"));
             out.record(&animation, "light", name, property, &keys);
         }
+        Target::EmissiveFactor(mi) | Target::EmissiveStrength(mi) => {
+            let factor = target == Target::EmissiveFactor(mi);
+            let property = if factor { "emissiveFactor" } else { "extensions/KHR_materials_emissive_strength/emissiveStrength" };
+            let mut values = read_keyed_floats(ctx, &keys, if factor { 3 } else { 1 })?;
+            // As for the static factors: keys outside their range are clamped into it, with a warning.
+            let (lo, hi) = if factor { (0.0, 1.0) } else { (0.0, f32::MAX) };
+            let stride = if keys.cubic() { 3 } else { 1 };
+            let comps = if factor { 3 } else { 1 };
+            let mut clamped = false;
+            for k in 0..keys.times.len() {
+                let at = (k * stride + usize::from(keys.cubic())) * comps;
+                for v in &mut values[at..at + comps] {
+                    clamped |= !(lo..=hi).contains(v);
+                    *v = v.clamp(lo, hi);
+                }
+            }
+            if clamped {
+                ctx.warn(&keys.element, format!("{property} has keys outside [{lo}, {hi}]; they are clamped there"));
+            }
+            let slots = out.pointed.materials.entry(mi).or_default();
+            let what = format!("materials[{mi}] {property}");
+            if factor {
+                let colors = values.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
+                keep(ctx, &mut slots.factor, Track { interpolation: keys.interpolation, times: keys.times.clone(), values: colors }, element, &what);
+            } else {
+                keep(ctx, &mut slots.strength, scalar_track(&keys, values), element, &what);
+            }
+            let name = ctx.root.materials[mi].name.clone().unwrap_or_else(|| format!("material {mi}"));
+            out.record(&animation, "material", name, property, &keys);
+        }
     }
     Ok(())
 }
@@ -304,7 +355,9 @@ mod tests {
             Some(("extensions.KHR_lights_punctual.lights", 2, Ok(Target::LightOuterCone(2))))
         );
         assert_eq!(target_of("/cameras/0/perspective/znear"), Some(("cameras", 0, Err(()))));
-        assert_eq!(target_of("/materials/0/emissiveFactor"), None);
+        assert_eq!(target_of("/materials/0/emissiveFactor"), Some(("materials", 0, Ok(Target::EmissiveFactor(0)))));
+        assert_eq!(target_of("/materials/0/pbrMetallicRoughness/baseColorFactor"), Some(("materials", 0, Err(()))));
+        assert_eq!(target_of("/meshes/0/weights"), None);
         // Indices are decimal without leading zeros (JSON pointer array indices).
         assert_eq!(target_of("/nodes/01/scale"), None);
         assert_eq!(target_of("/nodes/x/scale"), None);
