@@ -327,3 +327,8 @@ fn animation_pointers_to_nothing_or_out_of_range() {
     fails("bad_pointer_target.gltf", "animations[0].channels[0]", "names cameras[3], which does not exist");
     fails("bad_pointer_yfov.gltf", "animations[0].samplers[0]", "key 1 sets perspective/yfov to 4");
 }
+
+#[test]
+fn gpu_instances_of_different_counts() {
+    fails("bad_instancing_counts.gltf", "nodes[0].extensions.EXT_mesh_gpu_instancing", "SCALE has 3 instances, TRANSLATION has 2");
+}

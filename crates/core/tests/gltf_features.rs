@@ -500,3 +500,20 @@ fn morph_targets_take_the_nodes_or_the_meshs_weights() {
     assert!(d.warnings.iter().any(|w| w.contains("nodes[2]") && w.contains("has 1 morph target weights, but meshes[0] has 2 targets")), "{:?}", d.warnings);
     assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
 }
+
+#[test]
+fn gpu_instances_are_placed_by_their_node_and_their_own_transforms() {
+    let d = load("gpu_instancing.gltf");
+    // Vertex (1, 0, 0) of each instance: the node's translation (LINEAR (0, 0, -2) → (1, 0, -2)
+    // over 1 s) after the instance's own TRS.
+    let corner = |name: &str, t: f64| instance(&d, name).motion.at(t).transform_point3(Vec3::X);
+    for (name, at_0) in [("forest (instance 0)", Vec3::new(1.0, 0.0, -2.0)), ("forest (instance 1)", Vec3::new(2.0, 1.0, -2.0)), ("forest (instance 2)", Vec3::new(2.0, 3.0, -2.0))] {
+        assert_vec(corner(name, 0.0), at_0, name);
+        assert_vec(corner(name, 1.0), at_0 + Vec3::X, name);
+    }
+    // The fourth has a zero scale: left out, with one warning.
+    assert_eq!(d.instances.len(), 3);
+    assert_eq!(d.meshes.len(), 1, "the instances share one mesh");
+    assert_eq!(count_warnings(&d, "nodes[0]: 1 of its 4 EXT_mesh_gpu_instancing instances have a singular world transform"), 1, "{:?}", d.warnings);
+    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
+}

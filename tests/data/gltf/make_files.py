@@ -1246,6 +1246,28 @@ def animation_pointer():
     write("animation_pointer.gltf", d)
 
 
+# --- gpu_instancing.gltf: EXT_mesh_gpu_instancing on a moving node: three instances of a
+# triangle (the second turned 90° about Z, the third scaled by 2) and a fourth with a zero
+# scale, which is not rendered.
+def gpu_instancing():
+    b = Buf()
+    mesh = triangle_mesh(b)
+    attributes = {
+        "TRANSLATION": b.vec3([(0, 0, 0), (2, 0, 0), (0, 3, 0), (5, 5, 5)]),
+        "ROTATION": b.vec4([(0, 0, 0, 1), q_axis((0, 0, 1), 90), (0, 0, 0, 1), (0, 0, 0, 1)]),
+        "SCALE": b.vec3([(1, 1, 1), (1, 1, 1), (2, 2, 2), (0, 0, 0)]),
+    }
+    sampler = {"input": b.scalars([0.0, 1.0]), "output": b.vec3([(0, 0, -2), (1, 0, -2)])}
+    d = doc(
+        b,
+        nodes=[{"name": "forest", "mesh": 0, "translation": [0, 0, -2], "extensions": {"EXT_mesh_gpu_instancing": {"attributes": attributes}}}],
+        meshes=[mesh],
+        animations=[{"samplers": [sampler], "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}],
+        extensionsUsed=["EXT_mesh_gpu_instancing"],
+    )
+    write("gpu_instancing.gltf", d)
+
+
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
         f.write('{"asset": {"version": "2.0"}, "nodes": [ {"mesh": 0 ]\n')
@@ -1351,6 +1373,13 @@ def bad():
         anim = animated_pointers(b, [(pointer, [0.0, 1.0], values, b.scalars, "LINEAR")])
         write(name, doc(b, nodes=[{"camera": 0}], cameras=cams, animations=[anim], extensionsUsed=["KHR_animation_pointer"]))
 
+    # EXT_mesh_gpu_instancing whose TRANSLATION and SCALE disagree on the number of instances.
+    b = Buf()
+    mesh = triangle_mesh(b)
+    attributes = {"TRANSLATION": b.vec3([(0, 0, 0), (1, 0, 0)]), "SCALE": b.vec3([(1, 1, 1)] * 3)}
+    d = doc(b, nodes=[{"mesh": 0, "extensions": {"EXT_mesh_gpu_instancing": {"attributes": attributes}}}], meshes=[mesh])
+    write("bad_instancing_counts.gltf", d)
+
 
 if __name__ == "__main__":
     interpolation()
@@ -1377,4 +1406,5 @@ if __name__ == "__main__":
     morph()
     deforming()
     animation_pointer()
+    gpu_instancing()
     bad()

@@ -10,7 +10,8 @@
 //!   Triangle lists, strips and fans are read; points and lines are skipped with a warning.
 //!   NORMAL (normalised), TEXCOORD_0, TANGENT and COLOR_0 (RGB, multiplying the base colour;
 //!   alpha is dropped) are kept. Morph targets are applied with the node's (else the mesh's)
-//!   default weights, unless a `weights` channel animates them.
+//!   default weights, unless a `weights` channel animates them. EXT_mesh_gpu_instancing places
+//!   a node's mesh once per instance (the node's transform times the instance's TRS).
 //! - **Skins and animated morph weights** make the instance a deforming one
 //!   (`geometry::deform`): JOINTS_n / WEIGHTS_n sets and inverseBindMatrices are read
 //!   (`gltf/skins.rs`), and a skinned mesh is placed by its joints, not by its node.

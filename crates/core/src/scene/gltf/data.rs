@@ -58,6 +58,8 @@ const KNOWN_EXTENSIONS: &[&str] = &[
     "KHR_mesh_quantization",
     // WebP textures (Blender's exporter writes them on request).
     "EXT_texture_webp",
+    // Mesh instances on a node (`nodes::gpu_instances`).
+    "EXT_mesh_gpu_instancing",
     // Animated camera, light and node properties (`pointers`; others are warned about there).
     "KHR_animation_pointer",
 ];

@@ -401,26 +401,39 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
             let mi = mi.value();
             let mesh = root.meshes.get(mi).ok_or_else(|| ctx.err(&el, format!("meshes[{mi}] does not exist")))?;
             let skin = node.skin.map(|s| s.value());
-            let motion = Motion::from_graph(&graph, id);
-            // A skinned mesh ignores its node's transform (the joints place it).
-            let singular = skin.is_none() && !motion.is_animated() && {
-                let det = motion.at(0.0).matrix3.determinant();
-                !(det != 0.0 && det.is_finite())
+            let name = node_name.clone().unwrap_or_else(|| format!("node {ni}"));
+            let instances = gpu_instances(ctx, ni, &mut graph, id, skin.is_some())?;
+            let instanced = instances.is_some();
+            let (placements, total): (Vec<(Motion, String)>, usize) = match instances {
+                None => (vec![(Motion::from_graph(&graph, id), name)], 1),
+                Some((children, total)) => {
+                    let named = children.iter().map(|&(c, k)| (Motion::from_graph(&graph, c), format!("{name} (instance {k})")));
+                    (named.collect(), total)
+                }
             };
+            // Instances left out for a zero scale of their own, then those whose world transform is.
+            let mut singular = total - placements.len();
             let weight_tracks = match weight_keys {
                 Some((keys, cel)) => animated_weights(ctx, &cel, mi, keys)?,
                 None => None,
             };
-            if singular {
-                ctx.warn(&el, "its world transform is singular (a zero scale); its mesh is not rendered");
-            } else {
-                // Nodes that give a mesh other morph weights get their own copy of it; animated
-                // weights start from the base mesh.
-                let weights = match &weight_tracks {
-                    Some(tracks) => vec![0.0; tracks.len()],
-                    None => morph_weights(ctx, ni, mi),
+            // Nodes that give a mesh other morph weights get their own copy of it; animated
+            // weights start from the base mesh.
+            let weights = match &weight_tracks {
+                Some(tracks) => vec![0.0; tracks.len()],
+                None => morph_weights(ctx, ni, mi),
+            };
+            let weight_bits: Vec<u32> = weights.iter().map(|w| w.to_bits()).collect();
+            for (motion, instance_name) in &placements {
+                // A skinned mesh ignores its node's transform (the joints place it).
+                let zero_scale = skin.is_none() && !motion.is_animated() && {
+                    let det = motion.at(0.0).matrix3.determinant();
+                    !(det != 0.0 && det.is_finite())
                 };
-                let weight_bits: Vec<u32> = weights.iter().map(|w| w.to_bits()).collect();
+                if zero_scale {
+                    singular += 1;
+                    continue;
+                }
                 for pi in 0..mesh.primitives.len() {
                     let key = (mi, pi, weight_bits.clone());
                     let mesh_index = match mesh_of.get(&key) {
@@ -446,8 +459,16 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
                     if skin.is_some() || weight_tracks.is_some() {
                         moving.push(Deforming { instance: out.instances.len(), node: ni, mi, pi, skin, weights: weight_tracks.clone() });
                     }
-                    out.instances.push(Instance::new(node_name.clone().unwrap_or_else(|| format!("node {ni}")), mesh_index, material, motion.clone()));
+                    out.instances.push(Instance::new(instance_name.clone(), mesh_index, material, motion.clone()));
                 }
+            }
+            match (singular, instanced) {
+                (0, _) => {}
+                (_, false) => ctx.warn(&el, "its world transform is singular (a zero scale); its mesh is not rendered"),
+                (k, true) => ctx.warn(
+                    &el,
+                    format!("{k} of its {total} EXT_mesh_gpu_instancing instances have a singular world transform (a zero scale); they are not rendered"),
+                ),
             }
         }
 
@@ -548,6 +569,76 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
     }
     attach_deformations(ctx, &mut out, &moving, &mesh_targets, &graph, &node_ids)?;
     Ok(out)
+}
+
+/// Whether node `ni` carries EXT_mesh_gpu_instancing.
+fn node_is_instanced(ctx: &Ctx, ni: usize) -> bool {
+    ctx.raw_at("nodes", ni).and_then(|n| n.get("extensions")).and_then(|e| e.get(GPU_INSTANCING)).is_some()
+}
+
+const GPU_INSTANCING: &str = "EXT_mesh_gpu_instancing";
+
+/// EXT_mesh_gpu_instancing: the node's mesh is drawn once per instance, each placed by the
+/// node's world transform times the instance's own TRANSLATION, ROTATION and SCALE (each
+/// optional, all of one count). Returns one child of node `id` per instance with the instance's
+/// index (instances with a zero scale are left out) and the file's number of instances, or None
+/// when the node has no such extension. On a skinned node, whose joints place the mesh, the instances
+/// would all coincide: they are ignored with a warning.
+fn gpu_instances(ctx: &Ctx, ni: usize, graph: &mut NodeGraph, id: NodeId, skinned: bool) -> SceneResult<Option<(Vec<(NodeId, usize)>, usize)>> {
+    if !node_is_instanced(ctx, ni) {
+        return Ok(None);
+    }
+    let el = format!("nodes[{ni}].extensions.{GPU_INSTANCING}");
+    if skinned {
+        ctx.warn(&el, "is ignored on a skinned node (its joints place the mesh); the mesh is rendered once");
+        return Ok(None);
+    }
+    let ext = &ctx.raw["nodes"][ni]["extensions"][GPU_INSTANCING];
+    let attributes = ext.get("attributes").and_then(|a| a.as_object()).ok_or_else(|| ctx.err(&el, "attributes is missing or not an object"))?;
+    let read = |name: &str, ty: Type, comps: usize| -> SceneResult<Option<Vec<f32>>> {
+        let Some(acc) = attributes.get(name) else { return Ok(None) };
+        let acc = acc.as_u64().ok_or_else(|| ctx.err(&el, format!("attributes.{name} is not an accessor index")))? as usize;
+        // Rotations may be normalized integers, as animation outputs may.
+        let d = read_floats(ctx, acc, &[ty], name == "ROTATION", &format!("{name} of {el}"))?;
+        if let Some((i, v)) = first_non_finite(&d) {
+            return Err(ctx.err(&el, format!("{name} (accessors[{acc}]) instance {i} has value {v}, which is not finite")));
+        }
+        debug_assert_eq!(d.comps(), comps);
+        Ok(Some(d.data.iter().map(|&v| v as f32).collect()))
+    };
+    let translation = read("TRANSLATION", Type::Vec3, 3)?;
+    let rotation = read("ROTATION", Type::Vec4, 4)?;
+    let scale = read("SCALE", Type::Vec3, 3)?;
+    let counts: Vec<(&str, usize)> = [("TRANSLATION", &translation, 3), ("ROTATION", &rotation, 4), ("SCALE", &scale, 3)]
+        .into_iter()
+        .filter_map(|(name, v, c)| v.as_ref().map(|v| (name, v.len() / c)))
+        .collect();
+    let Some(&(_, count)) = counts.first() else {
+        return Err(ctx.err(&el, "has none of the attributes TRANSLATION, ROTATION and SCALE"));
+    };
+    if let Some((name, n)) = counts.iter().find(|(_, n)| *n != count) {
+        return Err(ctx.err(&el, format!("{name} has {n} instances, {} has {count}: all attributes must have one count", counts[0].0)));
+    }
+    let mut children = Vec::with_capacity(count);
+    for k in 0..count {
+        let t = translation.as_ref().map_or(Vec3::ZERO, |v| Vec3::from_slice(&v[3 * k..3 * k + 3]));
+        let s = scale.as_ref().map_or(Vec3::ONE, |v| Vec3::from_slice(&v[3 * k..3 * k + 3]));
+        let r = match &rotation {
+            None => Quat::IDENTITY,
+            Some(v) => {
+                let q = Quat::from_slice(&v[4 * k..4 * k + 4]);
+                let l = q.length();
+                if !(l > 1e-6 && l.is_finite()) {
+                    return Err(ctx.err(&el, format!("ROTATION of instance {k} has length {l}, not a unit quaternion")));
+                }
+                q / l
+            }
+        };
+        if s.x * s.y * s.z != 0.0 {
+            children.push((graph.add(NodeMotion::fixed(format!("instance {k}"), Affine3A::from_scale_rotation_translation(s, r, t)), Some(id)), k));
+        }
+    }
+    Ok(Some((children, count)))
 }
 
 /// A light's animated parameters: the pointer channels' tracks, and the file's static values
