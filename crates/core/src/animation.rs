@@ -153,7 +153,9 @@ pub struct KeyedColor {
 
 impl KeyedColor {
     /// The product at `time`; a spline that overshoots below zero gives zero, not a negative
-    /// colour.
+    /// colour. Out of line: the static values' path, inlined where lights are evaluated, stays
+    /// small.
+    #[inline(never)]
     pub fn at(&self, time: f64) -> Rgb {
         let t = time as f32;
         let color = self.color_keys.as_ref().map_or(self.color, |k| k.sample(t));
@@ -165,6 +167,7 @@ impl KeyedColor {
     /// of the keys (tangents included, which bounds a spline between its keys only roughly),
     /// times those of the other factor. For light selection, which needs a weight that is
     /// positive wherever the light shines, not an exact one.
+    #[inline(never)]
     pub fn peak(&self) -> Rgb {
         let color = self.color_keys.as_ref().map_or(self.color, |k| k.values.iter().fold(Rgb::ZERO, |m, v| m.max(v.abs())));
         let scale = self.scale_keys.as_ref().map_or(self.scale, |k| k.values.iter().fold(0.0f32, |m, v| m.max(v.abs())));

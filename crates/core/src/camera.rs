@@ -102,8 +102,15 @@ impl Camera {
     fn half_extents_at(&self, time: f64) -> (f32, f32) {
         match &self.lens_keys {
             None => (self.half_x, self.half_y),
-            Some(keys) => Self::half_extents(self.lens, lens_parameter(lens_at(self.lens, Some(keys), time)), self.width, self.height),
+            Some(keys) => self.zoomed_half_extents(keys, time),
         }
+    }
+
+    /// `half_extents_at` for an animated lens: out of line, so that the static lens's path,
+    /// inlined into every camera ray, stays small.
+    #[inline(never)]
+    fn zoomed_half_extents(&self, keys: &Track<f32>, time: f64) -> (f32, f32) {
+        Self::half_extents(self.lens, lens_parameter(lens_at(self.lens, Some(keys), time)), self.width, self.height)
     }
 
     /// Whether the lens itself is animated (not only the camera's node).

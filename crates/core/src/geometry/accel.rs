@@ -205,7 +205,10 @@ impl Accel {
         self.bounds
     }
 
-    /// Closest hit along the ray at the ray's time.
+    /// Closest hit along the ray at the ray's time. Inline: it is small, and the path tracer's
+    /// row loop calls it for every segment (out of line it cost 1.3 % of a render's
+    /// instructions).
+    #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let best = self.flat.intersect(ray.o, ray.d, ray.t_max).map(|(flat, h)| {
             let (instance, prim) = self.flat_address[flat as usize];

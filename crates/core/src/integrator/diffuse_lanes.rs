@@ -687,7 +687,8 @@ mod tests {
         for m in textured.materials.iter_mut().filter(|m| m.is_emissive()) {
             m.emissive_texture = Some(TextureRef::new(textured.textures.len() - 1));
         }
-        // A light whose emission is animated (KHR_animation_pointer): lanes take it at their time.
+        // A light whose emission is animated (KHR_animation_pointer): posed by
+        // `AreaLight::choose`, which takes the emission at the path's time.
         let mut fading = load("scenes/cornell_static.gltf");
         for m in fading.materials.iter_mut().filter(|m| m.is_emissive()) {
             let ramp = Track { interpolation: Interpolation::Linear, times: vec![0.4, 0.5], values: vec![0.2, 1.7] };
@@ -763,7 +764,8 @@ mod tests {
                 assert!(hits + given > 1000 && deep > 50 && connected > 500, "{at}: {hits} + {given} vertices, {deep} deep, {connected} connected");
                 assert!(if pose_hits { hits > 500 } else { hits == 0 }, "{at}: {hits} hits posed in the lanes");
                 assert_eq!(whole > 100, s == 3, "{at}: {whole} whole light samples");
-                assert_eq!(posed_points > 100, s == 5, "{at}: {posed_points} points posed on a light");
+                // Textured and animated lights are posed by `AreaLight::choose`, the others in the lanes.
+                assert_eq!(posed_points > 100, s == 5 || s == 6, "{at}: {posed_points} points posed on a light");
             }
         }
     }

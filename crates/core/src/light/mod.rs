@@ -154,16 +154,16 @@ impl LightSampler {
         }
         let (i, pmf, _) = self.select.sample(u_select);
         if let Light::Area(a) = &self.lights[i] {
-            // An untextured, unmasked light that never moves: its point is left to pose on the
-            // triangle.
-            if let (None, None, Some(triangles)) = (a.texture, a.mask, accel.world_triangles(a.instance as usize)) {
+            // An untextured, unmasked light that never moves and whose emission is not
+            // animated: its point is left to pose on the triangle.
+            if let (None, None, None, Some(triangles)) = (a.texture, a.mask, &a.keys, accel.world_triangles(a.instance as usize)) {
                 return a.choose_triangle(u).map_or(Chosen::Nothing, |(tri, tri_pmf, b1, b2)| Chosen::OnTriangle {
                     triangle: &triangles[tri as usize],
                     b1,
                     b2,
                     tri_pmf,
                     pmf,
-                    radiance: a.radiance_at(time),
+                    radiance: a.radiance,
                     two_sided: a.two_sided,
                 });
             }
