@@ -281,3 +281,11 @@ def test_info_lists_pointer_channels(run_cli, real_core):
     assert "yfov 22.92 deg" in result.out, result.out
     ignored = [line for line in result.err_lines if "is not supported" in line]
     assert len(ignored) == 2 and all("the channel is ignored" in line for line in ignored), result.err
+
+
+def test_info_counts_gpu_instances(run_cli, real_core):
+    """EXT_mesh_gpu_instancing: one mesh, three instances drawn (the fourth has a zero scale)."""
+    result = run_cli("info", REPO / "tests" / "data" / "gltf" / "gpu_instancing.gltf")
+    assert result.status == 0, result.err
+    assert "triangle: 1 triangles, 3 instances" in result.out, result.out
+    assert any("1 of its 4 EXT_mesh_gpu_instancing instances" in line for line in result.err_lines), result.err

@@ -271,7 +271,10 @@ def format_info(path: str, info: dict) -> str:
     lines.append(f"meshes ({len(meshes)}, {total} triangles):")
     for mesh in meshes:
         deformation = f", {mesh['deformation']}" if mesh.get("deformation") else ""
-        lines.append(f"    {mesh.get('name')!s}: {int(mesh.get('triangles', 0))} triangles{deformation}")
+        # A mesh drawn more than once (several nodes, EXT_mesh_gpu_instancing) says how often.
+        count = int(mesh.get("instances", 1))
+        instances = f", {count} instances" if count > 1 else ""
+        lines.append(f"    {mesh.get('name')!s}: {int(mesh.get('triangles', 0))} triangles{instances}{deformation}")
 
     materials = info.get("materials", [])
     lines.append(f"materials ({len(materials)}):")

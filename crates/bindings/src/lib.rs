@@ -93,10 +93,11 @@ impl PyScene {
         }
         d.set_item("cameras", cams)?;
         let meshes = PyList::empty(py);
-        for (name, tris, deformation) in &s.info.meshes {
+        for (name, tris, instances, deformation) in &s.info.meshes {
             let m = PyDict::new(py);
             m.set_item("name", name)?;
             m.set_item("triangles", tris)?;
+            m.set_item("instances", instances)?;
             m.set_item("deformation", deformation)?;
             meshes.append(m)?;
         }

@@ -79,7 +79,12 @@ impl Scene {
         }
         let info = SceneInfo {
             cameras: cameras.iter().map(|c| (c.name.clone(), lens_at(c.lens, c.lens_keys.as_ref(), 0.0), c.aspect, c.motion.is_animated() || c.lens_keys.is_some())).collect(),
-            meshes: accel.meshes.iter().enumerate().map(|(k, m)| (m.name.clone(), m.triangle_count(), deformation_note(&accel, k))).collect(),
+            meshes: accel
+                .meshes
+                .iter()
+                .enumerate()
+                .map(|(k, m)| (m.name.clone(), m.triangle_count(), accel.instances.iter().filter(|i| i.mesh == k).count(), deformation_note(&accel, k)))
+                .collect(),
             materials: materials
                 .iter()
                 .enumerate()

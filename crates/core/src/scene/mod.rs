@@ -276,8 +276,8 @@ impl Scene {
 pub struct SceneInfo {
     /// (name, lens at t = 0, aspect, whether its node or its lens is animated).
     pub cameras: Vec<(String, Lens, Option<f32>, bool)>,
-    /// (name, triangles, how its instances deform: "" when rigid).
-    pub meshes: Vec<(String, usize, String)>,
+    /// (name, triangles, instances, how its instances deform: "" when rigid).
+    pub meshes: Vec<(String, usize, usize, String)>,
     pub materials: Vec<(String, String)>,
     pub lights: Vec<(String, String, String)>,
     pub channels: Vec<ChannelInfo>,
