@@ -138,8 +138,6 @@ impl<T: Keyable> Track<T> {
     }
 }
 
-/// A node's local transform: static TRS or matrix, with optional animated channels.
-
 /// A colour times a scalar, either of which may be keyed: a light's colour × intensity, a
 /// material's emissiveFactor × emissive strength (KHR_animation_pointer). The static values
 /// stand in for the factor that is not keyed.
@@ -175,6 +173,7 @@ impl KeyedColor {
     }
 }
 
+/// A node's local transform: static TRS or matrix, with optional animated channels.
 #[derive(Clone, Debug)]
 pub struct NodeMotion {
     pub name: String,

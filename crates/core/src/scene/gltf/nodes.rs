@@ -578,13 +578,17 @@ fn node_is_instanced(ctx: &Ctx, ni: usize) -> bool {
 
 const GPU_INSTANCING: &str = "EXT_mesh_gpu_instancing";
 
+/// The instances of a node (their nodes in the graph with their index in the file) and the
+/// file's number of instances.
+type GpuInstances = (Vec<(NodeId, usize)>, usize);
+
 /// EXT_mesh_gpu_instancing: the node's mesh is drawn once per instance, each placed by the
 /// node's world transform times the instance's own TRANSLATION, ROTATION and SCALE (each
 /// optional, all of one count). Returns one child of node `id` per instance with the instance's
 /// index (instances with a zero scale are left out) and the file's number of instances, or None
 /// when the node has no such extension. On a skinned node, whose joints place the mesh, the instances
 /// would all coincide: they are ignored with a warning.
-fn gpu_instances(ctx: &Ctx, ni: usize, graph: &mut NodeGraph, id: NodeId, skinned: bool) -> SceneResult<Option<(Vec<(NodeId, usize)>, usize)>> {
+fn gpu_instances(ctx: &Ctx, ni: usize, graph: &mut NodeGraph, id: NodeId, skinned: bool) -> SceneResult<Option<GpuInstances>> {
     if !node_is_instanced(ctx, ni) {
         return Ok(None);
     }
