@@ -25,7 +25,7 @@ use crate::error::SceneResult;
 use crate::geometry::accel::Instance;
 use crate::geometry::deform::{Deformation, Morph, MorphTarget, Skin, VertexPose};
 use crate::geometry::{tangents, TriangleMesh};
-use crate::light::punctual::LightKeys;
+use crate::light::punctual::{clamp_cone, LightKeys};
 use crate::material::MaterialDesc;
 use crate::math::{Affine3A, Mat4, Quat, Rgb, Vec2, Vec3, Vec4};
 use crate::scene::{CameraDesc, PunctualKind, PunctualLightDesc};
@@ -516,7 +516,7 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
             if out.cameras.iter().any(|c| c.name == name) {
                 name = format!("{name} (nodes[{ni}])");
             }
-            let lens_keys = pointed.cameras.get(&ci).map(|(keys, _)| keys.clone());
+            let lens_keys = pointed.cameras.get(&ci).and_then(|k| k.as_ref()).map(|(keys, _)| keys.clone());
             out.cameras.push(CameraDesc { name, lens, aspect, motion: Motion::from_graph(&graph, id), lens_keys });
         }
 
@@ -533,9 +533,7 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
                     if !(inner.is_finite() && outer.is_finite()) {
                         return Err(ctx.err(&lel, "spot cone angles are not finite"));
                     }
-                    let half_pi = std::f32::consts::FRAC_PI_2;
-                    let o = outer.clamp(1e-4, half_pi);
-                    let i = inner.clamp(0.0, o);
+                    let (i, o) = clamp_cone(inner, outer);
                     if o != outer || i != inner || inner >= outer {
                         ctx.warn(&lel, format!("spot cone angles must satisfy 0 <= innerConeAngle ({inner}) < outerConeAngle ({outer}) <= pi/2; using {i} and {o}"));
                     }

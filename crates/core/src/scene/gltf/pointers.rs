@@ -51,7 +51,7 @@ pub(super) struct EmissionTracks {
 #[derive(Default)]
 pub(super) struct PointedTracks {
     /// A camera's yfov (perspective) or ymag (orthographic).
-    pub cameras: HashMap<usize, (Track<f32>, String)>,
+    pub cameras: HashMap<usize, Keyed<f32>>,
     pub lights: HashMap<usize, LightTracks>,
     pub materials: HashMap<usize, EmissionTracks>,
 }
@@ -152,10 +152,18 @@ fn read_keyed_floats(ctx: &Ctx, keys: &Keys, comps: usize) -> SceneResult<Vec<f3
     Ok(d.data.iter().map(|&v| v as f32).collect())
 }
 
+/// Where key k's value (not its tangents) is in a track's raw values: k · stride + offset.
+fn value_layout(keys: &Keys) -> (usize, usize) {
+    if keys.cubic() {
+        (3, 1)
+    } else {
+        (1, 0)
+    }
+}
+
 /// The key values (not the tangents) of a track's raw values, with their key numbers.
 fn key_values<T: Copy>(keys: &Keys, values: &[T]) -> Vec<(usize, T)> {
-    let stride = if keys.cubic() { 3 } else { 1 };
-    let offset = if keys.cubic() { 1 } else { 0 };
+    let (stride, offset) = value_layout(keys);
     (0..keys.times.len()).map(|k| (k, values[k * stride + offset])).collect()
 }
 
@@ -248,19 +256,17 @@ fn load_channel(ctx: &Ctx, out: &mut Animations, ai: usize, element: &str, point
                     return Err(ctx.err(&keys.element, format!("key {k} sets {property} to {v}, which must be {range}")));
                 }
             }
-            if wanted == CameraType::Orthographic && values.iter().any(|&v| v < 0.0) {
+            // As for the static ymag: a negative one is used as its magnitude (tangents stay).
+            let negative: Vec<usize> = key_values(&keys, &values).into_iter().filter(|(_, v)| *v < 0.0).map(|(k, _)| k).collect();
+            if !negative.is_empty() {
                 ctx.warn(&keys.element, "orthographic/ymag has negative keys; using their magnitudes");
-                values.iter_mut().for_each(|v| *v = v.abs());
+                let (stride, offset) = value_layout(&keys);
+                negative.iter().for_each(|&k| values[k * stride + offset] = -values[k * stride + offset]);
             }
             let name = camera.name.clone().unwrap_or_else(|| format!("camera {ci}"));
             out.record(&animation, "camera", name, property, &keys);
-            let track = scalar_track(&keys, values);
-            match out.pointed.cameras.get(&ci) {
-                Some((_, prev)) => ctx.warn(element, format!("cameras[{ci}] {property} is already animated by {prev}; this channel is ignored")),
-                None => {
-                    out.pointed.cameras.insert(ci, (track, element.to_string()));
-                }
-            }
+            let slot = out.pointed.cameras.entry(ci).or_default();
+            keep(ctx, slot, scalar_track(&keys, values), element, &format!("cameras[{ci}] {property}"));
         }
         Target::LightColor(li) | Target::LightIntensity(li) | Target::LightInnerCone(li) | Target::LightOuterCone(li) => {
             let light = &lights(ctx)[li];
@@ -313,11 +319,11 @@ fn load_channel(ctx: &Ctx, out: &mut Animations, ai: usize, element: &str, point
             let mut values = read_keyed_floats(ctx, &keys, if factor { 3 } else { 1 })?;
             // As for the static factors: keys outside their range are clamped into it, with a warning.
             let (lo, hi) = if factor { (0.0, 1.0) } else { (0.0, f32::MAX) };
-            let stride = if keys.cubic() { 3 } else { 1 };
+            let (stride, offset) = value_layout(&keys);
             let comps = if factor { 3 } else { 1 };
             let mut clamped = false;
             for k in 0..keys.times.len() {
-                let at = (k * stride + usize::from(keys.cubic())) * comps;
+                let at = (k * stride + offset) * comps;
                 for v in &mut values[at..at + comps] {
                     clamped |= !(lo..=hi).contains(v);
                     *v = v.clamp(lo, hi);
