@@ -332,3 +332,8 @@ fn animation_pointers_to_nothing_or_out_of_range() {
 fn gpu_instances_of_different_counts() {
     fails("bad_instancing_counts.gltf", "nodes[0].extensions.EXT_mesh_gpu_instancing", "SCALE has 3 instances, TRANSLATION has 2");
 }
+
+#[test]
+fn visibility_that_is_not_a_boolean() {
+    fails("bad_visibility.gltf", "nodes[0].extensions.KHR_node_visibility", "visible must be true or false");
+}

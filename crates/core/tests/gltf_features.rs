@@ -517,3 +517,13 @@ fn gpu_instances_are_placed_by_their_node_and_their_own_transforms() {
     assert_eq!(count_warnings(&d, "nodes[0]: 1 of its 4 EXT_mesh_gpu_instancing instances have a singular world transform"), 1, "{:?}", d.warnings);
     assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
 }
+
+#[test]
+fn hidden_nodes_hide_their_meshes_and_lights_but_not_their_cameras() {
+    let d = load("node_visibility.gltf");
+    let names: Vec<&str> = d.instances.iter().map(|i| i.name.as_str()).collect();
+    assert_eq!(names, ["plain", "explicit"], "a hidden node hides its whole subtree, whatever the children say");
+    assert!(d.punctual_lights.is_empty(), "the bulb under the hidden node gives no light");
+    assert_eq!(d.cameras.len(), 1, "visibility does not affect cameras");
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+}

@@ -1268,6 +1268,33 @@ def gpu_instancing():
     write("gpu_instancing.gltf", d)
 
 
+# --- node_visibility.gltf: KHR_node_visibility. "hidden" is not visible, and neither is its
+# child "shown anyway" (visible true) nor the point light on "hidden bulb"; the camera under
+# "hidden" still counts. "plain" (no extension) and "explicit" (visible true) are rendered.
+def node_visibility():
+    b = Buf()
+    mesh = triangle_mesh(b)
+    hide = {"KHR_node_visibility": {"visible": False}}
+    show = {"KHR_node_visibility": {"visible": True}}
+    d = doc(
+        b,
+        scenes=[{"nodes": [0, 1, 2]}],
+        nodes=[
+            {"name": "hidden", "mesh": 0, "children": [3, 4, 5], "extensions": hide},
+            {"name": "plain", "mesh": 0},
+            {"name": "explicit", "mesh": 0, "extensions": show},
+            {"name": "shown anyway", "mesh": 0, "extensions": show},
+            {"name": "hidden bulb", "extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"name": "camera node", "camera": 0},
+        ],
+        meshes=[mesh],
+        cameras=[{"name": "cam", "type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.1}}],
+        extensionsUsed=["KHR_node_visibility", "KHR_lights_punctual"],
+        extensions={"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 1.0}]}},
+    )
+    write("node_visibility.gltf", d)
+
+
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
         f.write('{"asset": {"version": "2.0"}, "nodes": [ {"mesh": 0 ]\n')
@@ -1380,6 +1407,12 @@ def bad():
     d = doc(b, nodes=[{"mesh": 0, "extensions": {"EXT_mesh_gpu_instancing": {"attributes": attributes}}}], meshes=[mesh])
     write("bad_instancing_counts.gltf", d)
 
+    # KHR_node_visibility whose visible is not a boolean.
+    b = Buf()
+    mesh = triangle_mesh(b)
+    d = doc(b, nodes=[{"mesh": 0, "extensions": {"KHR_node_visibility": {"visible": "no"}}}], meshes=[mesh])
+    write("bad_visibility.gltf", d)
+
 
 if __name__ == "__main__":
     interpolation()
@@ -1407,4 +1440,5 @@ if __name__ == "__main__":
     deforming()
     animation_pointer()
     gpu_instancing()
+    node_visibility()
     bad()

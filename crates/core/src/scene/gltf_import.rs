@@ -12,6 +12,8 @@
 //!   alpha is dropped) are kept. Morph targets are applied with the node's (else the mesh's)
 //!   default weights, unless a `weights` channel animates them. EXT_mesh_gpu_instancing places
 //!   a node's mesh once per instance (the node's transform times the instance's TRS).
+//!   KHR_node_visibility `visible: false` leaves out the meshes and lights of the node and all
+//!   its descendants (cameras stay); animated visibility is not read (one warning).
 //! - **Skins and animated morph weights** make the instance a deforming one
 //!   (`geometry::deform`): JOINTS_n / WEIGHTS_n sets and inverseBindMatrices are read
 //!   (`gltf/skins.rs`), and a skinned mesh is placed by its joints, not by its node.

@@ -60,6 +60,8 @@ const KNOWN_EXTENSIONS: &[&str] = &[
     "EXT_texture_webp",
     // Mesh instances on a node (`nodes::gpu_instances`).
     "EXT_mesh_gpu_instancing",
+    // Hidden subtrees (`nodes::node_visible`; animated visibility is warned about in `pointers`).
+    "KHR_node_visibility",
     // Animated camera, light and node properties (`pointers`; others are warned about there).
     "KHR_animation_pointer",
 ];

@@ -380,8 +380,9 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
     let mut moving: Vec<Deforming> = Vec::new();
     let lights = root.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map(|l| &l.lights[..]).unwrap_or(&[]);
 
-    let mut stack: Vec<(usize, Option<NodeId>)> = roots.iter().rev().map(|&r| (r, None)).collect();
-    while let Some((ni, parent_id)) = stack.pop() {
+    // Each entry carries whether its parent is visible (KHR_node_visibility hides a subtree).
+    let mut stack: Vec<(usize, Option<NodeId>, bool)> = roots.iter().rev().map(|&r| (r, None, true)).collect();
+    while let Some((ni, parent_id, parent_visible)) = stack.pop() {
         let el = format!("nodes[{ni}]");
         if std::mem::replace(&mut visited[ni], true) {
             return Err(ctx.err(&el, "is reached twice while walking the scene (the node hierarchy has a cycle)"));
@@ -397,7 +398,8 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
             ctx.warn(cel, format!("animates the morph target weights of nodes[{ni}], which has no mesh; ignored"));
         }
 
-        if let Some(mi) = node.mesh {
+        let visible = parent_visible && node_visible(ctx, ni)?;
+        if let Some(mi) = node.mesh.filter(|_| visible) {
             let mi = mi.value();
             let mesh = root.meshes.get(mi).ok_or_else(|| ctx.err(&el, format!("meshes[{mi}] does not exist")))?;
             let skin = node.skin.map(|s| s.value());
@@ -520,7 +522,7 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
             out.cameras.push(CameraDesc { name, lens, aspect, motion: Motion::from_graph(&graph, id), lens_keys });
         }
 
-        if let Some(l) = node.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()) {
+        if let Some(l) = node.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).filter(|_| visible) {
             let li = l.light.value();
             let lel = format!("extensions.KHR_lights_punctual.lights[{li}]");
             let light = lights.get(li).ok_or_else(|| ctx.err(&el, format!("{lel} does not exist")))?;
@@ -562,11 +564,23 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
         }
 
         for c in node.children.iter().flatten().rev() {
-            stack.push((c.value(), Some(id)));
+            stack.push((c.value(), Some(id), visible));
         }
     }
     attach_deformations(ctx, &mut out, &moving, &mesh_targets, &graph, &node_ids)?;
     Ok(out)
+}
+
+/// KHR_node_visibility's `visible` on node `ni` (true without the extension). A hidden node hides
+/// its meshes and lights and those of all its descendants; cameras are not affected.
+fn node_visible(ctx: &Ctx, ni: usize) -> SceneResult<bool> {
+    let Some(ext) = ctx.raw_at("nodes", ni).and_then(|n| n.get("extensions")).and_then(|e| e.get("KHR_node_visibility")) else {
+        return Ok(true);
+    };
+    match ext.get("visible") {
+        None => Ok(true),
+        Some(v) => v.as_bool().ok_or_else(|| ctx.err(format!("nodes[{ni}].extensions.KHR_node_visibility"), "visible must be true or false")),
+    }
 }
 
 /// Whether node `ni` carries EXT_mesh_gpu_instancing.
