@@ -275,6 +275,7 @@ def test_info_lists_pointer_channels(run_cli, real_core):
         "light spot intensity, LINEAR",
         "light spot spot/outerConeAngle, LINEAR",
         "material glow emissiveFactor, STEP",
+        "material plain pbrMetallicRoughness/roughnessFactor, LINEAR",
     ):
         assert line in result.out, result.out
     # The camera's field of view at t = 0 is the first key's (0.4 rad), not the file's static 0.3.

@@ -33,11 +33,13 @@ fn pointer_channels_are_read_and_the_others_named_in_one_warning_each() {
         ("light", "spot", "spot/outerConeAngle"),
         ("material", "glow", "extensions/KHR_materials_emissive_strength/emissiveStrength"),
         ("material", "glow", "emissiveFactor"),
+        ("material", "plain", "pbrMetallicRoughness/baseColorFactor"),
+        ("material", "plain", "pbrMetallicRoughness/roughnessFactor"),
     ];
     assert_eq!(listed, want.map(|(a, b, c)| (a.to_string(), b.to_string(), c.to_string())).to_vec());
     // The znear channel is not read, but its keys (to 3 s) are part of the animation.
     assert_eq!(d.duration, 3.0);
-    for (channel, pointer) in [(6, "/materials/0/pbrMetallicRoughness/baseColorFactor"), (7, "/cameras/0/perspective/znear")] {
+    for (channel, pointer) in [(6, "/materials/0/normalTexture/scale"), (7, "/cameras/0/perspective/znear")] {
         let about: Vec<&String> = d.warnings.iter().filter(|w| w.contains(pointer)).collect();
         assert_eq!(about.len(), 1, "{:?}", d.warnings);
         assert!(about[0].contains(&format!("animations[0].channels[{channel}]")) && about[0].contains("ignored"), "{}", about[0]);
@@ -122,4 +124,20 @@ fn an_emissive_materials_strength_and_factor_follow_their_keys() {
         let seen = area.emitted(&sp, Vec3::Z, &scene.textures);
         assert!((seen - want).length() < 1e-6, "t = {t}: {seen:?}");
     }
+}
+
+#[test]
+fn a_materials_base_colour_and_roughness_follow_their_keys() {
+    let d = load();
+    let plain = d.materials.iter().find(|m| m.name == "plain").unwrap();
+    // baseColorFactor LINEAR white → red and roughnessFactor LINEAR 1 → 0 over 1 s; an animated
+    // roughness stays above MIN_ANIMATED_ROUGHNESS, so the lobe is GGX at every time.
+    for (t, colour, roughness) in [(0.0, Vec3::ONE, 1.0), (0.5, Vec3::new(1.0, 0.5, 0.5), 0.5), (1.0, Vec3::X, pathsweep_core::material::MIN_ANIMATED_ROUGHNESS)] {
+        let at = plain.at_time(t);
+        assert!((at.base_color - colour).length() < 1e-6, "t = {t}: {:?}", at.base_color);
+        close(at.roughness, roughness, "roughness");
+    }
+    assert_eq!(plain.at_time(2.0).metallic, 1.0, "metallic is not animated");
+    let scene = Scene::build(load(), None).unwrap();
+    assert!(scene.info.materials.iter().any(|(name, text)| name == "plain" && text.contains("animated (shown at t = 0)")), "{:?}", scene.info.materials);
 }

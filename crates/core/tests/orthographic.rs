@@ -24,13 +24,18 @@ fn looking_down(height: f32) -> Affine3A {
 }
 
 fn scene() -> Scene {
+    scene_with(MaterialDesc { name: "floor".into(), base_color: Rgb::splat(ALBEDO), metallic: 0.0, specular: 0.0, ..MaterialDesc::default() })
+}
+
+/// The floor of material `floor` under the bulb, seen from above.
+fn scene_with(floor_material: MaterialDesc) -> Scene {
     let p = |x: f32, z: f32| Vec3::new(x, 0.0, z);
     let floor = TriangleMesh::new("floor", vec![p(-50.0, -50.0), p(50.0, -50.0), p(50.0, 50.0), p(-50.0, 50.0)], vec![[0, 2, 1], [0, 3, 2]]);
     let desc = SceneDesc {
         source: "orthographic".into(),
         meshes: vec![floor],
         instances: vec![Instance::new("floor", 0, 0, Motion::fixed(Affine3A::IDENTITY))],
-        materials: vec![MaterialDesc { name: "floor".into(), base_color: Rgb::splat(ALBEDO), metallic: 0.0, specular: 0.0, ..MaterialDesc::default() }],
+        materials: vec![floor_material],
         punctual_lights: vec![PunctualLightDesc {
             name: "bulb".into(),
             kind: PunctualKind::Point,
@@ -44,13 +49,13 @@ fn scene() -> Scene {
     Scene::build(desc, None).unwrap()
 }
 
-#[test]
-fn each_pixel_sees_the_floor_right_below_it() {
-    let scene = scene();
+/// The largest relative error of frame `frame` (at 30 fps) against albedo / π · I · cos θ / r²
+/// of the floor point below each pixel.
+fn worst_pixel_error(scene: &Scene, frame: u32, albedo: f32) -> f64 {
     let w = 16u32;
     let spp = 64;
     let s = RenderSettings { width: w, height: w, spp_start: 0, spp_count: spp, max_depth: 8, seed: 9, nee: true, time: TimeDomain::new(30.0, 0.0) };
-    let film = render_frame(&scene, 0, &s).film.scaled(1.0 / spp as f64);
+    let film = render_frame(scene, frame, &s).film.scaled(1.0 / spp as f64);
     let pixel = 2.0 * YMAG / w as f32;
     let mut worst = 0.0f64;
     for j in 0..w {
@@ -65,7 +70,7 @@ fn each_pixel_sees_the_floor_right_below_it() {
                     let z = -YMAG + (j as f32 + (b as f32 + 0.5) / n as f32) * pixel;
                     let to_light = LIGHT - Vec3::new(x, 0.0, z);
                     let r2 = to_light.length_squared();
-                    want += (ALBEDO / std::f32::consts::PI * INTENSITY * (to_light.y / r2.sqrt()) / r2) as f64;
+                    want += (albedo / std::f32::consts::PI * INTENSITY * (to_light.y / r2.sqrt()) / r2) as f64;
                 }
             }
             want /= (n * n) as f64;
@@ -73,8 +78,30 @@ fn each_pixel_sees_the_floor_right_below_it() {
             worst = worst.max((got - want).abs() / want);
         }
     }
+    worst
+}
+
+#[test]
+fn each_pixel_sees_the_floor_right_below_it() {
     // Jittered samples within each pixel: a few per cent where the light is closest.
+    let worst = worst_pixel_error(&scene(), 0, ALBEDO);
     assert!(worst < 0.03, "worst relative pixel error {worst}");
+}
+
+/// An animated base colour (KHR_animation_pointer's baseColorFactor): each frame's floor has the
+/// albedo of its own time (LINEAR 0.2 → 0.8 over 1 s), not the static one.
+#[test]
+fn an_animated_base_colour_is_taken_at_each_frames_time() {
+    use pathsweep_core::animation::{Interpolation, Track};
+    use pathsweep_core::material::FactorKeys;
+    let ramp = Track { interpolation: Interpolation::Linear, times: vec![0.0, 1.0], values: vec![Vec3::splat(0.2), Vec3::splat(0.8)] };
+    let keys = FactorKeys { base_color: Some(ramp), ..FactorKeys::default() };
+    let floor = MaterialDesc { name: "floor".into(), base_color: Rgb::splat(ALBEDO), metallic: 0.0, specular: 0.0, factor_keys: Some(Box::new(keys)), ..MaterialDesc::default() };
+    let scene = scene_with(floor);
+    for (frame, albedo) in [(0, 0.2f32), (15, 0.5), (30, 0.8)] {
+        let worst = worst_pixel_error(&scene, frame, albedo);
+        assert!(worst < 0.03, "frame {frame}: worst relative pixel error {worst} against albedo {albedo}");
+    }
 }
 
 #[test]

@@ -1194,8 +1194,9 @@ def animated_pointers(b, keys):
 
 # --- animation_pointer.gltf: KHR_animation_pointer channels on a node's translation, a
 # perspective camera's yfov (CUBICSPLINE), an orthographic camera's ymag, a spot light's
-# intensity, colour and outer cone, and an emissive material's strength and factor; two
-# pointers that are not read (a base colour factor and a camera's znear, whose keys run to 3 s).
+# intensity, colour and outer cone, an emissive material's strength and factor, and another
+# material's base colour and roughness; two pointers that are not read (a normal texture's
+# scale and a camera's znear, whose keys run to 3 s).
 def animation_pointer():
     b = Buf()
     mesh = triangle_mesh(b)
@@ -1208,11 +1209,15 @@ def animation_pointer():
         ("/extensions/KHR_lights_punctual/lights/0/intensity", [0.0, 1.0], [10.0, 30.0], b.scalars, "LINEAR"),
         ("/extensions/KHR_lights_punctual/lights/0/color", [0.0, 1.0], [(1, 1, 1), (1, 0.5, 0)], b.vec3, "STEP"),
         ("/extensions/KHR_lights_punctual/lights/0/spot/outerConeAngle", [0.0, 2.0], [0.4, 0.8], b.scalars, "LINEAR"),
-        ("/materials/0/pbrMetallicRoughness/baseColorFactor", [0.0, 1.0], [(1, 1, 1, 1), (1, 0, 0, 1)], b.vec4, "LINEAR"),
+        ("/materials/0/normalTexture/scale", [0.0, 1.0], [1.0, 0.5], b.scalars, "LINEAR"),
         ("/cameras/0/perspective/znear", [0.0, 3.0], [0.1, 0.2], b.scalars, "LINEAR"),
         # The lamp's emission: strength LINEAR 0 → 4 over 1 s, factor white until 1 s, then green.
         ("/materials/1/extensions/KHR_materials_emissive_strength/emissiveStrength", [0.0, 1.0], [0.0, 4.0], b.scalars, "LINEAR"),
         ("/materials/1/emissiveFactor", [0.0, 1.0], [(1, 1, 1), (0, 1, 0)], b.vec3, "STEP"),
+        # The plain material (metallic 1, roughness 1 by default) turns red and smooth over 1 s;
+        # its alpha keys (1) are the static alpha.
+        ("/materials/0/pbrMetallicRoughness/baseColorFactor", [0.0, 1.0], [(1, 1, 1, 1), (1, 0, 0, 1)], b.vec4, "LINEAR"),
+        ("/materials/0/pbrMetallicRoughness/roughnessFactor", [0.0, 1.0], [1.0, 0.0], b.scalars, "LINEAR"),
     ]
     d = doc(
         b,

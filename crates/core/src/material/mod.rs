@@ -26,7 +26,8 @@ mod tests;
 pub use bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 pub use texture::{TexCoords, Texture, TextureRef};
 
-use crate::animation::KeyedColor;
+use crate::animation::{KeyedColor, Track};
+use std::borrow::Cow;
 use crate::math::Rgb;
 
 /// A glTF material's parameters (core model plus the KHR extensions we read).
@@ -61,6 +62,9 @@ pub struct MaterialDesc {
     pub emission: Rgb,
     /// The same over time, when KHR_animation_pointer channels animate either factor.
     pub emission_keys: Option<Box<KeyedColor>>,
+    /// baseColorFactor (RGB), metallicFactor and roughnessFactor over time, when
+    /// KHR_animation_pointer channels animate them (`at_time`).
+    pub factor_keys: Option<Box<FactorKeys>>,
     pub emissive_texture: Option<TextureRef>,
     pub double_sided: bool,
     /// glTF alphaMode: what the coverage (baseColorFactor's alpha times the base colour
@@ -190,6 +194,7 @@ impl Default for MaterialDesc {
             attenuation_distance: f32::INFINITY,
             emission: Rgb::ZERO,
             emission_keys: None,
+            factor_keys: None,
             emissive_texture: None,
             double_sided: false,
             alpha_mode: AlphaMode::Opaque,
@@ -218,7 +223,39 @@ impl Default for MaterialDesc {
     }
 }
 
+/// The metallic-roughness factors that KHR_animation_pointer animates; None where static.
+#[derive(Clone, Debug, Default)]
+pub struct FactorKeys {
+    pub base_color: Option<Track<Vec3>>,
+    pub metallic: Option<Track<f32>>,
+    pub roughness: Option<Track<f32>>,
+}
+
+/// The least roughness an animated roughness takes. Whether a lobe is delta is the material's,
+/// fixed for all times (path-space mutations rely on it), so an animated roughness keeps GGX
+/// lobes however low its keys go.
+pub const MIN_ANIMATED_ROUGHNESS: f32 = 1e-3;
+
 impl MaterialDesc {
+    /// The material at `time`: its animated factors (clamped into [0, 1], roughness into
+    /// [`MIN_ANIMATED_ROUGHNESS`], 1]) in place of the static ones.
+    pub fn at_time(&self, time: f64) -> Cow<'_, MaterialDesc> {
+        let Some(keys) = &self.factor_keys else { return Cow::Borrowed(self) };
+        let t = time as f32;
+        let mut d = self.clone();
+        if let Some(k) = &keys.base_color {
+            d.base_color = k.sample(t).clamp(Vec3::ZERO, Vec3::ONE);
+        }
+        if let Some(k) = &keys.metallic {
+            d.metallic = k.sample(t).clamp(0.0, 1.0);
+        }
+        if let Some(k) = &keys.roughness {
+            d.roughness = k.sample(t).clamp(MIN_ANIMATED_ROUGHNESS, 1.0);
+        }
+        d.factor_keys = None;
+        Cow::Owned(d)
+    }
+
     /// Asked at every hit: per-component tests, not `max_element`'s NaN-aware maximum.
     pub fn is_emissive(&self) -> bool {
         self.emission.cmpgt(Rgb::ZERO).any() || self.emission_keys.as_ref().is_some_and(|k| k.peak().cmpgt(Rgb::ZERO).any())
@@ -644,7 +681,7 @@ fn anisotropy_params(desc: &MaterialDesc, textures: &[Texture], uv: TexCoords) -
 /// a scene computes it once instead of at every hit.
 pub fn uniform_bsdf(desc: &MaterialDesc) -> Option<SurfaceBsdf> {
     // A layer that is off reads no texture, but the importer does not decode those anyway.
-    if desc.shading_textures().iter().any(|(_, t)| t.is_some()) {
+    if desc.factor_keys.is_some() || desc.shading_textures().iter().any(|(_, t)| t.is_some()) {
         return None;
     }
     Some(bsdf_at(desc, &[], Vec2::ZERO))
@@ -675,6 +712,10 @@ fn textured_note(slots: &[(&str, Option<TextureRef>)]) -> String {
 /// unsupported or approximated (each a phrase naming the feature; the caller adds the material
 /// name). Describes the material's factors; textures are mentioned but not evaluated.
 pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
+    // An animated material is described as it is at t = 0.
+    let keyed_note = if desc.factor_keys.is_some() { ", base colour, metallic or roughness animated (shown at t = 0)" } else { "" };
+    let at_start = desc.at_time(0.0);
+    let desc = &*at_start;
     let mut issues = Vec::new();
     let check01 = |name: &str, v: f32, issues: &mut Vec<String>| {
         if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
@@ -813,5 +854,5 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
         AlphaMode::Blend if desc.has_cutouts() => ", covering the fraction alpha of each point (alphaMode BLEND)".to_string(),
         _ => String::new(),
     };
-    (text + &tex_note + &translucent_note + &film_note + &sheen_note + &coat_note + &mask_note, issues)
+    (text + &tex_note + &translucent_note + &film_note + &sheen_note + &coat_note + &mask_note + keyed_note, issues)
 }

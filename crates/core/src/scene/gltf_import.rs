@@ -41,7 +41,8 @@
 //!   starting at 0 s; the duration is the latest key time of any channel. Key times must be
 //!   finite, non-negative and non-decreasing, values finite. KHR_animation_pointer channels
 //!   (`gltf/pointers.rs`) animate the same node properties, a camera's yfov or ymag, a
-//!   punctual light's colour, intensity and spot cone, and a material's emission.
+//!   punctual light's colour, intensity and spot cone, and a material's emission, base colour,
+//!   metallic and roughness factors.
 //! - **Optional properties** the `gltf` crate's types would refuse are accepted as the spec
 //!   reads them: a scene without `nodes` is empty, an accessor without a buffer view is zeros,
 //!   and a channel whose target names no node (and is no KHR_animation_pointer channel) is

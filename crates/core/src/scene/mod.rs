@@ -243,14 +243,18 @@ impl Scene {
         }
     }
 
-    /// `bsdf_at` where textures or vertex colours may vary it. Out of line, so that what is
+    /// `bsdf_at` where textures, vertex colours or animated factors may vary it (the latter at
+    /// the point's time). Out of line, so that what is
     /// inlined at every hit stays the common case: one load and a branch.
     #[inline(never)]
     fn varying_bsdf_at(&self, sp: &SurfacePoint) -> Cow<'_, SurfaceBsdf> {
         let mesh = &self.accel.meshes[self.accel.instances[sp.instance as usize].mesh];
         match (&self.uniform_bsdfs[sp.material as usize], mesh.color_at(sp.prim, sp.b1, sp.b2)) {
             (Some(b), None) => Cow::Borrowed(b),
-            (_, tint) => Cow::Owned(bsdf_tinted(&self.materials[sp.material as usize], &self.textures, self.tex_coords(sp), tint.unwrap_or(Rgb::ONE))),
+            (_, tint) => {
+                let material = self.materials[sp.material as usize].at_time(sp.time);
+                Cow::Owned(bsdf_tinted(&material, &self.textures, self.tex_coords(sp), tint.unwrap_or(Rgb::ONE)))
+            }
         }
     }
 

@@ -10,12 +10,12 @@ use gltf::json::texture::WrappingMode;
 use gltf::json::validation::Checked;
 
 use super::data::{read_uri, view_bytes, Ctx};
-use super::pointers::{EmissionTracks, PointedTracks};
-use crate::animation::KeyedColor;
+use super::pointers::{MaterialTracks, PointedTracks};
+use crate::animation::{KeyedColor, Track};
 use crate::error::SceneResult;
 use crate::material::texture::Wrap;
-use crate::material::{self, MaterialDesc, Texture, TextureRef};
-use crate::math::{Affine2, Rgb, Vec2, Vec4};
+use crate::material::{self, FactorKeys, MaterialDesc, Texture, TextureRef};
+use crate::math::{Affine2, Rgb, Vec2, Vec3, Vec4};
 
 /// Material extensions that are mapped (everything else on a material gets a warning).
 pub(super) const MATERIAL_EXTENSIONS: &[&str] = &[
@@ -271,7 +271,7 @@ fn unsupported_extensions(ctx: &Ctx, i: usize, mel: &str) {
     }
 }
 
-fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Material, emission_tracks: Option<&EmissionTracks>) -> MaterialDesc {
+fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Material, tracks: Option<&MaterialTracks>) -> MaterialDesc {
     let name = m.name.clone().unwrap_or_else(|| format!("material {i}"));
     let mel = match &m.name {
         Some(n) => format!("materials[{i}] (\"{n}\")"),
@@ -318,13 +318,20 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
     let strength = finite_factor(ctx, mel, "KHR_materials_emissive_strength emissiveStrength", strength, 0.0, f32::MAX, 1.0);
     let factor = finite_rgb(ctx, mel, "emissiveFactor", m.emissive_factor.0, 1.0, 0.0);
     d.emission = factor * strength;
-    if let Some(tracks) = emission_tracks {
-        d.emission_keys = Some(Box::new(KeyedColor {
-            color: factor,
-            scale: strength,
-            color_keys: tracks.factor.as_ref().map(|(t, _)| t.clone()),
-            scale_keys: tracks.strength.as_ref().map(|(t, _)| t.clone()),
-        }));
+    if let Some(tracks) = tracks {
+        let track = |k: &Option<(Track<f32>, String)>| k.as_ref().map(|(t, _)| t.clone());
+        let colours = |k: &Option<(Track<Vec3>, String)>| k.as_ref().map(|(t, _)| t.clone());
+        if tracks.emissive_factor.is_some() || tracks.emissive_strength.is_some() {
+            d.emission_keys = Some(Box::new(KeyedColor {
+                color: factor,
+                scale: strength,
+                color_keys: colours(&tracks.emissive_factor),
+                scale_keys: track(&tracks.emissive_strength),
+            }));
+        }
+        if tracks.base_color.is_some() || tracks.metallic.is_some() || tracks.roughness.is_some() {
+            d.factor_keys = Some(Box::new(FactorKeys { base_color: colours(&tracks.base_color), metallic: track(&tracks.metallic), roughness: track(&tracks.roughness) }));
+        }
     }
 
     if let Some(s) = ext.and_then(|e| e.specular.as_ref()) {

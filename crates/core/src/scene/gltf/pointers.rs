@@ -4,8 +4,10 @@
 //! Read: a node's `translation`, `rotation`, `scale` and `weights` (the same tracks as node
 //! channels), a camera's `perspective/yfov` and `orthographic/ymag` (a zoom), and a
 //! KHR_lights_punctual light's `color`, `intensity`, `spot/innerConeAngle` and
-//! `spot/outerConeAngle`, and a material's `emissiveFactor` and
-//! `extensions/KHR_materials_emissive_strength/emissiveStrength`. Any other pointer is ignored with one warning naming the channel and
+//! `spot/outerConeAngle`, and a material's `emissiveFactor`,
+//! `extensions/KHR_materials_emissive_strength/emissiveStrength` and
+//! `pbrMetallicRoughness/baseColorFactor|metallicFactor|roughnessFactor` (the base colour's
+//! RGB: its alpha, which decides cut-outs, stays static). Any other pointer is ignored with one warning naming the channel and
 //! the pointer; its key times still count towards the animation's duration. A pointer to an
 //! element that does not exist is an error, as a node channel's target is.
 //!
@@ -40,11 +42,48 @@ pub(super) struct LightTracks {
     pub outer_cone: Keyed<f32>,
 }
 
-/// What pointer channels animate on one material: its emission's two factors.
+/// What pointer channels animate on one material.
 #[derive(Clone, Default)]
-pub(super) struct EmissionTracks {
-    pub factor: Keyed<Vec3>,
-    pub strength: Keyed<f32>,
+pub(super) struct MaterialTracks {
+    pub emissive_factor: Keyed<Vec3>,
+    pub emissive_strength: Keyed<f32>,
+    /// The RGB of baseColorFactor.
+    pub base_color: Keyed<Vec3>,
+    pub metallic: Keyed<f32>,
+    pub roughness: Keyed<f32>,
+}
+
+/// A material property that pointers animate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum MaterialProperty {
+    EmissiveFactor,
+    EmissiveStrength,
+    BaseColor,
+    Metallic,
+    Roughness,
+}
+
+impl MaterialProperty {
+    const ALL: [MaterialProperty; 5] = [Self::EmissiveFactor, Self::EmissiveStrength, Self::BaseColor, Self::Metallic, Self::Roughness];
+
+    /// The pointer's path after `/materials/i/`.
+    fn path(self) -> &'static str {
+        match self {
+            Self::EmissiveFactor => "emissiveFactor",
+            Self::EmissiveStrength => "extensions/KHR_materials_emissive_strength/emissiveStrength",
+            Self::BaseColor => "pbrMetallicRoughness/baseColorFactor",
+            Self::Metallic => "pbrMetallicRoughness/metallicFactor",
+            Self::Roughness => "pbrMetallicRoughness/roughnessFactor",
+        }
+    }
+
+    fn components(self) -> usize {
+        match self {
+            Self::EmissiveFactor => 3,
+            Self::BaseColor => 4,
+            _ => 1,
+        }
+    }
 }
 
 /// The tracks of pointer channels on things other than nodes, by the index of what they animate.
@@ -53,7 +92,7 @@ pub(super) struct PointedTracks {
     /// A camera's yfov (perspective) or ymag (orthographic).
     pub cameras: HashMap<usize, Keyed<f32>>,
     pub lights: HashMap<usize, LightTracks>,
-    pub materials: HashMap<usize, EmissionTracks>,
+    pub materials: HashMap<usize, MaterialTracks>,
 }
 
 /// A property that a pointer names and this importer animates.
@@ -66,8 +105,7 @@ enum Target {
     LightIntensity(usize),
     LightInnerCone(usize),
     LightOuterCone(usize),
-    EmissiveFactor(usize),
-    EmissiveStrength(usize),
+    Material(usize, MaterialProperty),
 }
 
 /// The document's top-level collection a pointer starts in, and the property path after the
@@ -110,11 +148,8 @@ fn target_of(pointer: &str) -> Option<(&'static str, usize, Result<Target, ()>)>
         }
         ["materials", i, rest @ ..] => {
             let i = index(i)?;
-            let t = match rest {
-                ["emissiveFactor"] => Ok(Target::EmissiveFactor(i)),
-                ["extensions", "KHR_materials_emissive_strength", "emissiveStrength"] => Ok(Target::EmissiveStrength(i)),
-                _ => Err(()),
-            };
+            let rest = rest.join("/");
+            let t = MaterialProperty::ALL.into_iter().find(|p| p.path() == rest).map(|p| Target::Material(i, p)).ok_or(());
             Some(("materials", i, t))
         }
         _ => None,
@@ -135,10 +170,14 @@ fn collection_len(ctx: &Ctx, top: &str) -> usize {
     }
 }
 
-/// The key values of a float property of `comps` components (1 or 3), one per key (three for
+/// The key values of a float property of `comps` components (1, 3 or 4), one per key (three for
 /// CUBICSPLINE), finite.
 fn read_keyed_floats(ctx: &Ctx, keys: &Keys, comps: usize) -> SceneResult<Vec<f32>> {
-    let ty = if comps == 3 { Type::Vec3 } else { Type::Scalar };
+    let ty = match comps {
+        4 => Type::Vec4,
+        3 => Type::Vec3,
+        _ => Type::Scalar,
+    };
     let acc = keys.output;
     let d = read_floats(ctx, acc, &[ty], false, &format!("output of {}", keys.element))?;
     let expect = keys.expected_values();
@@ -214,7 +253,8 @@ pub(super) fn load_pointer_channels(ctx: &Ctx, out: &mut Animations) -> SceneRes
 }
 
 const READ: &str = "node translation, rotation, scale and weights, camera perspective/yfov and orthographic/ymag, \
-                    KHR_lights_punctual color, intensity and spot cone angles, material emissiveFactor and emissiveStrength";
+                    KHR_lights_punctual color, intensity and spot cone angles, material emissiveFactor, emissiveStrength, \
+                    baseColorFactor, metallicFactor and roughnessFactor";
 
 fn load_channel(ctx: &Ctx, out: &mut Animations, ai: usize, element: &str, pointer: &str, keys: Keys) -> SceneResult<()> {
     let ignored = |out: &mut Animations, keys: &Keys, why: String| {
@@ -313,35 +353,46 @@ fn load_channel(ctx: &Ctx, out: &mut Animations, ai: usize, element: &str, point
             let name = light.name.clone().unwrap_or_else(|| format!("light {li}"));
             out.record(&animation, "light", name, property, &keys);
         }
-        Target::EmissiveFactor(mi) | Target::EmissiveStrength(mi) => {
-            let factor = target == Target::EmissiveFactor(mi);
-            let property = if factor { "emissiveFactor" } else { "extensions/KHR_materials_emissive_strength/emissiveStrength" };
-            let mut values = read_keyed_floats(ctx, &keys, if factor { 3 } else { 1 })?;
-            // As for the static factors: keys outside their range are clamped into it, with a warning.
-            let (lo, hi) = if factor { (0.0, 1.0) } else { (0.0, f32::MAX) };
+        Target::Material(mi, property) => {
+            let comps = property.components();
+            let mut values = read_keyed_floats(ctx, &keys, comps)?;
+            // As for the static factors: keys outside their range are clamped into it, with a
+            // warning (a base colour's alpha is not animated: cut-outs are fixed at import).
+            let (lo, hi) = if property == MaterialProperty::EmissiveStrength { (0.0, f32::MAX) } else { (0.0, 1.0) };
             let (stride, offset) = value_layout(&keys);
-            let comps = if factor { 3 } else { 1 };
-            let mut clamped = false;
+            let static_alpha = ctx.root.materials[mi].pbr_metallic_roughness.base_color_factor.0[3];
+            let (mut clamped, mut alpha_moves) = (false, false);
             for k in 0..keys.times.len() {
                 let at = (k * stride + offset) * comps;
-                for v in &mut values[at..at + comps] {
+                for v in &mut values[at..at + comps.min(3)] {
                     clamped |= !(lo..=hi).contains(v);
                     *v = v.clamp(lo, hi);
                 }
+                alpha_moves |= comps == 4 && values[at + 3] != static_alpha;
             }
+            let path = property.path();
             if clamped {
-                ctx.warn(&keys.element, format!("{property} has keys outside [{lo}, {hi}]; they are clamped there"));
+                ctx.warn(&keys.element, format!("{path} has keys outside [{lo}, {hi}]; they are clamped there"));
+            }
+            if alpha_moves {
+                ctx.warn(&keys.element, format!("{path}: the alpha is not animated; the static alpha {static_alpha} is used"));
             }
             let slots = out.pointed.materials.entry(mi).or_default();
-            let what = format!("materials[{mi}] {property}");
-            if factor {
-                let colors = values.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
-                keep(ctx, &mut slots.factor, Track { interpolation: keys.interpolation, times: keys.times.clone(), values: colors }, element, &what);
-            } else {
-                keep(ctx, &mut slots.strength, scalar_track(&keys, values), element, &what);
+            let what = format!("materials[{mi}] {path}");
+            let colour_track = |values: &[f32]| Track {
+                interpolation: keys.interpolation,
+                times: keys.times.clone(),
+                values: values.chunks_exact(comps).map(|c| Vec3::new(c[0], c[1], c[2])).collect(),
+            };
+            match property {
+                MaterialProperty::EmissiveFactor => keep(ctx, &mut slots.emissive_factor, colour_track(&values), element, &what),
+                MaterialProperty::BaseColor => keep(ctx, &mut slots.base_color, colour_track(&values), element, &what),
+                MaterialProperty::EmissiveStrength => keep(ctx, &mut slots.emissive_strength, scalar_track(&keys, values), element, &what),
+                MaterialProperty::Metallic => keep(ctx, &mut slots.metallic, scalar_track(&keys, values), element, &what),
+                MaterialProperty::Roughness => keep(ctx, &mut slots.roughness, scalar_track(&keys, values), element, &what),
             }
             let name = ctx.root.materials[mi].name.clone().unwrap_or_else(|| format!("material {mi}"));
-            out.record(&animation, "material", name, property, &keys);
+            out.record(&animation, "material", name, path, &keys);
         }
     }
     Ok(())
@@ -361,8 +412,12 @@ mod tests {
             Some(("extensions.KHR_lights_punctual.lights", 2, Ok(Target::LightOuterCone(2))))
         );
         assert_eq!(target_of("/cameras/0/perspective/znear"), Some(("cameras", 0, Err(()))));
-        assert_eq!(target_of("/materials/0/emissiveFactor"), Some(("materials", 0, Ok(Target::EmissiveFactor(0)))));
-        assert_eq!(target_of("/materials/0/pbrMetallicRoughness/baseColorFactor"), Some(("materials", 0, Err(()))));
+        assert_eq!(target_of("/materials/0/emissiveFactor"), Some(("materials", 0, Ok(Target::Material(0, MaterialProperty::EmissiveFactor)))));
+        assert_eq!(
+            target_of("/materials/2/pbrMetallicRoughness/roughnessFactor"),
+            Some(("materials", 2, Ok(Target::Material(2, MaterialProperty::Roughness))))
+        );
+        assert_eq!(target_of("/materials/0/normalTexture/scale"), Some(("materials", 0, Err(()))));
         assert_eq!(target_of("/meshes/0/weights"), None);
         // Indices are decimal without leading zeros (JSON pointer array indices).
         assert_eq!(target_of("/nodes/01/scale"), None);
