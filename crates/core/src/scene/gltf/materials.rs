@@ -10,12 +10,12 @@ use gltf::json::texture::WrappingMode;
 use gltf::json::validation::Checked;
 
 use super::data::{read_uri, view_bytes, Ctx};
-use super::pointers::{MaterialTracks, PointedTracks};
-use crate::animation::{KeyedColor, Track};
+use super::pointers::{track_of, MaterialTracks, PointedTracks};
+use crate::animation::KeyedColor;
 use crate::error::SceneResult;
 use crate::material::texture::Wrap;
 use crate::material::{self, FactorKeys, MaterialDesc, Texture, TextureRef};
-use crate::math::{Affine2, Rgb, Vec2, Vec3, Vec4};
+use crate::math::{Affine2, Rgb, Vec2, Vec4};
 
 /// Material extensions that are mapped (everything else on a material gets a warning).
 pub(super) const MATERIAL_EXTENSIONS: &[&str] = &[
@@ -319,18 +319,17 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
     let factor = finite_rgb(ctx, mel, "emissiveFactor", m.emissive_factor.0, 1.0, 0.0);
     d.emission = factor * strength;
     if let Some(tracks) = tracks {
-        let track = |k: &Option<(Track<f32>, String)>| k.as_ref().map(|(t, _)| t.clone());
-        let colours = |k: &Option<(Track<Vec3>, String)>| k.as_ref().map(|(t, _)| t.clone());
         if tracks.emissive_factor.is_some() || tracks.emissive_strength.is_some() {
             d.emission_keys = Some(Box::new(KeyedColor {
                 color: factor,
                 scale: strength,
-                color_keys: colours(&tracks.emissive_factor),
-                scale_keys: track(&tracks.emissive_strength),
+                color_keys: track_of(&tracks.emissive_factor),
+                scale_keys: track_of(&tracks.emissive_strength),
             }));
         }
         if tracks.base_color.is_some() || tracks.metallic.is_some() || tracks.roughness.is_some() {
-            d.factor_keys = Some(Box::new(FactorKeys { base_color: colours(&tracks.base_color), metallic: track(&tracks.metallic), roughness: track(&tracks.roughness) }));
+            let (base_color, metallic, roughness) = (track_of(&tracks.base_color), track_of(&tracks.metallic), track_of(&tracks.roughness));
+            d.factor_keys = Some(Box::new(FactorKeys { base_color, metallic, roughness }));
         }
     }
 

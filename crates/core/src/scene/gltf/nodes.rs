@@ -17,7 +17,7 @@ use gltf::json::validation::Checked;
 
 use super::animation::{NodeTracks, WeightKeys};
 use super::data::{first_non_finite, read_floats, read_indices, Ctx};
-use super::pointers::{LightTracks, PointedTracks};
+use super::pointers::{track_of, LightTracks, PointedTracks};
 use super::skins;
 use crate::animation::{KeyedColor, Motion, NodeGraph, NodeId, NodeMotion, Track};
 use crate::camera::Lens;
@@ -518,7 +518,7 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
             if out.cameras.iter().any(|c| c.name == name) {
                 name = format!("{name} (nodes[{ni}])");
             }
-            let lens_keys = pointed.cameras.get(&ci).and_then(|k| k.as_ref()).map(|(keys, _)| keys.clone());
+            let lens_keys = pointed.cameras.get(&ci).and_then(track_of);
             out.cameras.push(CameraDesc { name, lens, aspect, motion: Motion::from_graph(&graph, id), lens_keys });
         }
 
@@ -664,17 +664,16 @@ fn light_keys(light: &json::extensions::scene::khr_lights_punctual::Light, kind:
         PunctualKind::Spot { inner_cone, outer_cone } => (*inner_cone, *outer_cone),
         _ => (0.0, std::f32::consts::FRAC_PI_4),
     };
-    let track = |k: &Option<(Track<f32>, String)>| k.as_ref().map(|(t, _)| t.clone());
     Box::new(LightKeys {
         intensity: KeyedColor {
             color: Rgb::from_array(light.color),
             scale: light.intensity,
-            color_keys: tracks.color.as_ref().map(|(t, _)| t.clone()),
-            scale_keys: track(&tracks.intensity),
+            color_keys: track_of(&tracks.color),
+            scale_keys: track_of(&tracks.intensity),
         },
         cone,
-        inner_cone_keys: track(&tracks.inner_cone),
-        outer_cone_keys: track(&tracks.outer_cone),
+        inner_cone_keys: track_of(&tracks.inner_cone),
+        outer_cone_keys: track_of(&tracks.outer_cone),
     })
 }
 

@@ -33,6 +33,11 @@ use crate::math::Vec3;
 /// An animated property with the channel that animates it (for messages).
 pub(super) type Keyed<T> = Option<(Track<T>, String)>;
 
+/// The track of an animated property, for the scene description.
+pub(super) fn track_of<T: crate::animation::Keyable>(keyed: &Keyed<T>) -> Option<Track<T>> {
+    keyed.as_ref().map(|(track, _)| track.clone())
+}
+
 /// What pointer channels animate on one punctual light.
 #[derive(Clone, Default)]
 pub(super) struct LightTracks {
