@@ -113,11 +113,6 @@ impl Camera {
         Self::half_extents(self.lens, lens_parameter(lens_at(self.lens, Some(keys), time)), self.width, self.height)
     }
 
-    /// Whether the lens itself is animated (not only the camera's node).
-    pub fn is_zooming(&self) -> bool {
-        self.lens_keys.is_some()
-    }
-
     /// Whether every ray leaves in the same direction (from points on a film plane).
     pub fn is_orthographic(&self) -> bool {
         matches!(self.lens, Lens::Orthographic { .. })

@@ -157,7 +157,7 @@ fn build_lights(
         let area = a.world_area(accel, 0.0) * if two_sided { 2.0 } else { 1.0 };
         let peak = m.emission_keys.as_ref().map_or(m.emission, |k| k.peak());
         powers.push(LightSampler::power_of(peak, area * std::f32::consts::PI));
-        let animated = if m.emission_keys.is_some() { " at t = 0, animated (KHR_animation_pointer)" } else { "" };
+        let animated = animated_note(m.emission_keys.is_some());
         info.push((
             "area".to_string(),
             inst.name.clone(),
@@ -175,7 +175,7 @@ fn build_lights(
                 // Power through a disc of the scene's radius facing the light.
                 let sun = DirectionalLight { name: l.name.clone(), irradiance: l.intensity, motion: l.motion.clone(), keys: l.keys.clone() };
                 powers.push(LightSampler::power_of(sun.peak_irradiance(), std::f32::consts::PI * scene_radius * scene_radius));
-                info.push(("directional".to_string(), l.name.clone(), format!("irradiance {:?} W/m²{}", sun.irradiance_at(0.0).to_array(), animated_note(l))));
+                info.push(("directional".to_string(), l.name.clone(), format!("irradiance {:?} W/m²{}", sun.irradiance_at(0.0).to_array(), animated_note(l.keys.is_some()))));
                 lights.push(Light::Directional(sun));
                 continue;
             }
@@ -185,7 +185,7 @@ fn build_lights(
         info.push((
             if cone.is_some() { "spot" } else { "point" }.to_string(),
             l.name.clone(),
-            format!("intensity {:?} W/sr{}", p.intensity_at(0.0).to_array(), animated_note(l)),
+            format!("intensity {:?} W/sr{}", p.intensity_at(0.0).to_array(), animated_note(l.keys.is_some())),
         ));
         lights.push(Light::Punctual(p));
     }
@@ -206,9 +206,9 @@ fn build_lights(
     (LightSampler::new(lights, powers, accel.instances.len()), info)
 }
 
-/// What `info` adds to a light whose colour, intensity or cone is animated.
-fn animated_note(light: &super::PunctualLightDesc) -> &'static str {
-    if light.keys.is_some() {
+/// What `info` adds to a light whose emission (colour, intensity, cone) is animated.
+fn animated_note(animated: bool) -> &'static str {
+    if animated {
         " at t = 0, animated (KHR_animation_pointer)"
     } else {
         ""

@@ -106,6 +106,17 @@ impl Ctx {
     pub fn raw_at(&self, top: &str, index: usize) -> Option<&json::Value> {
         self.raw.get(top)?.get(index)
     }
+
+    /// Extension `name` of element `index` of `top` in the raw JSON, for extensions the typed
+    /// document does not keep.
+    pub fn raw_extension(&self, top: &str, index: usize, name: &str) -> Option<&json::Value> {
+        self.raw_at(top, index)?.get("extensions")?.get(name)
+    }
+
+    /// The file's KHR_lights_punctual lights (none without the extension).
+    pub fn punctual_lights(&self) -> &[json::extensions::scene::khr_lights_punctual::Light] {
+        self.root.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map_or(&[], |l| &l.lights[..])
+    }
 }
 
 /// Describes an I/O error in a few words ("No such file", "Permission denied", ...).

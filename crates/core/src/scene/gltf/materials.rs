@@ -86,7 +86,7 @@ impl Textures {
         };
         // EXT_texture_webp names a WebP image, which is preferred; `source` is then a fallback
         // (or absent, when the file requires the extension).
-        let webp = ctx.raw_at("textures", tex).and_then(|r| r.get("extensions")?.get("EXT_texture_webp")?.get("source")?.as_u64());
+        let webp = ctx.raw_extension("textures", tex, "EXT_texture_webp").and_then(|w| w.get("source")?.as_u64());
         let src = match webp {
             Some(i) if (i as usize) < ctx.root.images.len() => i as usize,
             Some(i) => {

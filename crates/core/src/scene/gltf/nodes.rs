@@ -378,7 +378,7 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
     let mut mesh_targets: Vec<Vec<MorphTarget>> = Vec::new();
     let mut node_ids: Vec<Option<NodeId>> = vec![None; n];
     let mut moving: Vec<Deforming> = Vec::new();
-    let lights = root.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map(|l| &l.lights[..]).unwrap_or(&[]);
+    let lights = ctx.punctual_lights();
 
     // Each entry carries whether its parent is visible (KHR_node_visibility hides a subtree).
     let mut stack: Vec<(usize, Option<NodeId>, bool)> = roots.iter().rev().map(|&r| (r, None, true)).collect();
@@ -574,18 +574,13 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
 /// KHR_node_visibility's `visible` on node `ni` (true without the extension). A hidden node hides
 /// its meshes and lights and those of all its descendants; cameras are not affected.
 fn node_visible(ctx: &Ctx, ni: usize) -> SceneResult<bool> {
-    let Some(ext) = ctx.raw_at("nodes", ni).and_then(|n| n.get("extensions")).and_then(|e| e.get("KHR_node_visibility")) else {
+    let Some(ext) = ctx.raw_extension("nodes", ni, "KHR_node_visibility") else {
         return Ok(true);
     };
     match ext.get("visible") {
         None => Ok(true),
         Some(v) => v.as_bool().ok_or_else(|| ctx.err(format!("nodes[{ni}].extensions.KHR_node_visibility"), "visible must be true or false")),
     }
-}
-
-/// Whether node `ni` carries EXT_mesh_gpu_instancing.
-fn node_is_instanced(ctx: &Ctx, ni: usize) -> bool {
-    ctx.raw_at("nodes", ni).and_then(|n| n.get("extensions")).and_then(|e| e.get(GPU_INSTANCING)).is_some()
 }
 
 const GPU_INSTANCING: &str = "EXT_mesh_gpu_instancing";
@@ -601,15 +596,14 @@ type GpuInstances = (Vec<(NodeId, usize)>, usize);
 /// when the node has no such extension. On a skinned node, whose joints place the mesh, the instances
 /// would all coincide: they are ignored with a warning.
 fn gpu_instances(ctx: &Ctx, ni: usize, graph: &mut NodeGraph, id: NodeId, skinned: bool) -> SceneResult<Option<GpuInstances>> {
-    if !node_is_instanced(ctx, ni) {
+    let Some(ext) = ctx.raw_extension("nodes", ni, GPU_INSTANCING) else {
         return Ok(None);
-    }
+    };
     let el = format!("nodes[{ni}].extensions.{GPU_INSTANCING}");
     if skinned {
         ctx.warn(&el, "is ignored on a skinned node (its joints place the mesh); the mesh is rendered once");
         return Ok(None);
     }
-    let ext = &ctx.raw["nodes"][ni]["extensions"][GPU_INSTANCING];
     let attributes = ext.get("attributes").and_then(|a| a.as_object()).ok_or_else(|| ctx.err(&el, "attributes is missing or not an object"))?;
     let read = |name: &str, ty: Type, comps: usize| -> SceneResult<Option<Vec<f32>>> {
         let Some(acc) = attributes.get(name) else { return Ok(None) };

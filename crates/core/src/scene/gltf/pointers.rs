@@ -161,17 +161,13 @@ fn target_of(pointer: &str) -> Option<(&'static str, usize, Result<Target, ()>)>
     }
 }
 
-fn lights(ctx: &Ctx) -> &[json::extensions::scene::khr_lights_punctual::Light] {
-    ctx.root.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map_or(&[], |l| &l.lights[..])
-}
-
 /// How many elements the collection `top` (as `target_of` names it) has.
 fn collection_len(ctx: &Ctx, top: &str) -> usize {
     match top {
         "nodes" => ctx.root.nodes.len(),
         "cameras" => ctx.root.cameras.len(),
         "materials" => ctx.root.materials.len(),
-        _ => lights(ctx).len(),
+        _ => ctx.punctual_lights().len(),
     }
 }
 
@@ -212,6 +208,13 @@ fn key_values<T: Copy>(keys: &Keys, values: &[T]) -> Vec<(usize, T)> {
 }
 
 fn scalar_track(keys: &Keys, values: Vec<f32>) -> Track<f32> {
+    Track { interpolation: keys.interpolation, times: keys.times.clone(), values }
+}
+
+/// The colour track of raw values of `comps` components per entry (3, or 4 with an alpha that
+/// is dropped).
+fn colour_track(keys: &Keys, values: &[f32], comps: usize) -> Track<Vec3> {
+    let values = values.chunks_exact(comps).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
     Track { interpolation: keys.interpolation, times: keys.times.clone(), values }
 }
 
@@ -314,7 +317,7 @@ fn load_channel(ctx: &Ctx, out: &mut Animations, ai: usize, element: &str, point
             keep(ctx, slot, scalar_track(&keys, values), element, &format!("cameras[{ci}] {property}"));
         }
         Target::LightColor(li) | Target::LightIntensity(li) | Target::LightInnerCone(li) | Target::LightOuterCone(li) => {
-            let light = &lights(ctx)[li];
+            let light = &ctx.punctual_lights()[li];
             let property = match target {
                 Target::LightColor(_) => "color",
                 Target::LightIntensity(_) => "intensity",
@@ -331,11 +334,10 @@ fn load_channel(ctx: &Ctx, out: &mut Animations, ai: usize, element: &str, point
             let what = format!("extensions.KHR_lights_punctual.lights[{li}] {property}");
             match target {
                 Target::LightColor(_) => {
-                    let colors: Vec<Vec3> = values.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
-                    if let Some((k, c)) = key_values(&keys, &colors).into_iter().find(|(_, c)| c.min_element() < 0.0) {
+                    let track = colour_track(&keys, &values, 3);
+                    if let Some((k, c)) = key_values(&keys, &track.values).into_iter().find(|(_, c)| c.min_element() < 0.0) {
                         return Err(ctx.err(&keys.element, format!("key {k} sets color to {:?}, which must be non-negative", c.to_array())));
                     }
-                    let track = Track { interpolation: keys.interpolation, times: keys.times.clone(), values: colors };
                     keep(ctx, &mut slots.color, track, element, &what);
                 }
                 _ => {
@@ -384,14 +386,9 @@ fn load_channel(ctx: &Ctx, out: &mut Animations, ai: usize, element: &str, point
             }
             let slots = out.pointed.materials.entry(mi).or_default();
             let what = format!("materials[{mi}] {path}");
-            let colour_track = |values: &[f32]| Track {
-                interpolation: keys.interpolation,
-                times: keys.times.clone(),
-                values: values.chunks_exact(comps).map(|c| Vec3::new(c[0], c[1], c[2])).collect(),
-            };
             match property {
-                MaterialProperty::EmissiveFactor => keep(ctx, &mut slots.emissive_factor, colour_track(&values), element, &what),
-                MaterialProperty::BaseColor => keep(ctx, &mut slots.base_color, colour_track(&values), element, &what),
+                MaterialProperty::EmissiveFactor => keep(ctx, &mut slots.emissive_factor, colour_track(&keys, &values, comps), element, &what),
+                MaterialProperty::BaseColor => keep(ctx, &mut slots.base_color, colour_track(&keys, &values, comps), element, &what),
                 MaterialProperty::EmissiveStrength => keep(ctx, &mut slots.emissive_strength, scalar_track(&keys, values), element, &what),
                 MaterialProperty::Metallic => keep(ctx, &mut slots.metallic, scalar_track(&keys, values), element, &what),
                 MaterialProperty::Roughness => keep(ctx, &mut slots.roughness, scalar_track(&keys, values), element, &what),
