@@ -290,3 +290,17 @@ def test_info_counts_gpu_instances(run_cli, real_core):
     assert result.status == 0, result.err
     assert "triangle: 1 triangles, 3 instances" in result.out, result.out
     assert any("1 of its 4 EXT_mesh_gpu_instancing instances" in line for line in result.err_lines), result.err
+
+
+def test_info_and_render_with_animated_visibility(run_cli, real_core, tmp_path):
+    """KHR_node_visibility animated through KHR_animation_pointer: `info` says which instances
+    come and go, and a render across the switches succeeds (tests/data/gltf/make_files.py)."""
+    scene = REPO / "tests" / "data" / "gltf" / "node_visibility_animated.gltf"
+    result = run_cli("info", scene)
+    assert result.status == 0, result.err
+    assert "triangle: 1 triangles, 5 instances, 4 of them hidden part of the time (KHR_node_visibility)" in result.out, result.out
+    assert "node blinker extensions/KHR_node_visibility/visible, STEP, 3 keys" in result.out, result.out
+    out = tmp_path / "out"
+    result = run_cli("render", scene, "--out", out, "--frames", "0:3", "--fps", "1", "--resolution", "8x8", "--spp", "2")
+    assert result.status == 0, result.err
+    assert sorted(p.name for p in (out / "frames").glob("*.exr")) == ["0000.exr", "0001.exr", "0002.exr"]

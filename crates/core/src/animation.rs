@@ -138,23 +138,108 @@ impl<T: Keyable> Track<T> {
     }
 }
 
+/// Whether something is there over time: KHR_node_visibility's `visible`, animated through
+/// KHR_animation_pointer, of a node and of every node above it. A step function on the
+/// animation clock like a STEP track: the value of the last key at or before t, the first
+/// key's value before it. Kept as the value before the first change and the changes, so two
+/// of them combine (`and`) into one of the same form.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Visibility {
+    initial: bool,
+    /// (time, the value from then on), at increasing times, each value the other of the one
+    /// before it.
+    changes: Vec<(f32, bool)>,
+}
+
+impl Visibility {
+    pub fn constant(shown: bool) -> Visibility {
+        Visibility { initial: shown, changes: Vec::new() }
+    }
+
+    /// From STEP keys (times non-decreasing, as an importer checks; of two keys at one time
+    /// the later takes over, as `Track::sample` lets it).
+    pub fn from_keys(times: &[f32], shown: &[bool]) -> Visibility {
+        let mut v = Visibility::constant(shown.first().copied().unwrap_or(true));
+        for (&t, &s) in times.iter().zip(shown).skip(1) {
+            v.switch(t, s);
+        }
+        v
+    }
+
+    /// Appends "from `t` on, `shown`" (t not before the last change).
+    fn switch(&mut self, t: f32, shown: bool) {
+        if self.changes.last().is_some_and(|c| c.0 == t) {
+            self.changes.pop();
+        }
+        if shown != self.changes.last().map_or(self.initial, |c| c.1) {
+            self.changes.push((t, shown));
+        }
+    }
+
+    /// Whether it is there at `time` (seconds; compared in f32 as key times are).
+    #[inline]
+    pub fn at(&self, time: f64) -> bool {
+        self.at_key_time(time as f32)
+    }
+
+    fn at_key_time(&self, t: f32) -> bool {
+        match self.changes.partition_point(|c| c.0 <= t) {
+            0 => self.initial,
+            n => self.changes[n - 1].1,
+        }
+    }
+
+    /// There exactly when both are.
+    pub fn and(&self, other: &Visibility) -> Visibility {
+        let mut times: Vec<f32> = self.changes.iter().chain(&other.changes).map(|c| c.0).collect();
+        times.sort_by(f32::total_cmp);
+        let mut v = Visibility::constant(self.initial && other.initial);
+        for t in times {
+            v.switch(t, self.at_key_time(t) && other.at_key_time(t));
+        }
+        v
+    }
+
+    /// The value, when it never changes.
+    pub fn fixed(&self) -> Option<bool> {
+        self.changes.is_empty().then_some(self.initial)
+    }
+
+    /// The times at which it changes.
+    pub fn change_times(&self) -> impl Iterator<Item = f32> + '_ {
+        self.changes.iter().map(|c| c.0)
+    }
+}
+
 /// A colour times a scalar, either of which may be keyed: a light's colour × intensity, a
 /// material's emissiveFactor × emissive strength (KHR_animation_pointer). The static values
-/// stand in for the factor that is not keyed.
+/// stand in for the factor that is not keyed. What a light emits over time: an area light's
+/// also carries its instance's visibility.
 #[derive(Clone, Debug)]
 pub struct KeyedColor {
     pub color: Rgb,
     pub scale: f32,
     pub color_keys: Option<Track<Vec3>>,
     pub scale_keys: Option<Track<f32>>,
+    /// When the node that carries the light is hidden for a while (KHR_node_visibility): it
+    /// gives nothing then.
+    pub shown: Option<Visibility>,
 }
 
 impl KeyedColor {
+    /// A colour that does not change (until keys or a visibility are set).
+    pub fn constant(color: Rgb) -> KeyedColor {
+        KeyedColor { color, scale: 1.0, color_keys: None, scale_keys: None, shown: None }
+    }
+
     /// The product at `time`; a spline that overshoots below zero gives zero, not a negative
     /// colour. Out of line: the static values' path, inlined where lights are evaluated, stays
     /// small.
     #[inline(never)]
     pub fn at(&self, time: f64) -> Rgb {
+        if self.shown.as_ref().is_some_and(|v| !v.at(time)) {
+            return Rgb::ZERO;
+        }
         let t = time as f32;
         let color = self.color_keys.as_ref().map_or(self.color, |k| k.sample(t));
         let scale = self.scale_keys.as_ref().map_or(self.scale, |k| k.sample(t));
@@ -367,6 +452,25 @@ mod tests {
         // -a and b are 90 degrees apart about z; the midpoint is a 315 degree (= -45) turn.
         let expect = Quat::from_rotation_z(-std::f32::consts::FRAC_PI_4);
         assert!(m.dot(expect).abs() > 0.9999, "{m:?}");
+    }
+
+    #[test]
+    fn visibility_steps_like_a_step_track_and_combines() {
+        let blink = Visibility::from_keys(&[0.5, 1.0, 2.0, 2.0, 3.0], &[true, false, false, true, true]);
+        // Before the first key its value; each key holds until the next; of two keys at one
+        // time the later; a key that repeats the value changes nothing.
+        let at = |v: &Visibility| [0.0, 0.5, 0.99, 1.0, 1.99, 2.0, 2.5, 3.0, 9.0].map(|t| v.at(t));
+        assert_eq!(at(&blink), [true, true, true, false, false, true, true, true, true]);
+        assert_eq!(blink.change_times().collect::<Vec<_>>(), [1.0, 2.0]);
+        let late = Visibility::from_keys(&[0.0, 1.5], &[false, true]);
+        let both = blink.and(&late);
+        assert_eq!(at(&both), [false, false, false, false, false, true, true, true, true]);
+        assert_eq!(both.change_times().collect::<Vec<_>>(), [2.0]);
+        assert_eq!(both, late.and(&blink));
+        assert_eq!(blink.and(&Visibility::constant(true)), blink);
+        assert_eq!(blink.and(&Visibility::constant(false)).fixed(), Some(false));
+        assert_eq!(Visibility::from_keys(&[0.0, 1.0], &[true, true]).fixed(), Some(true));
+        assert_eq!(blink.fixed(), None);
     }
 
     #[test]

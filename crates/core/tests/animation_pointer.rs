@@ -141,3 +141,50 @@ fn a_materials_base_colour_and_roughness_follow_their_keys() {
     let scene = Scene::build(load(), None).unwrap();
     assert!(scene.info.materials.iter().any(|(name, text)| name == "plain" && text.contains("animated (shown at t = 0)")), "{:?}", scene.info.materials);
 }
+
+#[test]
+fn animated_visibility_shows_and_hides_a_subtree_and_its_light() {
+    let d = load_test_file("node_visibility_animated.gltf");
+    let shown = |name: &str, t: f64| instance(&d, name).shown_at(t);
+    let times = [0.0, 0.25, 0.5, 0.99, 1.0, 1.49, 1.5, 1.99, 2.0, 3.0];
+    let when = |name: &str| -> Vec<bool> { times.iter().map(|&t| shown(name, t)).collect() };
+    // Shown, hidden over [1, 2), shown again; a child without keys of its own follows.
+    let blinking = [true, true, true, true, false, false, false, false, true, true];
+    assert_eq!(when("blinker"), blinking);
+    assert_eq!(when("follower"), blinking);
+    // Its own keys hide it until 1.5 s, its parent's over [1, 2): there from 2 s.
+    assert_eq!(when("late"), [false, false, false, false, false, false, false, false, true, true]);
+    // Hidden in the file, shown by its (float, LINEAR) keys from 0.5 s.
+    assert_eq!(when("dormant"), [false, false, true, true, true, true, true, true, true, true]);
+    assert!(instance(&d, "always").visibility.is_none(), "a node that never changes carries no visibility");
+    // The bulb under the blinker shines only while it is shown.
+    let bulb = d.punctual_lights.iter().find(|l| l.name == "bulb").expect("the bulb is kept");
+    let keys = bulb.keys.as_ref().expect("a light that comes and goes has keys");
+    for (&t, &on) in times.iter().zip(&blinking) {
+        let intensity = keys.intensity.at(t).x;
+        assert_eq!(intensity, if on { 2.0 } else { 0.0 }, "the bulb's intensity at {t} s");
+    }
+    let listed: Vec<(&str, &str, &str)> = d.channels.iter().map(|c| (c.target.as_str(), c.node.as_str(), c.path.as_str())).collect();
+    let visible = "extensions/KHR_node_visibility/visible";
+    assert_eq!(listed, [("node", "blinker", visible), ("node", "late", visible), ("node", "dormant", visible)]);
+    assert_eq!(d.duration, 2.0);
+    assert_eq!(d.warnings.len(), 2, "{:?}", d.warnings);
+    assert!(d.warnings.iter().any(|w| w.contains("animations[0].samplers[2]: output (accessors[") && w.contains("is FLOAT, but a boolean is animated with UNSIGNED_BYTE values")), "{:?}", d.warnings);
+    assert!(d.warnings.iter().any(|w| w.contains("animations[0].samplers[2]: animates a boolean with LINEAR interpolation")), "{:?}", d.warnings);
+
+    // Rays pass through the instances that are hidden at their time: a ray down the stack of
+    // triangles (dormant nearest, then late, follower, blinker, always) meets the follower
+    // until the dormant one shows up at 0.5 s.
+    let scene = Scene::build(d, None).unwrap();
+    for &t in &times {
+        let ray = pathsweep_core::geometry::Ray::new(Vec3::new(0.2, 0.2, 5.0), -Vec3::Z, t);
+        let hit = scene.accel.intersect(&ray).expect("\"always\" is always there");
+        let want = if t < 0.5 { "follower" } else { "dormant" };
+        assert_eq!(scene.accel.instances[hit.instance as usize].name, want, "the first triangle shown at {t} s");
+        // A shadow ray that ends between the dormant and the late triangle: blocked only
+        // while the dormant one is there.
+        let mut segment = ray;
+        segment.t_max = 4.75;
+        assert_eq!(scene.accel.occluded(&segment), t >= 0.5, "a shadow segment through the dormant triangle at {t} s");
+    }
+}

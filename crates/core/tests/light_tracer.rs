@@ -207,6 +207,7 @@ fn light_tracing_matches_path_tracing_while_the_lens_and_a_spot_light_animate() 
             scale: 1.0,
             color_keys: Some(Track { interpolation: Interpolation::Step, times: vec![open, 0.14], values: vec![Vec3::new(1.0, 0.8, 0.6), Vec3::new(0.4, 0.9, 1.0)] }),
             scale_keys: ramp(2.0, 30.0),
+            shown: None,
         },
         cone: (0.2, 0.5),
         inner_cone_keys: None,
@@ -227,6 +228,7 @@ fn light_tracing_matches_path_tracing_while_the_lens_and_a_spot_light_animate() 
             scale: 1.0,
             color_keys: Some(Track { interpolation: Interpolation::Linear, times: vec![open, close], values: vec![m.emission, Vec3::new(4.0, 12.0, 16.0)] }),
             scale_keys: ramp(0.1, 1.5),
+            shown: None,
         }));
     }
     compare("zooming Cornell box with an animated spot and a fading ceiling light", &Scene::build(desc, None).unwrap(), 4, 0.8);

@@ -6,7 +6,7 @@
 
 mod common;
 
-use pathsweep_core::animation::Motion;
+use pathsweep_core::animation::{Motion, Visibility};
 use pathsweep_core::camera::Camera;
 use pathsweep_core::integrator::path_eval::eval_path;
 use pathsweep_core::light::environment::Environment;
@@ -122,6 +122,21 @@ fn records_are_what_eval_path_gives_with_textures_metals_normal_maps_and_translu
     let translucent = Scene::build(common::load_test_file("diffuse_transmission.gltf"), None).unwrap();
     let seen = check("diffuse_transmission", &translucent, 0, &settings(5, 0.0, 9));
     assert!(seen.contains_key("LDE"), "{seen:?}");
+}
+
+#[test]
+fn records_are_what_eval_path_gives_while_surfaces_come_and_go() {
+    // Over frame 0's open shutter ([0, 1/24) s) the tall block is there for the first half and
+    // the light for the first three quarters (KHR_node_visibility): no path the tracer records
+    // may meet either while it is hidden.
+    let mut desc = repo_scene("cornell_static.gltf");
+    for (name, until) in [("tall_block", 1.0 / 48.0), ("light", 3.0 / 96.0)] {
+        let instance = desc.instances.iter_mut().find(|i| i.name == name).unwrap_or_else(|| panic!("no {name}"));
+        instance.visibility = Some(Visibility::from_keys(&[0.0, until], &[true, false]));
+    }
+    let scene = Scene::build(desc, None).unwrap();
+    let seen = check("cornell with a block and a light that go", &scene, 0, &settings(6, 1.0, 13));
+    assert!(has(&seen, |s| s == "LDE"), "{seen:?}");
 }
 
 #[test]

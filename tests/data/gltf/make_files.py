@@ -59,6 +59,9 @@ class Buf:
     def indices(self, values):
         return self.acc(values, "H", 5123, "SCALAR", 1)
 
+    def ubytes(self, values):
+        return self.acc(values, "B", 5121, "SCALAR", 1)
+
     def uri(self):
         return "data:application/octet-stream;base64," + base64.b64encode(bytes(self.data)).decode()
 
@@ -1300,6 +1303,40 @@ def node_visibility():
     write("node_visibility.gltf", d)
 
 
+# --- node_visibility_animated.gltf: KHR_node_visibility animated by KHR_animation_pointer.
+# "blinker" is shown, hidden from 1 s, shown again from 2 s (UNSIGNED_BYTE, STEP); its child
+# "follower" (no extension) and the point light on its child "lamp" come and go with it; its
+# child "late" is hidden until 1.5 s by its own keys, so it is there only from 2 s. "dormant" is
+# hidden in the file but its keys show it from 0.5 s; they are floats interpolated LINEARly
+# (each is read as a boolean, with one warning each). "always" has no visibility at all. The
+# triangles are stacked along Z: blinker at 0, follower 0.1, late 0.2, dormant 0.3, always −1.
+def node_visibility_animated():
+    b = Buf()
+    mesh = triangle_mesh(b)
+    keys = [
+        ("/nodes/0/extensions/KHR_node_visibility/visible", [0.0, 1.0, 2.0], [1, 0, 1], b.ubytes, "STEP"),
+        ("/nodes/2/extensions/KHR_node_visibility/visible", [0.0, 1.5], [0, 1], b.ubytes, "STEP"),
+        ("/nodes/4/extensions/KHR_node_visibility/visible", [0.0, 0.5], [0.0, 1.0], b.scalars, "LINEAR"),
+    ]
+    d = doc(
+        b,
+        scenes=[{"nodes": [0, 4, 5]}],
+        nodes=[
+            {"name": "blinker", "mesh": 0, "children": [1, 2, 3], "extensions": {"KHR_node_visibility": {"visible": True}}},
+            {"name": "follower", "mesh": 0, "translation": [0, 0, 0.1]},
+            {"name": "late", "mesh": 0, "translation": [0, 0, 0.2], "extensions": {"KHR_node_visibility": {"visible": False}}},
+            {"name": "lamp", "extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"name": "dormant", "mesh": 0, "translation": [0, 0, 0.3], "extensions": {"KHR_node_visibility": {"visible": False}}},
+            {"name": "always", "mesh": 0, "translation": [0, 0, -1]},
+        ],
+        meshes=[mesh],
+        animations=[animated_pointers(b, keys)],
+        extensionsUsed=["KHR_node_visibility", "KHR_animation_pointer", "KHR_lights_punctual"],
+        extensions={"KHR_lights_punctual": {"lights": [{"name": "bulb", "type": "point", "intensity": 2.0}]}},
+    )
+    write("node_visibility_animated.gltf", d)
+
+
 def bad():
     with open(os.path.join(HERE, "bad_json.gltf"), "w") as f:
         f.write('{"asset": {"version": "2.0"}, "nodes": [ {"mesh": 0 ]\n')
@@ -1446,4 +1483,5 @@ if __name__ == "__main__":
     animation_pointer()
     gpu_instancing()
     node_visibility()
+    node_visibility_animated()
     bad()

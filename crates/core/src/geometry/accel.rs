@@ -8,7 +8,8 @@
 //! the truth: flattened instances pose on the same world triangles (`WorldMesh`), the others
 //! through the object-space mesh and the instance transform at the address's time. A deforming
 //! instance (`deform::Deformation`) counts as moving: its queries and poses go through its
-//! deformation at the ray's or the address's time.
+//! deformation at the ray's or the address's time. An instance that is hidden for a while
+//! (`Instance::visibility`) is not flattened either: rays pass through it while it is hidden.
 
 use std::sync::Arc;
 
@@ -18,7 +19,7 @@ use super::mesh::TriangleMesh;
 use super::placement::{self, Placement};
 use super::tri4::PackedBvh;
 use super::ray::Ray;
-use crate::animation::Motion;
+use crate::animation::{Motion, Visibility};
 use super::world_mesh::{WorldMesh, WorldTriangle};
 use crate::math::{Aabb, Affine3A};
 
@@ -41,12 +42,20 @@ pub struct Instance {
     /// How the mesh's vertices move in the instance's object space, if they do (skins, animated
     /// morph weights); the mesh then holds the rest attributes and topology.
     pub deformation: Option<Arc<Deformation>>,
+    /// When it is there, if not always (KHR_node_visibility animated on its node or above).
+    pub visibility: Option<Visibility>,
 }
 
 impl Instance {
     /// A rigid placement.
     pub fn new(name: impl Into<String>, mesh: usize, material: usize, motion: Motion) -> Instance {
-        Instance { name: name.into(), mesh, material, motion, deformation: None }
+        Instance { name: name.into(), mesh, material, motion, deformation: None, visibility: None }
+    }
+
+    /// Whether it is there at `time`.
+    #[inline]
+    pub fn shown_at(&self, time: f64) -> bool {
+        self.visibility.as_ref().is_none_or(|v| v.at(time))
     }
 }
 
@@ -101,6 +110,7 @@ impl Accel {
         for (i, inst) in instances.iter().enumerate() {
             let mesh = &meshes[inst.mesh];
             let flatten = match fixed[i] {
+                _ if inst.visibility.is_some() => false,
                 Some(_) if static_uses[inst.mesh] == 1 => true,
                 Some(_) if mesh.triangle_count() <= shared_budget => {
                     shared_budget -= mesh.triangle_count();
@@ -228,8 +238,11 @@ impl Accel {
         let t_max = best.map_or(ray.t_max, |h| h.t);
         let mut visit = |leaf: u32, t_max: f32| {
             let inst = self.top_instances[leaf as usize];
-            let (o, d, dt) = self.with_placement(inst as usize, ray.time, |p| to_object_space(&p.world_to_object, ray));
             let instance = &self.instances[inst as usize];
+            if !instance.shown_at(ray.time) {
+                return t_max;
+            }
+            let (o, d, dt) = self.with_placement(inst as usize, ray.time, |p| to_object_space(&p.world_to_object, ray));
             let mesh = &self.meshes[instance.mesh];
             let hit = match &instance.deformation {
                 None => mesh.intersect(o, d, t_max - dt),
@@ -262,8 +275,11 @@ impl Accel {
     fn occluded_instances(&self, ray: &Ray) -> bool {
         let blocks = |leaf: u32| {
             let inst = self.top_instances[leaf as usize] as usize;
-            let (o, d, dt) = self.with_placement(inst, ray.time, |p| to_object_space(&p.world_to_object, ray));
             let instance = &self.instances[inst];
+            if !instance.shown_at(ray.time) {
+                return false;
+            }
+            let (o, d, dt) = self.with_placement(inst, ray.time, |p| to_object_space(&p.world_to_object, ray));
             let mesh = &self.meshes[instance.mesh];
             match &instance.deformation {
                 None => mesh.occluded(o, d, ray.t_max - dt),

@@ -692,7 +692,7 @@ mod tests {
         let mut fading = load("scenes/cornell_static.gltf");
         for m in fading.materials.iter_mut().filter(|m| m.is_emissive()) {
             let ramp = Track { interpolation: Interpolation::Linear, times: vec![0.4, 0.5], values: vec![0.2, 1.7] };
-            m.emission_keys = Some(Box::new(KeyedColor { color: m.emission, scale: 1.0, color_keys: None, scale_keys: Some(ramp) }));
+            m.emission_keys = Some(Box::new(KeyedColor { color: m.emission, scale: 1.0, color_keys: None, scale_keys: Some(ramp), shown: None }));
         }
         let scenes = [load("scenes/cornell_static.gltf"), load("scenes/cornell.gltf"), load("scenes/chess.gltf"), with_other_lights, turned, textured, fading];
         for (s, desc) in scenes.into_iter().enumerate() {

@@ -51,6 +51,8 @@ pub enum NoPath {
     Specular,
     /// Something blocks an edge.
     Hidden,
+    /// A vertex's surface is not there at this time (its node is hidden: KHR_node_visibility).
+    Absent,
 }
 
 /// A delta vertex's stored continuation may differ from the propagated direction by the
@@ -111,7 +113,7 @@ pub fn eval_path(scene: &Scene, camera: &Camera, vertices: &[PathVertex], time: 
     if m == 0 || vertices[0].kind != VertexKind::Eye || vertices[m].kind != VertexKind::Light {
         return Err(Malformed);
     }
-    let light = light_end(scene, &vertices[m], time).ok_or(Malformed)?;
+    let light = light_end(scene, &vertices[m], time)?;
     // No camera ray meets a delta light.
     let delta_light = light.is_delta();
     if m == 1 && delta_light {
@@ -121,7 +123,7 @@ pub fn eval_path(scene: &Scene, camera: &Camera, vertices: &[PathVertex], time: 
     let mut points = Vec::with_capacity(m);
     for v in &vertices[1..m] {
         let (true, Some(a)) = (matches!(v.kind, VertexKind::Diffuse | VertexKind::Specular), v.surface) else { return Err(Malformed) };
-        points.push(pose_checked(scene, a.instance, a.prim, a.b1, a.b2, time).ok_or(Malformed)?);
+        points.push(pose_checked(scene, a.instance, a.prim, a.b1, a.b2, time)?);
     }
     let light_p = light.position();
 
@@ -212,26 +214,31 @@ pub fn eval_path(scene: &Scene, camera: &Camera, vertices: &[PathVertex], time: 
     Ok(PathContribution { f, film: proj.film })
 }
 
-/// The surface at an address, or None where the address is not one of the scene's.
-fn pose_checked(scene: &Scene, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> Option<SurfacePoint> {
-    let inst = scene.accel.instances.get(instance as usize)?;
+/// The surface at an address at `time`: `Malformed` where the address is not one of the
+/// scene's, `Absent` where its instance is hidden then.
+fn pose_checked(scene: &Scene, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> Result<SurfacePoint, NoPath> {
+    let inst = scene.accel.instances.get(instance as usize).ok_or(NoPath::Malformed)?;
     if prim as usize >= scene.accel.meshes[inst.mesh].triangle_count() || !(b1 >= 0.0 && b2 >= 0.0 && b1 + b2 <= 1.0 + 1e-6) {
-        return None;
+        return Err(NoPath::Malformed);
     }
-    Some(scene.pose(instance, prim, b1, b2, time))
+    if !inst.shown_at(time) {
+        return Err(NoPath::Absent);
+    }
+    Ok(scene.pose(instance, prim, b1, b2, time))
 }
 
-fn light_end<'s>(scene: &'s Scene, v: &PathVertex, time: f64) -> Option<LightEnd<'s>> {
+fn light_end<'s>(scene: &'s Scene, v: &PathVertex, time: f64) -> Result<LightEnd<'s>, NoPath> {
     if let Some(a) = v.surface {
-        let index = scene.lights.area_light_of(a.instance)?;
-        let Light::Area(light) = &scene.lights.lights[index as usize] else { return None };
-        return Some(LightEnd::Surface { sp: pose_checked(scene, a.instance, a.prim, a.b1, a.b2, time)?, light });
+        let index = scene.lights.area_light_of(a.instance).ok_or(NoPath::Malformed)?;
+        let Light::Area(light) = &scene.lights.lights[index as usize] else { return Err(NoPath::Malformed) };
+        return Ok(LightEnd::Surface { sp: pose_checked(scene, a.instance, a.prim, a.b1, a.b2, time)?, light });
     }
-    match scene.lights.lights.get(v.light? as usize)? {
-        Light::Punctual(light) => Some(LightEnd::Point { light, p: light.position(time) }),
-        Light::Environment => Some(LightEnd::Environment { env: scene.environment.as_ref()?, dir: v.p.normalize() }),
-        Light::Directional(light) => Some(LightEnd::Directional { light, dir: -light.direction(time) }),
-        Light::Area(_) => None,
+    let light = v.light.and_then(|i| scene.lights.lights.get(i as usize)).ok_or(NoPath::Malformed)?;
+    match light {
+        Light::Punctual(light) => Ok(LightEnd::Point { light, p: light.position(time) }),
+        Light::Environment => scene.environment.as_ref().map(|env| LightEnd::Environment { env, dir: v.p.normalize() }).ok_or(NoPath::Malformed),
+        Light::Directional(light) => Ok(LightEnd::Directional { light, dir: -light.direction(time) }),
+        Light::Area(_) => Err(NoPath::Malformed),
     }
 }
 

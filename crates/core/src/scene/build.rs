@@ -3,7 +3,7 @@
 use std::collections::BTreeSet;
 
 use super::{Scene, SceneDesc, SceneInfo};
-use crate::animation::Motion;
+use crate::animation::{KeyedColor, Motion};
 use crate::camera::{lens_at, Camera, Lens};
 use crate::error::{SceneError, SceneResult};
 use crate::geometry::Accel;
@@ -83,7 +83,7 @@ impl Scene {
                 .meshes
                 .iter()
                 .enumerate()
-                .map(|(k, m)| (m.name.clone(), m.triangle_count(), accel.instances.iter().filter(|i| i.mesh == k).count(), deformation_note(&accel, k)))
+                .map(|(k, m)| (m.name.clone(), m.triangle_count(), accel.instances.iter().filter(|i| i.mesh == k).count(), instance_note(&accel, k)))
                 .collect(),
             materials: materials
                 .iter()
@@ -152,12 +152,15 @@ fn build_lights(
         let mut a = AreaLight::new(accel, i as u32, m.emission, two_sided, m.emissive_texture);
         a.mask = m.alpha_mask();
         a.keys = m.emission_keys.clone();
+        if let Some(visibility) = &inst.visibility {
+            a.keys.get_or_insert_with(|| Box::new(KeyedColor::constant(m.emission))).shown = Some(visibility.clone());
+        }
         // doubleSided emitters radiate from both faces: twice the power; animated ones are
         // weighed by their peak.
         let area = a.world_area(accel, 0.0) * if two_sided { 2.0 } else { 1.0 };
-        let peak = m.emission_keys.as_ref().map_or(m.emission, |k| k.peak());
+        let peak = a.keys.as_ref().map_or(m.emission, |k| k.peak());
         powers.push(LightSampler::power_of(peak, area * std::f32::consts::PI));
-        let animated = animated_note(m.emission_keys.is_some());
+        let animated = animated_note(a.keys.is_some());
         info.push((
             "area".to_string(),
             inst.name.clone(),
@@ -215,10 +218,12 @@ fn animated_note(animated: bool) -> &'static str {
     }
 }
 
-/// How the instances of mesh `mesh` deform, for `info` ("" when none does).
-fn deformation_note(accel: &Accel, mesh: usize) -> String {
+/// How the instances of mesh `mesh` deform and whether they come and go, for `info` ("" when
+/// they are rigid and always there).
+fn instance_note(accel: &Accel, mesh: usize) -> String {
     let mut notes: Vec<String> = Vec::new();
-    for d in accel.instances.iter().filter(|i| i.mesh == mesh).filter_map(|i| i.deformation.as_deref()) {
+    let instances: Vec<&crate::geometry::accel::Instance> = accel.instances.iter().filter(|i| i.mesh == mesh).collect();
+    for d in instances.iter().filter_map(|i| i.deformation.as_deref()) {
         let skin = d.skin().map(|skin| format!("skinned by {} joints", skin.joints.len()));
         let morph = d.morph().map(|morph| format!("morph weights animated ({} targets)", morph.targets.len()));
         for note in [skin, morph].into_iter().flatten() {
@@ -226,6 +231,11 @@ fn deformation_note(accel: &Accel, mesh: usize) -> String {
                 notes.push(note);
             }
         }
+    }
+    match instances.iter().filter(|i| i.visibility.is_some()).count() {
+        0 => {}
+        k if k == instances.len() => notes.push("hidden part of the time (KHR_node_visibility)".to_string()),
+        k => notes.push(format!("{k} of them hidden part of the time (KHR_node_visibility)")),
     }
     notes.join(", ")
 }

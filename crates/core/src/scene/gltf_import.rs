@@ -13,7 +13,8 @@
 //!   default weights, unless a `weights` channel animates them. EXT_mesh_gpu_instancing places
 //!   a node's mesh once per instance (the node's transform times the instance's TRS).
 //!   KHR_node_visibility `visible: false` leaves out the meshes and lights of the node and all
-//!   its descendants (cameras stay); animated visibility is not read (one warning).
+//!   its descendants (cameras stay); animated through KHR_animation_pointer, they are there
+//!   only while the node and every node above it are visible.
 //! - **Skins and animated morph weights** make the instance a deforming one
 //!   (`geometry::deform`): JOINTS_n / WEIGHTS_n sets and inverseBindMatrices are read
 //!   (`gltf/skins.rs`), and a skinned mesh is placed by its joints, not by its node.
@@ -40,9 +41,9 @@
 //! - **Animation**: every translation/rotation/scale/weights channel of every animation, all on one clock
 //!   starting at 0 s; the duration is the latest key time of any channel. Key times must be
 //!   finite, non-negative and non-decreasing, values finite. KHR_animation_pointer channels
-//!   (`gltf/pointers.rs`) animate the same node properties, a camera's yfov or ymag, a
-//!   punctual light's colour, intensity and spot cone, and a material's emission, base colour,
-//!   metallic and roughness factors.
+//!   (`gltf/pointers.rs`) animate the same node properties and a node's visibility, a
+//!   camera's yfov or ymag, a punctual light's colour, intensity and spot cone, and a
+//!   material's emission, base colour, metallic and roughness factors.
 //! - **Optional properties** the `gltf` crate's types would refuse are accepted as the spec
 //!   reads them: a scene without `nodes` is empty, an accessor without a buffer view is zeros,
 //!   and a channel whose target names no node (and is no KHR_animation_pointer channel) is

@@ -280,7 +280,8 @@ impl Scene {
 pub struct SceneInfo {
     /// (name, lens at t = 0, aspect, whether its node or its lens is animated).
     pub cameras: Vec<(String, Lens, Option<f32>, bool)>,
-    /// (name, triangles, instances, how its instances deform: "" when rigid).
+    /// (name, triangles, instances, how its instances deform and whether they come and go: "" when
+    /// rigid and always there).
     pub meshes: Vec<(String, usize, usize, String)>,
     pub materials: Vec<(String, String)>,
     pub lights: Vec<(String, String, String)>,

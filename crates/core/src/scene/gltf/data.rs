@@ -60,7 +60,7 @@ const KNOWN_EXTENSIONS: &[&str] = &[
     "EXT_texture_webp",
     // Mesh instances on a node (`nodes::gpu_instances`).
     "EXT_mesh_gpu_instancing",
-    // Hidden subtrees (`nodes::node_visible`; animated visibility is warned about in `pointers`).
+    // Hidden subtrees (`nodes::node_visible`; animated through `pointers`).
     "KHR_node_visibility",
     // Animated camera, light and node properties (`pointers`; others are warned about there).
     "KHR_animation_pointer",
@@ -442,7 +442,7 @@ fn type_name(t: Type) -> &'static str {
     }
 }
 
-fn ct_name(c: ComponentType) -> &'static str {
+pub(super) fn ct_name(c: ComponentType) -> &'static str {
     match c {
         ComponentType::I8 => "BYTE",
         ComponentType::U8 => "UNSIGNED_BYTE",

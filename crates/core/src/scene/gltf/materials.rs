@@ -325,6 +325,7 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
                 scale: strength,
                 color_keys: track_of(&tracks.emissive_factor),
                 scale_keys: track_of(&tracks.emissive_strength),
+                shown: None,
             }));
         }
         if tracks.base_color.is_some() || tracks.metallic.is_some() || tracks.roughness.is_some() {

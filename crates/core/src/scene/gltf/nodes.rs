@@ -19,7 +19,7 @@ use super::animation::{NodeTracks, WeightKeys};
 use super::data::{first_non_finite, read_floats, read_indices, Ctx};
 use super::pointers::{track_of, LightTracks, PointedTracks};
 use super::skins;
-use crate::animation::{KeyedColor, Motion, NodeGraph, NodeId, NodeMotion, Track};
+use crate::animation::{KeyedColor, Motion, NodeGraph, NodeId, NodeMotion, Track, Visibility};
 use crate::camera::Lens;
 use crate::error::SceneResult;
 use crate::geometry::accel::Instance;
@@ -380,9 +380,9 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
     let mut moving: Vec<Deforming> = Vec::new();
     let lights = ctx.punctual_lights();
 
-    // Each entry carries whether its parent is visible (KHR_node_visibility hides a subtree).
-    let mut stack: Vec<(usize, Option<NodeId>, bool)> = roots.iter().rev().map(|&r| (r, None, true)).collect();
-    while let Some((ni, parent_id, parent_visible)) = stack.pop() {
+    // Each entry carries when its parent is visible (KHR_node_visibility hides a subtree).
+    let mut stack: Vec<(usize, Option<NodeId>, Visibility)> = roots.iter().rev().map(|&r| (r, None, Visibility::constant(true))).collect();
+    while let Some((ni, parent_id, parent_visibility)) = stack.pop() {
         let el = format!("nodes[{ni}]");
         if std::mem::replace(&mut visited[ni], true) {
             return Err(ctx.err(&el, "is reached twice while walking the scene (the node hierarchy has a cycle)"));
@@ -398,7 +398,14 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
             ctx.warn(cel, format!("animates the morph target weights of nodes[{ni}], which has no mesh; ignored"));
         }
 
-        let visible = parent_visible && node_visible(ctx, ni)?;
+        let own = match pointed.visibility.get(&ni) {
+            Some((keys, _)) => keys.clone(),
+            None => Visibility::constant(node_visible(ctx, ni)?),
+        };
+        let visibility = parent_visibility.and(&own);
+        // Shown at some time; and when, if not always.
+        let visible = visibility.fixed() != Some(false);
+        let comes_and_goes = visibility.fixed().is_none().then_some(&visibility);
         if let Some(mi) = node.mesh.filter(|_| visible) {
             let mi = mi.value();
             let mesh = root.meshes.get(mi).ok_or_else(|| ctx.err(&el, format!("meshes[{mi}] does not exist")))?;
@@ -461,7 +468,9 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
                     if skin.is_some() || weight_tracks.is_some() {
                         moving.push(Deforming { instance: out.instances.len(), node: ni, mi, pi, skin, weights: weight_tracks.clone() });
                     }
-                    out.instances.push(Instance::new(instance_name.clone(), mesh_index, material, motion.clone()));
+                    let mut instance = Instance::new(instance_name.clone(), mesh_index, material, motion.clone());
+                    instance.visibility = comes_and_goes.cloned();
+                    out.instances.push(instance);
                 }
             }
             match (singular, instanced) {
@@ -553,7 +562,10 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
                 ctx.warn(&lel, "range is ignored (physically based inverse-square falloff)");
             }
             let name = light.name.clone().or_else(|| node_name.clone()).unwrap_or_else(|| format!("light {li}"));
-            let keys = pointed.lights.get(&li).map(|tracks| light_keys(light, &kind, tracks));
+            let keys = match (pointed.lights.get(&li), comes_and_goes) {
+                (None, None) => None,
+                (tracks, shown) => Some(light_keys(light, &kind, &tracks.cloned().unwrap_or_default(), shown)),
+            };
             out.lights.push(PunctualLightDesc {
                 name,
                 kind,
@@ -564,15 +576,15 @@ pub(super) fn walk(ctx: &Ctx, mut tracks: HashMap<usize, NodeTracks>, pointed: &
         }
 
         for c in node.children.iter().flatten().rev() {
-            stack.push((c.value(), Some(id), visible));
+            stack.push((c.value(), Some(id), visibility.clone()));
         }
     }
     attach_deformations(ctx, &mut out, &moving, &mesh_targets, &graph, &node_ids)?;
     Ok(out)
 }
 
-/// KHR_node_visibility's `visible` on node `ni` (true without the extension). A hidden node hides
-/// its meshes and lights and those of all its descendants; cameras are not affected.
+/// KHR_node_visibility's static `visible` on node `ni` (true without the extension). A hidden
+/// node hides its meshes and lights and those of all its descendants; cameras are not affected.
 fn node_visible(ctx: &Ctx, ni: usize) -> SceneResult<bool> {
     let Some(ext) = ctx.raw_extension("nodes", ni, "KHR_node_visibility") else {
         return Ok(true);
@@ -653,7 +665,8 @@ fn gpu_instances(ctx: &Ctx, ni: usize, graph: &mut NodeGraph, id: NodeId, skinne
 
 /// A light's animated parameters: the pointer channels' tracks, and the file's static values
 /// for the rest (the spot cone as already clamped).
-fn light_keys(light: &json::extensions::scene::khr_lights_punctual::Light, kind: &PunctualKind, tracks: &LightTracks) -> Box<LightKeys> {
+/// The light's animated parameters: `tracks`, and `shown` when its node comes and goes.
+fn light_keys(light: &json::extensions::scene::khr_lights_punctual::Light, kind: &PunctualKind, tracks: &LightTracks, shown: Option<&Visibility>) -> Box<LightKeys> {
     let cone = match kind {
         PunctualKind::Spot { inner_cone, outer_cone } => (*inner_cone, *outer_cone),
         _ => (0.0, std::f32::consts::FRAC_PI_4),
@@ -664,6 +677,7 @@ fn light_keys(light: &json::extensions::scene::khr_lights_punctual::Light, kind:
             scale: light.intensity,
             color_keys: track_of(&tracks.color),
             scale_keys: track_of(&tracks.intensity),
+            shown: shown.cloned(),
         },
         cone,
         inner_cone_keys: track_of(&tracks.inner_cone),

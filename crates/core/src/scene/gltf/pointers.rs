@@ -7,8 +7,9 @@
 //! `spot/outerConeAngle`, and a material's `emissiveFactor`,
 //! `extensions/KHR_materials_emissive_strength/emissiveStrength` and
 //! `pbrMetallicRoughness/baseColorFactor|metallicFactor|roughnessFactor` (the base colour's
-//! RGB: its alpha, which decides cut-outs, stays static). Any other pointer is ignored with one warning naming the channel and
-//! the pointer; its key times still count towards the animation's duration. A pointer to an
+//! RGB: its alpha, which decides cut-outs, stays static), and a node's
+//! `extensions/KHR_node_visibility/visible` (a boolean: its node and everything below it come
+//! and go). Any other pointer is ignored with one warning naming the channel and the pointer; its key times still count towards the animation's duration. A pointer to an
 //! element that does not exist is an error, as a node channel's target is.
 //!
 //! The typed document never holds these channels (`data::lenient_copy` leaves them out, since
@@ -25,8 +26,8 @@ use gltf::json::extensions::scene::khr_lights_punctual::Type as LightType;
 use gltf::json::validation::Checked;
 
 use super::animation::{animation_name, sampler_keys, Animations, Keys};
-use super::data::{first_non_finite, read_floats, Ctx};
-use crate::animation::Track;
+use super::data::{ct_name, decode, first_non_finite, read_floats, Ctx};
+use crate::animation::{Interpolation, Track, Visibility};
 use crate::error::SceneResult;
 use crate::math::Vec3;
 
@@ -98,12 +99,15 @@ pub(super) struct PointedTracks {
     pub cameras: HashMap<usize, Keyed<f32>>,
     pub lights: HashMap<usize, LightTracks>,
     pub materials: HashMap<usize, MaterialTracks>,
+    /// A node's KHR_node_visibility `visible`, with the channel that animates it.
+    pub visibility: HashMap<usize, (Visibility, String)>,
 }
 
 /// A property that a pointer names and this importer animates.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Target {
     Node(usize, Property),
+    NodeVisible(usize),
     CameraYfov(usize),
     CameraYmag(usize),
     LightColor(usize),
@@ -127,6 +131,7 @@ fn target_of(pointer: &str) -> Option<(&'static str, usize, Result<Target, ()>)>
                 ["rotation"] => Ok(Target::Node(i, Property::Rotation)),
                 ["scale"] => Ok(Target::Node(i, Property::Scale)),
                 ["weights"] => Ok(Target::Node(i, Property::MorphTargetWeights)),
+                ["extensions", "KHR_node_visibility", "visible"] => Ok(Target::NodeVisible(i)),
                 _ => Err(()),
             };
             Some(("nodes", i, t))
@@ -190,6 +195,33 @@ fn read_keyed_floats(ctx: &Ctx, keys: &Keys, comps: usize) -> SceneResult<Vec<f3
         return Err(ctx.err(&keys.element, format!("output (accessors[{acc}]) value {i} is {v}, which is not finite")));
     }
     Ok(d.data.iter().map(|&v| v as f32).collect())
+}
+
+/// A node's visibility, after `/nodes/i/`.
+const VISIBLE: &str = "extensions/KHR_node_visibility/visible";
+
+/// The key values of a boolean property: UNSIGNED_BYTE scalars, 0 for false and anything else
+/// for true, interpolated by STEP (KHR_animation_pointer). Other numbers and interpolations are
+/// read the same way (any number but 0 is true; between keys the earlier one holds), with a
+/// warning.
+fn read_keyed_switches(ctx: &Ctx, keys: &Keys) -> SceneResult<Vec<bool>> {
+    let acc = keys.output;
+    let d = decode(ctx, acc, &[Type::Scalar], &format!("output of {}", keys.element))?;
+    let expect = keys.expected_values();
+    if d.count != expect {
+        return Err(ctx.err(&keys.element, format!("output (accessors[{acc}]) has {} values, expected {expect}", d.count)));
+    }
+    if let Some((i, v)) = first_non_finite(&d) {
+        return Err(ctx.err(&keys.element, format!("output (accessors[{acc}]) value {i} is {v}, which is not finite")));
+    }
+    if d.ct != gltf::json::accessor::ComponentType::U8 {
+        let ct = ct_name(d.ct);
+        ctx.warn(&keys.element, format!("output (accessors[{acc}]) is {ct}, but a boolean is animated with UNSIGNED_BYTE values; any value but 0 is read as true"));
+    }
+    if keys.interpolation != Interpolation::Step {
+        ctx.warn(&keys.element, format!("animates a boolean with {} interpolation, not STEP; each key holds until the next", keys.name));
+    }
+    Ok(key_values(keys, &d.data).into_iter().map(|(_, v)| v != 0.0).collect())
 }
 
 /// Where key k's value (not its tangents) is in a track's raw values: k · stride + offset.
@@ -260,7 +292,7 @@ pub(super) fn load_pointer_channels(ctx: &Ctx, out: &mut Animations) -> SceneRes
     Ok(())
 }
 
-const READ: &str = "node translation, rotation, scale and weights, camera perspective/yfov and orthographic/ymag, \
+const READ: &str = "node translation, rotation, scale, weights and KHR_node_visibility visible, camera perspective/yfov and orthographic/ymag, \
                     KHR_lights_punctual color, intensity and spot cone angles, material emissiveFactor, emissiveStrength, \
                     baseColorFactor, metallicFactor and roughnessFactor";
 
@@ -283,6 +315,18 @@ fn load_channel(ctx: &Ctx, out: &mut Animations, ai: usize, element: &str, point
     let animation = animation_name(ctx, ai);
     match target {
         Target::Node(node, path) => out.add_node_channel(ctx, &animation, element, node, path, keys)?,
+        Target::NodeVisible(node) => {
+            let shown = read_keyed_switches(ctx, &keys)?;
+            let times = keys.times.clone();
+            let name = ctx.root.nodes[node].name.clone().unwrap_or_else(|| format!("node {node}"));
+            out.record(&animation, "node", name, VISIBLE, &keys);
+            match out.pointed.visibility.get(&node) {
+                Some((_, prev)) => ctx.warn(element, format!("nodes[{node}] {VISIBLE} is already animated by {prev}; this channel is ignored")),
+                None => {
+                    out.pointed.visibility.insert(node, (Visibility::from_keys(&times, &shown), element.to_string()));
+                }
+            }
+        }
         Target::CameraYfov(ci) | Target::CameraYmag(ci) => {
             let camera = &ctx.root.cameras[ci];
             let (wanted, property) = match target {
@@ -420,6 +464,7 @@ mod tests {
             Some(("materials", 2, Ok(Target::Material(2, MaterialProperty::Roughness))))
         );
         assert_eq!(target_of("/materials/0/normalTexture/scale"), Some(("materials", 0, Err(()))));
+        assert_eq!(target_of("/nodes/4/extensions/KHR_node_visibility/visible"), Some(("nodes", 4, Ok(Target::NodeVisible(4)))));
         assert_eq!(target_of("/meshes/0/weights"), None);
         // Indices are decimal without leading zeros (JSON pointer array indices).
         assert_eq!(target_of("/nodes/01/scale"), None);
