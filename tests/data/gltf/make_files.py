@@ -617,6 +617,14 @@ def quad(y, half):
     return [(-half, y, -half), (half, y, -half), (half, y, half), (-half, y, half)]
 
 
+def lambert(name, colour, alpha=1.0, **extra):
+    """A grey Lambertian material (no specular layer) with the given alpha."""
+    m = {"name": name, "pbrMetallicRoughness": {"baseColorFactor": [colour, colour, colour, alpha], "metallicFactor": 0.0}}
+    m["extensions"] = {"KHR_materials_specular": {"specularFactor": 0.0}}
+    m.update(extra)
+    return m
+
+
 def screens_under_a_sun(png):
     """What cutout.gltf and blend.gltf share besides their screens: the screens' texture
     (clamped), a camera and a sun of 2 W/m2 straight down."""
@@ -693,12 +701,6 @@ def blend():
     uv = b.acc([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)], "f", 5126, "VEC2", 2)
     png = png_bytes(2, 2, [[(255, 255, 255, 128)] * 2] * 2)
 
-    def lambert(name, colour, alpha=1.0, **extra):
-        m = {"name": name, "pbrMetallicRoughness": {"baseColorFactor": [colour, colour, colour, alpha], "metallicFactor": 0.0}}
-        m["extensions"] = {"KHR_materials_specular": {"specularFactor": 0.0}}
-        m.update(extra)
-        return m
-
     textured = lambert("textured_blend", 0.0, 0.8, alphaMode="BLEND")
     textured["pbrMetallicRoughness"]["baseColorTexture"] = {"index": 0}
     d = doc(
@@ -729,6 +731,54 @@ def blend():
         **screens_under_a_sun(png),
     )
     write("blend.gltf", d)
+
+
+# --- fading.gltf: baseColorFactor's alpha animated through KHR_animation_pointer, in
+# blend.gltf's layout (a floor, 2 x 2 m screens 1 m above it, a sun of 2 W/m2 straight down, a
+# camera above that sees only "veil"). "veil" (BLEND, black) fades out: alpha LINEAR 1 -> 0 over
+# 1 s, its RGB keys repeating the static colour. "stencil" (MASK, cutoff 0.5, at x = 4) goes
+# the same way and is cut out from 0.5 s. "solid" (OPAQUE, at x = -4) has alpha keys too, which
+# its alphaMode ignores (one warning).
+def fading():
+    b = Buf()
+    idx = b.indices([0, 2, 1, 0, 3, 2])  # counter-clockwise seen from +Y
+    floor = b.vec3(quad(0.0, 10.0))
+    screen = b.vec3(quad(1.0, 1.0))
+    out = [(0, 0, 0, 1), (0, 0, 0, 0)]
+    keys = [
+        ("/materials/1/pbrMetallicRoughness/baseColorFactor", [0.0, 1.0], out, b.vec4, "LINEAR"),
+        ("/materials/2/pbrMetallicRoughness/baseColorFactor", [0.0, 1.0], out, b.vec4, "LINEAR"),
+        ("/materials/3/pbrMetallicRoughness/baseColorFactor", [0.0, 1.0], out, b.vec4, "LINEAR"),
+    ]
+    d = doc(
+        b,
+        scenes=[{"nodes": list(range(6))}],
+        nodes=[
+            {"name": "floor", "mesh": 0},
+            {"name": "veil", "mesh": 1},
+            {"name": "stencil", "mesh": 2, "translation": [4, 0, 0]},
+            {"name": "solid", "mesh": 3, "translation": [-4, 0, 0]},
+            {"name": "sun", "rotation": q_axis((1, 0, 0), -90), "extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"name": "camera", "camera": 0, "translation": [0, 3, 0], "rotation": q_axis((1, 0, 0), -90)},
+        ],
+        meshes=[
+            {"name": "floor", "primitives": [{"attributes": {"POSITION": floor}, "indices": idx, "material": 0}]},
+            {"name": "veil", "primitives": [{"attributes": {"POSITION": screen}, "indices": idx, "material": 1}]},
+            {"name": "stencil", "primitives": [{"attributes": {"POSITION": screen}, "indices": idx, "material": 2}]},
+            {"name": "solid", "primitives": [{"attributes": {"POSITION": screen}, "indices": idx, "material": 3}]},
+        ],
+        materials=[
+            lambert("floor", 0.5),
+            lambert("veil_fading", 0.0, alphaMode="BLEND"),
+            lambert("stencil_fading", 0.0, alphaMode="MASK"),
+            lambert("solid_fading", 0.0),
+        ],
+        animations=[animated_pointers(b, keys)],
+        cameras=[{"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.01, "aspectRatio": 1.0}}],
+        extensionsUsed=["KHR_lights_punctual", "KHR_materials_specular", "KHR_animation_pointer"],
+        extensions={"KHR_lights_punctual": {"lights": [{"type": "directional", "intensity": 2.0}]}},
+    )
+    write("fading.gltf", d)
 
 
 # The floor of the layered-material files: a 20 x 20 quad facing +Y with TEXCOORD_0 across it
@@ -1471,6 +1521,7 @@ if __name__ == "__main__":
     texture_transform()
     cutout()
     blend()
+    fading()
     clearcoat()
     sheen()
     diffuse_transmission()

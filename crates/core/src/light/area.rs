@@ -1,7 +1,7 @@
 //! Emissive triangle meshes: uniform points by area at the query's time.
 
 use super::LightSample;
-use crate::animation::KeyedColor;
+use crate::animation::{KeyedColor, Track};
 use crate::geometry::{Accel, GeometricPoint, SurfacePoint};
 use crate::material::{AlphaMask, Texture, TextureRef};
 use crate::math::{Rgb, Vec2, Vec3};
@@ -23,6 +23,8 @@ pub struct AreaLight {
     /// coverage of a BLEND one (rays cross it with probability 1 − coverage). A ray that hits
     /// the surface found it there and sees all of its light.
     pub mask: Option<AlphaMask>,
+    /// The mask's alpha over time, when animated (a fade).
+    pub alpha_keys: Option<Box<Track<f32>>>,
     /// Triangles chosen by object-space area; the area-measure pdf uses the world area at time t.
     triangles: Distribution1D,
 }
@@ -31,7 +33,7 @@ impl AreaLight {
     pub fn new(accel: &Accel, instance: u32, radiance: Rgb, two_sided: bool, texture: Option<TextureRef>) -> Self {
         let mesh = &accel.meshes[accel.instances[instance as usize].mesh];
         let areas = (0..mesh.triangle_count()).map(|i| mesh.triangle_area(i)).collect();
-        AreaLight { instance, radiance, keys: None, two_sided, texture, mask: None, triangles: Distribution1D::new(areas) }
+        AreaLight { instance, radiance, keys: None, two_sided, texture, mask: None, alpha_keys: None, triangles: Distribution1D::new(areas) }
     }
 
     /// emissiveFactor × strength at `time`.
@@ -52,12 +54,12 @@ impl AreaLight {
     /// What light sampling finds the point `sp` emits towards `w`: `emitted` times the part of
     /// the surface that is there (see `mask`).
     pub fn emitted_there(&self, sp: &SurfacePoint, w: Vec3, textures: &[Texture]) -> Rgb {
-        self.emitted(sp, w, textures) * self.coverage(sp.uv, textures)
+        self.emitted(sp, w, textures) * self.coverage(sp.uv, textures, sp.time)
     }
 
     #[inline]
-    fn coverage(&self, uv: Vec2, textures: &[Texture]) -> f32 {
-        self.mask.map_or(1.0, |mask| mask.covered(textures, uv))
+    fn coverage(&self, uv: Vec2, textures: &[Texture], time: f64) -> f32 {
+        self.mask.map_or(1.0, |mask| mask.at(self.alpha_keys.as_deref(), time).covered(textures, uv))
     }
 
     /// Emitted radiance towards the front at texture coordinate `uv` and `time`.
@@ -115,7 +117,7 @@ impl AreaLight {
         }
         let mut radiance = self.emitted_at(sp.uv, textures, time);
         if self.mask.is_some() {
-            radiance *= self.coverage(sp.uv, textures);
+            radiance *= self.coverage(sp.uv, textures, time);
         }
         Some(AreaPoint { sp, radiance, two_sided: self.two_sided, pdf_area: pmf / sp.triangle_area })
     }

@@ -26,7 +26,7 @@ mod tests;
 pub use bsdf::{Bsdf, BsdfSample, Component, TransportMode};
 pub use texture::{TexCoords, Texture, TextureRef};
 
-use crate::animation::{KeyedColor, Track};
+use crate::animation::{Interpolation, KeyedColor, Track};
 use std::borrow::Cow;
 use crate::math::Rgb;
 
@@ -72,6 +72,9 @@ pub struct MaterialDesc {
     pub alpha_mode: AlphaMode,
     /// baseColorFactor's alpha.
     pub alpha: f32,
+    /// The same over time, when a KHR_animation_pointer channel animates it (a fade); kept
+    /// apart from `factor_keys`, since it changes where rays cross, not the BSDF.
+    pub alpha_keys: Option<Box<Track<f32>>>,
     /// KHR_materials_clearcoat: clearcoatFactor, its texture (R), clearcoatRoughnessFactor and
     /// its texture (G). A factor of 0 is no coat.
     pub clearcoat: f32,
@@ -168,6 +171,15 @@ impl AlphaMask {
     pub fn is_stochastic(&self) -> bool {
         self.mode == AlphaMode::Blend
     }
+
+    /// The mask with its alpha at `time` when `keys` animate it (clamped into [0, 1]).
+    #[inline]
+    pub fn at(self, keys: Option<&Track<f32>>, time: f64) -> AlphaMask {
+        match keys {
+            None => self,
+            Some(k) => AlphaMask { alpha: k.sample(time as f32).clamp(0.0, 1.0), ..self },
+        }
+    }
 }
 
 impl Default for MaterialDesc {
@@ -199,6 +211,7 @@ impl Default for MaterialDesc {
             double_sided: false,
             alpha_mode: AlphaMode::Opaque,
             alpha: 1.0,
+            alpha_keys: None,
             clearcoat: 0.0,
             clearcoat_texture: None,
             clearcoat_roughness: 0.0,
@@ -267,14 +280,26 @@ impl MaterialDesc {
         self.alpha_mask().is_some()
     }
 
-    /// The alphaMode test of this material, where it may let any ray through.
+    /// The alphaMode test of this material (with its static alpha), where it may let any ray
+    /// through at some time.
     pub fn alpha_mask(&self) -> Option<AlphaMask> {
-        let through_by_factor = match self.alpha_mode {
-            AlphaMode::Opaque => return None,
-            AlphaMode::Mask { cutoff } => self.alpha < cutoff,
-            AlphaMode::Blend => self.alpha < 1.0,
+        let lets_through = |alpha: f32| match self.alpha_mode {
+            AlphaMode::Opaque => false,
+            AlphaMode::Mask { cutoff } => alpha < cutoff,
+            AlphaMode::Blend => alpha < 1.0,
         };
-        (self.base_color_texture.is_some() || through_by_factor).then_some(AlphaMask { texture: self.base_color_texture, alpha: self.alpha, mode: self.alpha_mode })
+        // A spline may dip below its keys: an animated alpha counts as letting rays through
+        // wherever any of its values (tangents included) would.
+        let keyed = self.alpha_keys.as_ref().is_some_and(|k| k.interpolation == Interpolation::CubicSpline || k.values.iter().any(|&a| lets_through(a)));
+        let through_by_factor = lets_through(self.alpha) || keyed;
+        (self.alpha_mode != AlphaMode::Opaque && (self.base_color_texture.is_some() || through_by_factor))
+            .then_some(AlphaMask { texture: self.base_color_texture, alpha: self.alpha, mode: self.alpha_mode })
+    }
+
+    /// `alpha_mask` with the alpha at `time`.
+    #[inline]
+    pub fn alpha_mask_at(&self, time: f64) -> Option<AlphaMask> {
+        self.alpha_mask().map(|mask| mask.at(self.alpha_keys.as_deref(), time))
     }
 
     /// Transmissive materials are two-sided by nature; opaque ones only when doubleSided.
@@ -713,7 +738,10 @@ fn textured_note(slots: &[(&str, Option<TextureRef>)]) -> String {
 /// name). Describes the material's factors; textures are mentioned but not evaluated.
 pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
     // An animated material is described as it is at t = 0.
-    let keyed_note = if desc.factor_keys.is_some() { ", base colour, metallic or roughness animated (shown at t = 0)" } else { "" };
+    let mut keyed_note = if desc.factor_keys.is_some() { ", base colour, metallic or roughness animated (shown at t = 0)" } else { "" }.to_string();
+    if desc.alpha_keys.is_some() && desc.alpha_mode != AlphaMode::Opaque {
+        keyed_note += ", alpha animated";
+    }
     let at_start = desc.at_time(0.0);
     let desc = &*at_start;
     let mut issues = Vec::new();
@@ -854,5 +882,5 @@ pub fn mapping_description(desc: &MaterialDesc) -> (String, Vec<String>) {
         AlphaMode::Blend if desc.has_cutouts() => ", covering the fraction alpha of each point (alphaMode BLEND)".to_string(),
         _ => String::new(),
     };
-    (text + &tex_note + &translucent_note + &film_note + &sheen_note + &coat_note + &mask_note + keyed_note, issues)
+    (text + &tex_note + &translucent_note + &film_note + &sheen_note + &coat_note + &mask_note + &keyed_note, issues)
 }

@@ -145,12 +145,13 @@ fn build_lights(
     for (i, inst) in accel.instances.iter().enumerate() {
         let m = &materials[inst.material];
         // A mask that lets all of the surface through (by its factor alone) leaves no light.
-        if !m.is_emissive() || m.alpha_mask().is_some_and(|mask| mask.covers_nothing()) {
+        if !m.is_emissive() || (m.alpha_keys.is_none() && m.alpha_mask().is_some_and(|mask| mask.covers_nothing())) {
             continue;
         }
         let two_sided = m.double_sided;
         let mut a = AreaLight::new(accel, i as u32, m.emission, two_sided, m.emissive_texture);
         a.mask = m.alpha_mask();
+        a.alpha_keys = m.alpha_keys.clone().filter(|_| a.mask.is_some());
         a.keys = m.emission_keys.clone();
         if let Some(visibility) = &inst.visibility {
             a.keys.get_or_insert_with(|| Box::new(KeyedColor::constant(m.emission))).shown = Some(visibility.clone());

@@ -43,7 +43,7 @@
 //!   finite, non-negative and non-decreasing, values finite. KHR_animation_pointer channels
 //!   (`gltf/pointers.rs`) animate the same node properties and a node's visibility, a
 //!   camera's yfov or ymag, a punctual light's colour, intensity and spot cone, and a
-//!   material's emission, base colour, metallic and roughness factors.
+//!   material's emission, base colour and alpha, metallic and roughness factors.
 //! - **Optional properties** the `gltf` crate's types would refuse are accepted as the spec
 //!   reads them: a scene without `nodes` is empty, an accessor without a buffer view is zeros,
 //!   and a channel whose target names no node (and is no KHR_animation_pointer channel) is

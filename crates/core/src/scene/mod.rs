@@ -214,7 +214,7 @@ impl Scene {
             return None;
         }
         let sp = self.accel.pose_hit(hit, ray.time);
-        let mask = self.materials[sp.material as usize].alpha_mask()?;
+        let mask = self.materials[sp.material as usize].alpha_mask_at(sp.time)?;
         let u = if mask.is_stochastic() { crossing_number(ray, hit) } else { 0.0 };
         mask.lets_through(&self.textures, self.tex_coords(&sp), u).then_some(sp)
     }

@@ -328,6 +328,13 @@ fn load_material(ctx: &Ctx, textures: &mut Textures, i: usize, m: &json::Materia
                 shown: None,
             }));
         }
+        if let Some((alpha, channel)) = &tracks.alpha {
+            if d.alpha_mode == material::AlphaMode::Opaque {
+                ctx.warn(channel, format!("animates the alpha of {mel}, whose alphaMode OPAQUE ignores it"));
+            } else {
+                d.alpha_keys = Some(Box::new(alpha.clone()));
+            }
+        }
         if tracks.base_color.is_some() || tracks.metallic.is_some() || tracks.roughness.is_some() {
             let (base_color, metallic, roughness) = (track_of(&tracks.base_color), track_of(&tracks.metallic), track_of(&tracks.roughness));
             d.factor_keys = Some(Box::new(FactorKeys { base_color, metallic, roughness }));

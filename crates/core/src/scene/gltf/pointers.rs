@@ -7,7 +7,7 @@
 //! `spot/outerConeAngle`, and a material's `emissiveFactor`,
 //! `extensions/KHR_materials_emissive_strength/emissiveStrength` and
 //! `pbrMetallicRoughness/baseColorFactor|metallicFactor|roughnessFactor` (the base colour's
-//! RGB: its alpha, which decides cut-outs, stays static), and a node's
+//! alpha, which decides where rays cross, apart from its RGB), and a node's
 //! `extensions/KHR_node_visibility/visible` (a boolean: its node and everything below it come
 //! and go). Any other pointer is ignored with one warning naming the channel and the pointer; its key times still count towards the animation's duration. A pointer to an
 //! element that does not exist is an error, as a node channel's target is.
@@ -53,8 +53,10 @@ pub(super) struct LightTracks {
 pub(super) struct MaterialTracks {
     pub emissive_factor: Keyed<Vec3>,
     pub emissive_strength: Keyed<f32>,
-    /// The RGB of baseColorFactor.
+    /// The RGB of baseColorFactor, unless its keys all repeat the static colour.
     pub base_color: Keyed<Vec3>,
+    /// The alpha of baseColorFactor, when its keys differ from the static alpha.
+    pub alpha: Keyed<f32>,
     pub metallic: Keyed<f32>,
     pub roughness: Keyed<f32>,
 }
@@ -408,31 +410,39 @@ fn load_channel(ctx: &Ctx, out: &mut Animations, ai: usize, element: &str, point
             let comps = property.components();
             let mut values = read_keyed_floats(ctx, &keys, comps)?;
             // As for the static factors: keys outside their range are clamped into it, with a
-            // warning (a base colour's alpha is not animated: cut-outs are fixed at import).
+            // warning.
             let (lo, hi) = if property == MaterialProperty::EmissiveStrength { (0.0, f32::MAX) } else { (0.0, 1.0) };
             let (stride, offset) = value_layout(&keys);
-            let static_alpha = ctx.root.materials[mi].pbr_metallic_roughness.base_color_factor.0[3];
-            let (mut clamped, mut alpha_moves) = (false, false);
+            let mut clamped = false;
             for k in 0..keys.times.len() {
                 let at = (k * stride + offset) * comps;
-                for v in &mut values[at..at + comps.min(3)] {
+                for v in &mut values[at..at + comps] {
                     clamped |= !(lo..=hi).contains(v);
                     *v = v.clamp(lo, hi);
                 }
-                alpha_moves |= comps == 4 && values[at + 3] != static_alpha;
             }
             let path = property.path();
             if clamped {
                 ctx.warn(&keys.element, format!("{path} has keys outside [{lo}, {hi}]; they are clamped there"));
             }
-            if alpha_moves {
-                ctx.warn(&keys.element, format!("{path}: the alpha is not animated; the static alpha {static_alpha} is used"));
-            }
             let slots = out.pointed.materials.entry(mi).or_default();
             let what = format!("materials[{mi}] {path}");
             match property {
                 MaterialProperty::EmissiveFactor => keep(ctx, &mut slots.emissive_factor, colour_track(&keys, &values, comps), element, &what),
-                MaterialProperty::BaseColor => keep(ctx, &mut slots.base_color, colour_track(&keys, &values, comps), element, &what),
+                MaterialProperty::BaseColor => {
+                    // Exporters write the whole vector when only the alpha fades (or only the
+                    // colour changes): a part whose keys hold the static value stays static,
+                    // so a fading material keeps its BSDF computed once.
+                    let factor = ctx.root.materials[mi].pbr_metallic_roughness.base_color_factor.0;
+                    let holds = |c: usize| !keys.cubic() && values.chunks_exact(4).all(|v| v[c] == factor[c].clamp(0.0, 1.0));
+                    if !(holds(0) && holds(1) && holds(2)) {
+                        keep(ctx, &mut slots.base_color, colour_track(&keys, &values, comps), element, &what);
+                    }
+                    if !holds(3) {
+                        let alpha = values.chunks_exact(4).map(|v| v[3]).collect();
+                        keep(ctx, &mut slots.alpha, scalar_track(&keys, alpha), element, &format!("{what} alpha"));
+                    }
+                }
                 MaterialProperty::EmissiveStrength => keep(ctx, &mut slots.emissive_strength, scalar_track(&keys, values), element, &what),
                 MaterialProperty::Metallic => keep(ctx, &mut slots.metallic, scalar_track(&keys, values), element, &what),
                 MaterialProperty::Roughness => keep(ctx, &mut slots.roughness, scalar_track(&keys, values), element, &what),
