@@ -349,20 +349,20 @@ impl PathTracer {
         let wo = -ray.d.normalize();
         let mat = &scene.materials[sp.material as usize];
 
-        // Emission found by the BSDF-sampled ray (or the camera ray).
-        if mat.is_emissive() {
-            if let Some(li) = scene.lights.area_light_of(sp.instance) {
-                if let Light::Area(area) = &scene.lights.lights[li as usize] {
-                    let le = area.emitted(&sp, wo, &scene.textures);
-                    if !is_black(le) {
-                        let w = if path.prev_delta || !self.nee { 1.0 } else { power_heuristic(path.prev_pdf, scene.lights.pdf_area_hit(accel, path.prev_p, &sp.geometric())) };
-                        let c = path.beta * le * w;
-                        path.l += c;
-                        if let Some(r) = recorder.as_deref_mut() {
-                            let gp = sp.geometric();
-                            let lv = PathVertex { light: Some(li), pdf_fwd: r.arrival_pdf(path, &gp), pdf_rev: scene.lights.pdf_light_point(accel, &gp), ..light_vertex(&gp) };
-                            r.emit(r.vertices.len(), &[lv], c, w, r.roulette);
-                        }
+        // Emission found by the BSDF-sampled ray (or the camera ray): the instances that are
+        // area lights are those of emissive materials (asked of the light table, since an
+        // animated emission's `is_emissive` goes through all of its keys).
+        if let Some(li) = scene.lights.area_light_of(sp.instance) {
+            if let Light::Area(area) = &scene.lights.lights[li as usize] {
+                let le = area.emitted(&sp, wo, &scene.textures);
+                if !is_black(le) {
+                    let w = if path.prev_delta || !self.nee { 1.0 } else { power_heuristic(path.prev_pdf, scene.lights.pdf_area_hit(accel, path.prev_p, &sp.geometric())) };
+                    let c = path.beta * le * w;
+                    path.l += c;
+                    if let Some(r) = recorder.as_deref_mut() {
+                        let gp = sp.geometric();
+                        let lv = PathVertex { light: Some(li), pdf_fwd: r.arrival_pdf(path, &gp), pdf_rev: scene.lights.pdf_light_point(accel, &gp), ..light_vertex(&gp) };
+                        r.emit(r.vertices.len(), &[lv], c, w, r.roulette);
                     }
                 }
             }

@@ -250,12 +250,22 @@ pub struct FactorKeys {
 pub const MIN_ANIMATED_ROUGHNESS: f32 = 1e-3;
 
 impl MaterialDesc {
-    /// The material at `time`: its animated factors (clamped into [0, 1], roughness into
-    /// [`MIN_ANIMATED_ROUGHNESS`], 1]) in place of the static ones.
+    /// The material at `time`, for shading: its animated factors (clamped into [0, 1],
+    /// roughness into [`MIN_ANIMATED_ROUGHNESS`], 1]) in place of the static ones. The copy
+    /// holds no keys and no name: shading reads neither, and copying them (a baked animation
+    /// has a key per frame) allocated at every hit; the rest of it is plain values.
     pub fn at_time(&self, time: f64) -> Cow<'_, MaterialDesc> {
         let Some(keys) = &self.factor_keys else { return Cow::Borrowed(self) };
         let t = time as f32;
-        let mut d = self.clone();
+        let mut d = MaterialDesc {
+            name: String::new(),
+            emission: self.emission_keys.as_ref().map_or(self.emission, |k| k.at(time)),
+            emission_keys: None,
+            factor_keys: None,
+            alpha: self.alpha_keys.as_ref().map_or(self.alpha, |k| k.sample(t).clamp(0.0, 1.0)),
+            alpha_keys: None,
+            ..*self
+        };
         if let Some(k) = &keys.base_color {
             d.base_color = k.sample(t).clamp(Vec3::ZERO, Vec3::ONE);
         }
@@ -265,7 +275,6 @@ impl MaterialDesc {
         if let Some(k) = &keys.roughness {
             d.roughness = k.sample(t).clamp(MIN_ANIMATED_ROUGHNESS, 1.0);
         }
-        d.factor_keys = None;
         Cow::Owned(d)
     }
 

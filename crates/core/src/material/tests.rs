@@ -1322,3 +1322,23 @@ fn chi2_iridescent() {
     }
     run_chi2(&cases, 1_000_000);
 }
+
+#[test]
+fn a_material_at_a_time_holds_every_animated_value_then_and_no_keys() {
+    let ramp = |a: f32, b: f32| Track { interpolation: Interpolation::Linear, times: vec![0.0, 1.0], values: vec![a, b] };
+    let mut desc = MaterialDesc { emission: Rgb::splat(2.0), alpha: 0.5, alpha_mode: AlphaMode::Blend, ..MaterialDesc::default() };
+    desc.factor_keys = Some(Box::new(FactorKeys { roughness: Some(ramp(0.2, 0.6)), ..FactorKeys::default() }));
+    desc.emission_keys = Some(Box::new(KeyedColor { scale_keys: Some(ramp(0.0, 4.0)), ..KeyedColor::constant(Rgb::splat(2.0)) }));
+    desc.alpha_keys = Some(Box::new(ramp(1.0, 0.0)));
+    let at = desc.at_time(0.25);
+    assert!((at.roughness - 0.3).abs() < 1e-6 && (at.alpha - 0.75).abs() < 1e-6, "{} {}", at.roughness, at.alpha);
+    assert_eq!(at.emission, Rgb::splat(2.0));
+    assert!(at.factor_keys.is_none() && at.emission_keys.is_none() && at.alpha_keys.is_none());
+    assert_eq!((at.metallic, at.base_color, at.alpha_mode), (desc.metallic, desc.base_color, desc.alpha_mode));
+    // The alpha keys decide whether rays may cross, whatever the static alpha.
+    let mut opaque_now = MaterialDesc { alpha: 1.0, alpha_mode: AlphaMode::Blend, ..MaterialDesc::default() };
+    assert!(!opaque_now.has_cutouts());
+    opaque_now.alpha_keys = Some(Box::new(ramp(1.0, 0.0)));
+    assert!(opaque_now.has_cutouts());
+    assert_eq!(opaque_now.alpha_mask_at(0.75).map(|m| m.alpha), Some(0.25));
+}
