@@ -3,10 +3,12 @@
 //! 1 − alpha(t) at each ray's time, a MASK one is cut out while alpha(t) is below its cutoff,
 //! and light sampling sees a fading emitter's covered fraction at the sample's time.
 
+use pathsweep_core::animation::Motion;
 use pathsweep_core::geometry::Ray;
-use pathsweep_core::glam::Vec3;
-use pathsweep_core::math::Rgb;
-use pathsweep_core::render::{render_frame, RenderSettings};
+use pathsweep_core::glam::{Quat, Vec3};
+use pathsweep_core::integrator::path_eval::{eval_path, NoPath};
+use pathsweep_core::math::{max_component, Affine3A, Rgb};
+use pathsweep_core::render::{render_frame, sample_pixel_paths, RenderSettings};
 use pathsweep_core::rng::SequentialRng;
 use pathsweep_core::scene::gltf_import::load_gltf;
 use pathsweep_core::scene::{Scene, SceneDesc};
@@ -111,4 +113,30 @@ fn light_sampling_sees_a_fading_emitter_at_its_time() {
     assert!(with > alpha(0.5) + 0.01, "the floor is lit: {with}");
     let z = (with - without).abs() / (e1 * e1 + e2 * e2).sqrt();
     assert!(z < 4.0, "with NEE {with} ± {e1}, without {without} ± {e2}: z = {z}");
+}
+
+#[test]
+fn paths_on_a_surface_that_is_cut_out_at_another_time_are_absent_then() {
+    // The camera moved over "stencil", which is made grey so that paths on it carry light: it
+    // is there until 0.5 s (alpha 1 − t against the cutoff 0.5) and cut out from then on.
+    let mut d = desc();
+    d.cameras[0].motion = Motion::fixed(Affine3A::from_rotation_translation(Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2), Vec3::new(4.0, 3.0, 0.0)));
+    d.materials.iter_mut().find(|m| m.name == "stencil_fading").unwrap().base_color = Rgb::splat(0.5);
+    let scene = Scene::build(d, None).unwrap();
+    let s = RenderSettings { width: 8, height: 8, spp_start: 0, spp_count: 4, max_depth: 3, seed: 3, nee: true, time: TimeDomain::new(4.0, 0.0) };
+    let camera = scene.camera.with_resolution(8, 8);
+    let mut on_the_stencil = 0;
+    for (x, y) in (0..8).flat_map(|x| (0..8).map(move |y| (x, y))) {
+        // Frame 1 at 4 frames per second: 0.25 s, while the stencil is there.
+        for r in sample_pixel_paths(&scene, &camera, 1, x, y, &s) {
+            let first = r.vertices[1].surface.map(|a| scene.accel.instances[a.instance as usize].name.as_str());
+            if max_component(r.estimate) <= 0.0 || first != Some("stencil") {
+                continue;
+            }
+            assert!(eval_path(&scene, &camera, &r.vertices, 0.25).is_ok(), "a {} path while the stencil is there", r.signature());
+            assert_eq!(eval_path(&scene, &camera, &r.vertices, 0.75).map(|c| c.f), Err(NoPath::Absent), "a {} path once it is cut out", r.signature());
+            on_the_stencil += 1;
+        }
+    }
+    assert!(on_the_stencil >= 100, "only {on_the_stencil} paths met the stencil");
 }

@@ -51,7 +51,8 @@ pub enum NoPath {
     Specular,
     /// Something blocks an edge.
     Hidden,
-    /// A vertex's surface is not there at this time (its node is hidden: KHR_node_visibility).
+    /// A vertex's surface is not there at this time (its node is hidden, KHR_node_visibility,
+    /// or the point is cut out by an animated alpha).
     Absent,
 }
 
@@ -215,7 +216,8 @@ pub fn eval_path(scene: &Scene, camera: &Camera, vertices: &[PathVertex], time: 
 }
 
 /// The surface at an address at `time`: `Malformed` where the address is not one of the
-/// scene's, `Absent` where its instance is hidden then.
+/// scene's, `Absent` where its instance is hidden then or the point is cut out then (an
+/// animated alpha).
 fn pose_checked(scene: &Scene, instance: u32, prim: u32, b1: f32, b2: f32, time: f64) -> Result<SurfacePoint, NoPath> {
     let inst = scene.accel.instances.get(instance as usize).ok_or(NoPath::Malformed)?;
     if prim as usize >= scene.accel.meshes[inst.mesh].triangle_count() || !(b1 >= 0.0 && b2 >= 0.0 && b1 + b2 <= 1.0 + 1e-6) {
@@ -224,7 +226,11 @@ fn pose_checked(scene: &Scene, instance: u32, prim: u32, b1: f32, b2: f32, time:
     if !inst.shown_at(time) {
         return Err(NoPath::Absent);
     }
-    Ok(scene.pose(instance, prim, b1, b2, time))
+    let sp = scene.pose(instance, prim, b1, b2, time);
+    if !scene.is_there(&sp) {
+        return Err(NoPath::Absent);
+    }
+    Ok(sp)
 }
 
 fn light_end<'s>(scene: &'s Scene, v: &PathVertex, time: f64) -> Result<LightEnd<'s>, NoPath> {

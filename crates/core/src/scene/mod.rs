@@ -219,6 +219,19 @@ impl Scene {
         mask.lets_through(&self.textures, self.tex_coords(&sp), u).then_some(sp)
     }
 
+    /// Whether the posed point `sp` is on a surface that is there at its time: not cut out by
+    /// alphaMode MASK there and then. A BLEND surface is there with its coverage, which each
+    /// ray that meets it decides for itself.
+    pub fn is_there(&self, sp: &SurfacePoint) -> bool {
+        if self.cutout_instances.is_empty() || !self.cutout_instances[sp.instance as usize] {
+            return true;
+        }
+        match self.materials[sp.material as usize].alpha_mask_at(sp.time) {
+            Some(mask) if !mask.is_stochastic() => !mask.lets_through(&self.textures, self.tex_coords(sp), 0.0),
+            _ => true,
+        }
+    }
+
     /// Out of line: most scenes have no normal map, and a hit pays only the flag's test.
     #[inline(never)]
     fn bend_normal(&self, sp: &mut SurfacePoint) {
