@@ -2,6 +2,8 @@
 //! surface with probability 1 − coverage, shadow rays too, and light sampling sees the covered
 //! fraction of a BLEND emitter's light.
 
+mod common;
+
 use pathsweep_core::geometry::Ray;
 use pathsweep_core::glam::Vec3;
 use pathsweep_core::math::Rgb;
@@ -70,10 +72,7 @@ fn image_mean(scene: &Scene, spp: u32, max_depth: u32, nee: bool) -> (f64, f64) 
     let s = RenderSettings { width: w as u32, height: w as u32, spp_start: 0, spp_count: spp, max_depth, seed: 7, nee, time: TimeDomain::new(30.0, 0.0) };
     let film = render_frame(scene, 0, &s).film.scaled(1.0 / spp as f64);
     let px: Vec<f64> = (0..w * w).map(|i| film[i * 3] as f64).collect();
-    let n = px.len() as f64;
-    let mean = px.iter().sum::<f64>() / n;
-    let var = px.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    (mean, (var / n).sqrt())
+    common::mean_and_standard_error(&px)
 }
 
 #[test]

@@ -3,6 +3,8 @@
 //! 1 − alpha(t) at each ray's time, a MASK one is cut out while alpha(t) is below its cutoff,
 //! and light sampling sees a fading emitter's covered fraction at the sample's time.
 
+mod common;
+
 use pathsweep_core::animation::Motion;
 use pathsweep_core::geometry::Ray;
 use pathsweep_core::glam::{Quat, Vec3};
@@ -73,10 +75,7 @@ fn image_mean(scene: &Scene, spp: u32, shutter: f64, nee: bool, frame_time: f64)
     let s = RenderSettings { width: w as u32, height: w as u32, spp_start: 0, spp_count: spp, max_depth: 3, seed: 7, nee, time: TimeDomain::new(fps, shutter) };
     let film = render_frame(scene, frame, &s).film.scaled(1.0 / spp as f64);
     let px: Vec<f64> = (0..w * w).map(|i| film[i * 3] as f64).collect();
-    let n = px.len() as f64;
-    let mean = px.iter().sum::<f64>() / n;
-    let var = px.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    (mean, (var / n).sqrt())
+    common::mean_and_standard_error(&px)
 }
 
 #[test]

@@ -44,10 +44,7 @@ fn mean_red(scene: &Scene, frame: u32, time: TimeDomain, spp: u32) -> (f64, f64)
     let s = RenderSettings { width: 8, height: 8, spp_start: 0, spp_count: spp, max_depth: 4, seed: 3, nee: true, time };
     let r = render_frame(scene, frame, &s);
     let vals: Vec<f64> = r.film.sums.chunks(3).map(|c| c[0] / spp as f64).collect();
-    let n = vals.len() as f64;
-    let m = vals.iter().sum::<f64>() / n;
-    let var = vals.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
+    common::mean_and_standard_error(&vals)
 }
 
 #[test]

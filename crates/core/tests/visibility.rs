@@ -65,10 +65,7 @@ fn mean(r: &FrameResult, spp: u32) -> f64 {
 /// The image mean of frame 0 and its standard error, from `passes` independent passes.
 fn mean_and_error(scene: &Scene, passes: u32, spp: u32, shutter: f64) -> (f64, f64) {
     let means: Vec<f64> = (0..passes).map(|k| mean(&render_frame(scene, 0, &settings(k * spp, spp, shutter, 11)), spp)).collect();
-    let n = means.len() as f64;
-    let m = means.iter().sum::<f64>() / n;
-    let var = means.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
+    common::mean_and_standard_error(&means)
 }
 
 #[test]

@@ -122,3 +122,11 @@ pub fn material_bsdf(d: &SceneDesc, name: &str, uv: pathsweep_core::math::Vec2) 
     let m = d.materials.iter().find(|m| m.name == name).unwrap_or_else(|| panic!("no material {name}"));
     pathsweep_core::material::bsdf_at(m, &d.textures, uv)
 }
+
+/// The mean of independent estimates of one value and its standard error.
+pub fn mean_and_standard_error(estimates: &[f64]) -> (f64, f64) {
+    let n = estimates.len() as f64;
+    let mean = estimates.iter().sum::<f64>() / n;
+    let var = estimates.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
