@@ -663,9 +663,8 @@ fn gpu_instances(ctx: &Ctx, ni: usize, graph: &mut NodeGraph, id: NodeId, skinne
     Ok(Some((children, count)))
 }
 
-/// A light's animated parameters: the pointer channels' tracks, and the file's static values
-/// for the rest (the spot cone as already clamped).
-/// The light's animated parameters: `tracks`, and `shown` when its node comes and goes.
+/// A light's animated parameters: the pointer channels' tracks, the file's static values for
+/// the rest (the spot cone as already clamped), and `shown` when its node comes and goes.
 fn light_keys(light: &json::extensions::scene::khr_lights_punctual::Light, kind: &PunctualKind, tracks: &LightTracks, shown: Option<&Visibility>) -> Box<LightKeys> {
     let cone = match kind {
         PunctualKind::Spot { inner_cone, outer_cone } => (*inner_cone, *outer_cone),

@@ -9,8 +9,9 @@
 //! `pbrMetallicRoughness/baseColorFactor|metallicFactor|roughnessFactor` (the base colour's
 //! alpha, which decides where rays cross, apart from its RGB), and a node's
 //! `extensions/KHR_node_visibility/visible` (a boolean: its node and everything below it come
-//! and go). Any other pointer is ignored with one warning naming the channel and the pointer; its key times still count towards the animation's duration. A pointer to an
-//! element that does not exist is an error, as a node channel's target is.
+//! and go). Any other pointer is ignored with one warning naming the channel and the pointer;
+//! its key times still count towards the animation's duration. A pointer to an element that
+//! does not exist is an error, as a node channel's target is.
 //!
 //! The typed document never holds these channels (`data::lenient_copy` leaves them out, since
 //! their target has no node): they are read here from the raw JSON, their samplers from the
