@@ -17,8 +17,9 @@ fi
 
 echo "cargo test"
 # The binding crate is a Python extension module and cannot link a test binary on its own;
-# its behaviour is covered by the Python tests below.
-cargo test --release --workspace --exclude pathsweep-bindings
+# its behaviour is covered by the Python tests below. The test-release profile (Cargo.toml) is
+# release code without the link-time optimisation that every test binary would redo.
+cargo test --profile test-release --workspace --exclude pathsweep-bindings
 
 echo "pytest"
 pytest_args=(-q)
