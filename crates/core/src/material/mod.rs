@@ -175,11 +175,14 @@ impl AlphaMask {
     /// The mask with its alpha at `time` when `keys` animate it (clamped into [0, 1]).
     #[inline]
     pub fn at(self, keys: Option<&Track<f32>>, time: f64) -> AlphaMask {
-        match keys {
-            None => self,
-            Some(k) => AlphaMask { alpha: k.sample(time as f32).clamp(0.0, 1.0), ..self },
-        }
+        AlphaMask { alpha: keyed_alpha(self.alpha, keys, time), ..self }
     }
+}
+
+/// An alpha at `time`: `alpha` unless `keys` animate it (clamped into [0, 1]).
+#[inline]
+fn keyed_alpha(alpha: f32, keys: Option<&Track<f32>>, time: f64) -> f32 {
+    keys.map_or(alpha, |k| k.sample(time as f32).clamp(0.0, 1.0))
 }
 
 impl Default for MaterialDesc {
@@ -262,7 +265,7 @@ impl MaterialDesc {
             emission: self.emission_keys.as_ref().map_or(self.emission, |k| k.at(time)),
             emission_keys: None,
             factor_keys: None,
-            alpha: self.alpha_keys.as_ref().map_or(self.alpha, |k| k.sample(t).clamp(0.0, 1.0)),
+            alpha: keyed_alpha(self.alpha, self.alpha_keys.as_deref(), time),
             alpha_keys: None,
             ..*self
         };
@@ -305,10 +308,13 @@ impl MaterialDesc {
             .then_some(AlphaMask { texture: self.base_color_texture, alpha: self.alpha, mode: self.alpha_mode })
     }
 
-    /// `alpha_mask` with the alpha at `time`.
+    /// The alphaMode test with the alpha at `time`; None for OPAQUE. For surfaces that
+    /// `has_cutouts` (the only ones asked at a hit): it does not go through the alpha keys again
+    /// to ask whether rays may ever cross, which `alpha_mask` does.
     #[inline]
     pub fn alpha_mask_at(&self, time: f64) -> Option<AlphaMask> {
-        self.alpha_mask().map(|mask| mask.at(self.alpha_keys.as_deref(), time))
+        (self.alpha_mode != AlphaMode::Opaque)
+            .then_some(AlphaMask { texture: self.base_color_texture, alpha: self.alpha, mode: self.alpha_mode }.at(self.alpha_keys.as_deref(), time))
     }
 
     /// Transmissive materials are two-sided by nature; opaque ones only when doubleSided.

@@ -27,7 +27,7 @@ use gltf::json::extensions::scene::khr_lights_punctual::Type as LightType;
 use gltf::json::validation::Checked;
 
 use super::animation::{animation_name, sampler_keys, Animations, Keys};
-use super::data::{ct_name, decode, first_non_finite, read_floats, Ctx};
+use super::data::{ct_name, first_non_finite, read_floats, Ctx, Decoded};
 use crate::animation::{Interpolation, Track, Visibility};
 use crate::error::SceneResult;
 use crate::math::Vec3;
@@ -187,8 +187,15 @@ fn read_keyed_floats(ctx: &Ctx, keys: &Keys, comps: usize) -> SceneResult<Vec<f3
         3 => Type::Vec3,
         _ => Type::Scalar,
     };
+    let d = read_keyed_output(ctx, keys, ty, false)?;
+    Ok(d.data.iter().map(|&v| v as f32).collect())
+}
+
+/// The output accessor of a channel's sampler, of type `ty` (integer components only with
+/// `allow_int`), with as many values as its keys need, all finite.
+fn read_keyed_output(ctx: &Ctx, keys: &Keys, ty: Type, allow_int: bool) -> SceneResult<Decoded> {
     let acc = keys.output;
-    let d = read_floats(ctx, acc, &[ty], false, &format!("output of {}", keys.element))?;
+    let d = read_floats(ctx, acc, &[ty], allow_int, &format!("output of {}", keys.element))?;
     let expect = keys.expected_values();
     if d.count != expect {
         let per = if keys.cubic() { " (3 per key for CUBICSPLINE: in-tangent, value, out-tangent)" } else { "" };
@@ -197,7 +204,7 @@ fn read_keyed_floats(ctx: &Ctx, keys: &Keys, comps: usize) -> SceneResult<Vec<f3
     if let Some((i, v)) = first_non_finite(&d) {
         return Err(ctx.err(&keys.element, format!("output (accessors[{acc}]) value {i} is {v}, which is not finite")));
     }
-    Ok(d.data.iter().map(|&v| v as f32).collect())
+    Ok(d)
 }
 
 /// A node's visibility, after `/nodes/i/`.
@@ -208,18 +215,11 @@ const VISIBLE: &str = "extensions/KHR_node_visibility/visible";
 /// read the same way (any number but 0 is true; between keys the earlier one holds), with a
 /// warning.
 fn read_keyed_switches(ctx: &Ctx, keys: &Keys) -> SceneResult<Vec<bool>> {
-    let acc = keys.output;
-    let d = decode(ctx, acc, &[Type::Scalar], &format!("output of {}", keys.element))?;
-    let expect = keys.expected_values();
-    if d.count != expect {
-        return Err(ctx.err(&keys.element, format!("output (accessors[{acc}]) has {} values, expected {expect}", d.count)));
-    }
-    if let Some((i, v)) = first_non_finite(&d) {
-        return Err(ctx.err(&keys.element, format!("output (accessors[{acc}]) value {i} is {v}, which is not finite")));
-    }
+    // Normalized integers are scaled, which keeps 0 at 0.
+    let d = read_keyed_output(ctx, keys, Type::Scalar, true)?;
     if d.ct != gltf::json::accessor::ComponentType::U8 {
         let ct = ct_name(d.ct);
-        ctx.warn(&keys.element, format!("output (accessors[{acc}]) is {ct}, but a boolean is animated with UNSIGNED_BYTE values; any value but 0 is read as true"));
+        ctx.warn(&keys.element, format!("output (accessors[{}]) is {ct}, but a boolean is animated with UNSIGNED_BYTE values; any value but 0 is read as true", keys.output));
     }
     if keys.interpolation != Interpolation::Step {
         ctx.warn(&keys.element, format!("animates a boolean with {} interpolation, not STEP; each key holds until the next", keys.name));
