@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import base64
 import json
+import re
 import struct
 from pathlib import Path
 
@@ -300,6 +301,8 @@ def test_info_and_render_with_animated_visibility(run_cli, real_core, tmp_path):
     assert result.status == 0, result.err
     assert "triangle: 1 triangles, 5 instances, 4 of them hidden part of the time (KHR_node_visibility)" in result.out, result.out
     assert "node blinker extensions/KHR_node_visibility/visible, STEP, 3 keys" in result.out, result.out
+    # The lamp under "follower" comes and goes with it: light selection changes at its switches.
+    assert re.search(r"lights \(1, chosen by their power in each of \d+ time bins\):", result.out), result.out
     out = tmp_path / "out"
     result = run_cli("render", scene, "--out", out, "--frames", "0:3", "--fps", "1", "--resolution", "8x8", "--spp", "2")
     assert result.status == 0, result.err

@@ -282,7 +282,10 @@ def format_info(path: str, info: dict) -> str:
         lines.append(f"    {mat.get('name')!s}: {mat.get('mapping')!s}")
 
     lights = info.get("lights", [])
-    lines.append(f"lights ({len(lights)}):")
+    bins = int(info.get("light_selection_bins", 1))
+    # Selection that changes over time: lights that come and go or whose emission is keyed.
+    selection = f", chosen by their power in each of {bins} time bins" if bins > 1 else ""
+    lines.append(f"lights ({len(lights)}{selection}):")
     for light in lights:
         desc = light.get("description")
         lines.append(f"    {light.get('kind')!s} {light.get('name')!s}" + (f": {desc}" if desc else ""))

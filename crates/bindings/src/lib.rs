@@ -119,6 +119,7 @@ impl PyScene {
             lights.append(m)?;
         }
         d.set_item("lights", lights)?;
+        d.set_item("light_selection_bins", s.lights.selection_bins())?;
         let chans = PyList::empty(py);
         for c in &s.info.channels {
             let m = PyDict::new(py);

@@ -43,6 +43,30 @@ impl Keyable for f32 {
     }
 }
 
+/// Values whose magnitude can be bounded over an interval of a track (colours and scalars).
+pub trait Bounded: Keyable + Mul<f32, Output = Self> + Add<Output = Self> {
+    fn magnitude(self) -> Self;
+    fn larger(self, other: Self) -> Self;
+}
+
+impl Bounded for Vec3 {
+    fn magnitude(self) -> Self {
+        self.abs()
+    }
+    fn larger(self, other: Self) -> Self {
+        self.max(other)
+    }
+}
+
+impl Bounded for f32 {
+    fn magnitude(self) -> Self {
+        self.abs()
+    }
+    fn larger(self, other: Self) -> Self {
+        self.max(other)
+    }
+}
+
 impl Keyable for Quat {
     fn lerp_key(a: Self, b: Self, s: f32) -> Self {
         slerp_shortest(a, b, s)
@@ -138,6 +162,46 @@ impl<T: Keyable> Track<T> {
     }
 }
 
+impl<T: Bounded> Track<T> {
+    /// An upper bound of the magnitude of `sample` at times in [a, b) (component by component;
+    /// a may be −∞ and b +∞): the values at a and at the keys inside, the limit at b for the
+    /// interpolations that are continuous, and for a cubic segment that meets the interval
+    /// max(|p0|, |p1|) + 4/27 · dt · (|m0| + |m1|), since the Hermite basis functions of the
+    /// values are non-negative and sum to one and those of the tangents never exceed 4/27.
+    pub fn bound(&self, a: f32, b: f32) -> T {
+        let mut m = self.sample(a).magnitude();
+        let inside = self.times.partition_point(|&t| t <= a)..self.times.partition_point(|&t| t < b);
+        for i in inside.clone() {
+            m = m.larger(self.value(i).magnitude());
+        }
+        match self.interpolation {
+            Interpolation::Step => {}
+            Interpolation::Linear => {
+                if b.is_finite() {
+                    m = m.larger(self.sample(b).magnitude());
+                }
+            }
+            Interpolation::CubicSpline => {
+                // The segments that meet [a, b): from the one a is in to the one b ends in.
+                let first = inside.start.saturating_sub(1);
+                let last = inside.end.min(self.times.len() - 1);
+                for i in first..last {
+                    let dt = self.times[i + 1] - self.times[i];
+                    let values = self.value(i).magnitude().larger(self.value(i + 1).magnitude());
+                    let tangents = self.values[3 * i + 2].magnitude() + self.values[3 * (i + 1)].magnitude();
+                    m = m.larger(values + tangents * (dt * 4.0 / 27.0));
+                }
+            }
+        }
+        m
+    }
+
+    /// The key times, as a list of the moments it can start changing.
+    pub fn key_times(&self) -> &[f32] {
+        &self.times
+    }
+}
+
 /// Whether something is there over time: KHR_node_visibility's `visible`, animated through
 /// KHR_animation_pointer, of a node and of every node above it. A step function on the
 /// animation clock like a STEP track: the value of the last key at or before t, the first
@@ -209,6 +273,11 @@ impl Visibility {
     pub fn change_times(&self) -> impl Iterator<Item = f32> + '_ {
         self.changes.iter().map(|c| c.0)
     }
+
+    /// Whether it is there at some time in [a, b) (seconds on the key clock).
+    pub fn shown_during(&self, a: f32, b: f32) -> bool {
+        self.at_key_time(a) || self.changes.iter().any(|&(t, shown)| shown && a < t && t < b)
+    }
 }
 
 /// A colour times a scalar, either of which may be keyed: a light's colour × intensity, a
@@ -255,6 +324,28 @@ impl KeyedColor {
         let color = self.color_keys.as_ref().map_or(self.color, |k| k.values.iter().fold(Rgb::ZERO, |m, v| m.max(v.abs())));
         let scale = self.scale_keys.as_ref().map_or(self.scale, |k| k.values.iter().fold(0.0f32, |m, v| m.max(v.abs())));
         color * scale
+    }
+
+    /// An upper bound of `at` at times in [a, b) (key-clock seconds, a may be −∞ and b +∞),
+    /// component by component; zero where it is hidden all that time.
+    pub fn bound(&self, a: f32, b: f32) -> Rgb {
+        if self.shown.as_ref().is_some_and(|v| !v.shown_during(a, b)) {
+            return Rgb::ZERO;
+        }
+        let color = self.color_keys.as_ref().map_or(self.color.abs(), |k| k.bound(a, b));
+        let scale = self.scale_keys.as_ref().map_or(self.scale.abs(), |k| k.bound(a, b));
+        color * scale
+    }
+
+    /// The moments from which `at` can change: the keys' times and the visibility's changes.
+    pub fn change_times(&self) -> Vec<f32> {
+        let keys = self.color_keys.iter().flat_map(|k| k.key_times()).chain(self.scale_keys.iter().flat_map(|k| k.key_times()));
+        keys.copied().chain(self.shown.iter().flat_map(|v| v.change_times())).collect()
+    }
+
+    /// Whether it changes only at its change times (every keyed factor is STEP).
+    pub fn is_stepwise(&self) -> bool {
+        self.color_keys.as_ref().is_none_or(|k| k.interpolation == Interpolation::Step) && self.scale_keys.as_ref().is_none_or(|k| k.interpolation == Interpolation::Step)
     }
 }
 
@@ -443,6 +534,59 @@ impl Motion {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A track of `keys` random keys (values and tangents in [−2, 2]) at increasing times.
+    fn random_track(rng: &mut crate::rng::SequentialRng, interpolation: Interpolation, keys: usize) -> Track<f32> {
+        let mut t = rng.next_f32() - 0.5;
+        let times = (0..keys)
+            .map(|_| {
+                t += 0.05 + rng.next_f32();
+                t
+            })
+            .collect();
+        let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+        Track { interpolation, times, values: (0..keys * per_key).map(|_| 4.0 * rng.next_f32() - 2.0).collect() }
+    }
+
+    #[test]
+    fn a_track_stays_within_its_bound_and_step_and_linear_bounds_are_reached() {
+        let mut rng = crate::rng::SequentialRng::new(17);
+        for interpolation in [Interpolation::Step, Interpolation::Linear, Interpolation::CubicSpline] {
+            for _ in 0..200 {
+                let keys = 1 + (rng.next_u64() % 6) as usize;
+                let track = random_track(&mut rng, interpolation, keys);
+                let (first, last) = track.time_range();
+                let a = first - 1.0 + (last - first + 2.0) * rng.next_f32();
+                let b = if rng.next_f32() < 0.2 { f32::INFINITY } else { a + 3.0 * rng.next_f32() + 1e-3 };
+                let a = if rng.next_f32() < 0.1 { f32::NEG_INFINITY } else { a };
+                let bound = track.bound(a, b);
+                // Dense samples of [a, b), and the keys inside, where the largest values of
+                // step and linear tracks are.
+                let (lo, hi) = (a.max(first - 1.0), b.min(last + 1.0));
+                let samples = (0..2000).map(|k| lo + (hi - lo) * k as f32 / 2000.0).chain(track.times.iter().copied().filter(|&t| a <= t && t < b));
+                let largest = samples.map(|t| track.sample(t).abs()).fold(0.0f32, f32::max);
+                assert!(largest <= bound * (1.0 + 1e-6) + 1e-6, "{interpolation:?} over [{a}, {b}): |value| {largest} above the bound {bound}");
+                if interpolation != Interpolation::CubicSpline {
+                    let reached = if interpolation == Interpolation::Linear && b.is_finite() { largest.max(track.sample(b).abs()) } else { largest };
+                    assert!(bound <= reached + 1e-5, "{interpolation:?} over [{a}, {b}): bound {bound}, largest value {reached}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_colour_is_bounded_by_zero_while_hidden_and_by_its_keys_while_shown() {
+        let ramp = Track { interpolation: Interpolation::Linear, times: vec![0.0, 2.0], values: vec![1.0, 3.0] };
+        let c = KeyedColor { scale_keys: Some(ramp), shown: Some(Visibility::from_keys(&[0.0, 1.0, 1.5], &[true, false, true])), ..KeyedColor::constant(Rgb::new(1.0, 0.5, 0.0)) };
+        assert_eq!(c.bound(0.0, 0.5), Rgb::new(1.5, 0.75, 0.0));
+        assert_eq!(c.bound(1.0, 1.5), Rgb::ZERO, "hidden over [1, 1.5)");
+        assert_eq!(c.bound(1.2, 1.6), Rgb::new(2.6, 1.3, 0.0), "shown again from 1.5");
+        assert_eq!(c.bound(f32::NEG_INFINITY, f32::INFINITY), Rgb::new(3.0, 1.5, 0.0));
+        let mut times = c.change_times();
+        times.sort_by(f32::total_cmp);
+        assert_eq!(times, [0.0, 1.0, 1.5, 2.0]);
+        assert!(!c.is_stepwise());
+    }
 
     #[test]
     fn slerp_takes_shortest_arc() {

@@ -330,11 +330,11 @@ impl PathTracer {
             if let Some(env) = &scene.environment {
                 let le = env.radiance(ray.d);
                 if !is_black(le) {
-                    let w = if path.prev_delta || !self.nee { 1.0 } else { power_heuristic(path.prev_pdf, scene.lights.pdf_environment(env, ray.d)) };
+                    let w = if path.prev_delta || !self.nee { 1.0 } else { power_heuristic(path.prev_pdf, scene.lights.pdf_environment(env, ray.d, path.time)) };
                     let c = path.beta * le * w;
                     path.l += c;
                     if let Some(r) = recorder {
-                        let lv = environment_vertex(ray.d, scene.lights.environment_light(), r.escape_pdf(path, ray.d), scene.lights.pdf_environment(env, ray.d));
+                        let lv = environment_vertex(ray.d, scene.lights.environment_light(), r.escape_pdf(path, ray.d), scene.lights.pdf_environment(env, ray.d, path.time));
                         r.emit(r.vertices.len(), &[lv], c, w, r.roulette);
                     }
                 }
@@ -356,12 +356,12 @@ impl PathTracer {
             if let Light::Area(area) = &scene.lights.lights[li as usize] {
                 let le = area.emitted(&sp, wo, &scene.textures);
                 if !is_black(le) {
-                    let w = if path.prev_delta || !self.nee { 1.0 } else { power_heuristic(path.prev_pdf, scene.lights.pdf_area_hit(accel, path.prev_p, &sp.geometric())) };
+                    let w = if path.prev_delta || !self.nee { 1.0 } else { power_heuristic(path.prev_pdf, scene.lights.pdf_area_hit(accel, path.prev_p, &sp.geometric(), path.time)) };
                     let c = path.beta * le * w;
                     path.l += c;
                     if let Some(r) = recorder.as_deref_mut() {
                         let gp = sp.geometric();
-                        let lv = PathVertex { light: Some(li), pdf_fwd: r.arrival_pdf(path, &gp), pdf_rev: scene.lights.pdf_light_point(accel, &gp), ..light_vertex(&gp) };
+                        let lv = PathVertex { light: Some(li), pdf_fwd: r.arrival_pdf(path, &gp), pdf_rev: scene.lights.pdf_light_point(accel, &gp, path.time), ..light_vertex(&gp) };
                         r.emit(r.vertices.len(), &[lv], c, w, r.roulette);
                     }
                 }
@@ -410,7 +410,7 @@ impl PathTracer {
                         if let (Some(r), Some(h)) = (recorder.as_deref_mut(), here) {
                             let lv = match &ls.surface {
                                 Some(lsp) => {
-                                    let pdf = scene.lights.pdf_light_point(accel, lsp);
+                                    let pdf = scene.lights.pdf_light_point(accel, lsp, time);
                                     PathVertex { light: Some(ls.light), pdf_fwd: pdf, pdf_rev: pdf, ..light_vertex(lsp) }
                                 }
                                 // A point or spot light.

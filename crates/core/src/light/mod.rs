@@ -8,13 +8,15 @@ pub mod area;
 pub mod emission;
 pub mod environment;
 pub mod punctual;
+pub mod selection;
 
+use crate::animation::KeyedColor;
 use crate::geometry::{Accel, GeometricPoint, WorldTriangle};
 use crate::math::{luminance, Rgb, Vec2, Vec3};
-use crate::sampling::Distribution1D;
 use area::{AreaLight, AreaPoint};
 use environment::Environment;
 use punctual::{DirectionalLight, PunctualLight};
+use selection::LightSelection;
 
 /// Converts an area density at a light point to a solid-angle density seen from a point at
 /// distance `dist` (|cos θ| at the light).
@@ -34,6 +36,18 @@ pub enum Light {
     Punctual(PunctualLight),
     Directional(DirectionalLight),
     Environment,
+}
+
+impl Light {
+    /// What makes the light's emission change over time, if anything does.
+    pub fn emission_keys(&self) -> Option<&KeyedColor> {
+        match self {
+            Light::Area(a) => a.keys.as_deref(),
+            Light::Punctual(l) => l.keys.as_ref().map(|k| &k.intensity),
+            Light::Directional(l) => l.keys.as_ref().map(|k| &k.intensity),
+            Light::Environment => None,
+        }
+    }
 }
 
 /// A point chosen on a light for next-event estimation from a reference point.
@@ -73,14 +87,16 @@ pub(crate) enum Chosen<'a> {
 #[derive(Clone, Debug, Default)]
 pub struct LightSampler {
     pub lights: Vec<Light>,
-    select: Distribution1D,
+    selection: LightSelection,
     /// For each instance, the area light that owns it.
     area_of_instance: Vec<Option<u32>>,
     environment_index: Option<u32>,
 }
 
 impl LightSampler {
-    /// `powers` are the selection weights (approximate emitted power), parallel to `lights`.
+    /// `powers` are the selection weights (approximate emitted power, at its peak for a light
+    /// whose emission is animated), parallel to `lights`. A light whose emission changes over
+    /// time is weighed, time bin by time bin, by the share of that peak it can reach then.
     pub fn new(lights: Vec<Light>, powers: Vec<f32>, instance_count: usize) -> Self {
         let mut area_of_instance = vec![None; instance_count];
         let mut environment_index = None;
@@ -91,15 +107,23 @@ impl LightSampler {
                 _ => {}
             }
         }
-        LightSampler { lights, select: Distribution1D::new(powers), area_of_instance, environment_index }
+        let emissions: Vec<Option<&KeyedColor>> = lights.iter().map(Light::emission_keys).collect();
+        let selection = LightSelection::over_time(powers, &emissions);
+        LightSampler { lights, selection, area_of_instance, environment_index }
+    }
+
+    /// How many time bins light selection uses (1 when no light's emission changes).
+    pub fn selection_bins(&self) -> usize {
+        self.selection.bins()
     }
 
     pub fn is_empty(&self) -> bool {
         self.lights.is_empty()
     }
 
-    pub fn selection_pmf(&self, light: u32) -> f32 {
-        self.select.pmf(light as usize)
+    /// The probability of choosing `light` at `time`.
+    pub fn selection_pmf(&self, light: u32, time: f64) -> f32 {
+        self.selection.at(time).pmf(light as usize)
     }
 
     pub fn area_light_of(&self, instance: u32) -> Option<u32> {
@@ -118,10 +142,11 @@ impl LightSampler {
         u_select: f32,
         u: Vec2,
     ) -> Option<LightSample> {
-        if self.select.is_empty() {
+        let table = self.selection.at(time);
+        if table.is_empty() {
             return None;
         }
-        let (i, pmf, _) = self.select.sample(u_select);
+        let (i, pmf, _) = table.sample(u_select);
         let mut s = match &self.lights[i] {
             Light::Area(a) => a.sample(accel, textures, p, time, u)?,
             Light::Punctual(l) => l.sample(p, time)?,
@@ -149,10 +174,11 @@ impl LightSampler {
         u_select: f32,
         u: Vec2,
     ) -> Chosen<'a> {
-        if self.select.is_empty() {
+        let table = self.selection.at(time);
+        if table.is_empty() {
             return Chosen::Nothing;
         }
-        let (i, pmf, _) = self.select.sample(u_select);
+        let (i, pmf, _) = table.sample(u_select);
         if let Light::Area(a) = &self.lights[i] {
             // An untextured, unmasked light that never moves and whose emission is not
             // animated: its point is left to pose on the triangle.
@@ -178,16 +204,17 @@ impl LightSampler {
     }
 
     /// Area density, light selection included, with which `sample` picks the emitter point
-    /// `light_point` (from anywhere: points are chosen by area).
-    pub fn pdf_light_point(&self, accel: &Accel, light_point: &GeometricPoint) -> f32 {
+    /// `light_point` at `time` (from anywhere: points are chosen by area).
+    pub fn pdf_light_point(&self, accel: &Accel, light_point: &GeometricPoint, time: f64) -> f32 {
         let Some(li) = self.area_light_of(light_point.instance) else { return 0.0 };
         let Light::Area(a) = &self.lights[li as usize] else { return 0.0 };
-        self.selection_pmf(li) * a.pdf_area(accel, light_point)
+        self.selection_pmf(li, time) * a.pdf_area(accel, light_point)
     }
 
-    /// Solid-angle density with which `sample` picks the emitter point `light_point` seen from `p`.
-    pub fn pdf_area_hit(&self, accel: &Accel, p: Vec3, light_point: &GeometricPoint) -> f32 {
-        let pdf_area = self.pdf_light_point(accel, light_point);
+    /// Solid-angle density with which `sample` picks the emitter point `light_point` seen from
+    /// `p` at `time`.
+    pub fn pdf_area_hit(&self, accel: &Accel, p: Vec3, light_point: &GeometricPoint, time: f64) -> f32 {
+        let pdf_area = self.pdf_light_point(accel, light_point, time);
         if pdf_area == 0.0 {
             return 0.0;
         }
@@ -196,9 +223,10 @@ impl LightSampler {
         area_to_solid_angle(pdf_area, dist, (d / dist).dot(light_point.ng).abs())
     }
 
-    pub fn pdf_environment(&self, env: &Environment, dir: Vec3) -> f32 {
+    /// Solid-angle density with which `sample` picks the environment direction `dir` at `time`.
+    pub fn pdf_environment(&self, env: &Environment, dir: Vec3, time: f64) -> f32 {
         match self.environment_index {
-            Some(i) => self.selection_pmf(i) * env.pdf(dir),
+            Some(i) => self.selection_pmf(i, time) * env.pdf(dir),
             None => 0.0,
         }
     }

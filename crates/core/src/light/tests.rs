@@ -88,7 +88,7 @@ fn area_light_points_follow_their_area_pdf() {
         let mesh = &accel.meshes[accel.instances[li].mesh];
         let total: f64 = (0..mesh.triangle_count()).map(|t| mesh.triangle_area(t) as f64).sum();
         for t in 0..mesh.triangle_count() {
-            let share = lights.selection_pmf(li as u32) as f64 * mesh.triangle_area(t) as f64 / total;
+            let share = lights.selection_pmf(li as u32, 0.0) as f64 * mesh.triangle_area(t) as f64 / total;
             for y in 0..k {
                 for x in 0..k {
                     let frac = if x + y < k - 1 { 2.0 } else if x + y == k - 1 { 1.0 } else { 0.0 };
@@ -103,7 +103,7 @@ fn area_light_points_follow_their_area_pdf() {
     // And the density each sample reports is the one pdf_area_hit gives for its point.
     for _ in 0..1000 {
         let s = lights.sample(&accel, &[], None, p, 0.0, rng.next_f32(), Vec2::new(rng.next_f32(), rng.next_f32())).unwrap();
-        let again = lights.pdf_area_hit(&accel, p, &s.surface.unwrap());
+        let again = lights.pdf_area_hit(&accel, p, &s.surface.unwrap(), 0.0);
         assert!((again - s.pdf).abs() <= 1e-3 * s.pdf, "pdf {} vs {}", s.pdf, again);
     }
 }
