@@ -84,6 +84,11 @@ impl Camera {
         Camera { lens_keys: keys, ..self }
     }
 
+    /// The camera as it is at `time`, no longer animated.
+    pub fn frozen_at(&self, time: f64) -> Self {
+        Camera::new(Motion::fixed(self.motion.at(time)), lens_at(self.lens, self.lens_keys.as_ref(), time), self.width, self.height)
+    }
+
     pub fn with_resolution(&self, width: u32, height: u32) -> Self {
         Camera::new(self.motion.clone(), self.lens, width, height).with_lens_keys(self.lens_keys.clone())
     }

@@ -61,18 +61,22 @@ fn time_average(scene: &Scene, render: Renderer, passes: u32, spp: u32, nee: boo
 
 #[test]
 fn while_a_light_is_hidden_the_others_get_all_of_its_samples() {
-    let scene = with_second_light(Some(Visibility::from_keys(&[0.0, 0.5], &[true, false])), None, true);
+    let mut scene = with_second_light(Some(Visibility::from_keys(&[0.0, 0.5], &[true, false])), None, true);
     assert!(scene.lights.selection_bins() >= 2, "the selection changes when the light goes");
     let plain = Scene::build(cornell(), None).unwrap();
     let s = settings(0, 4, 0.0, true);
     // At 1 s the second light is gone: light sampling must give every sample to the first, as
-    // in the box that has only it, so the images are the same bit for bit, for both methods.
+    // in the box that has only it, so the images are the same bit for bit, for both methods,
+    // whether the instant is rendered frozen or through the animated scene's time bins.
     // Chosen by its peak power, the hidden light would take half of the samples and waste them.
-    for (method, render) in [("pt", render_frame as Renderer), ("lt", render_frame_light_traced)] {
-        assert_eq!(render(&scene, 1, &s).film.sums, render(&plain, 1, &s).film.sums, "{method}");
-        // At 0 s it shines.
-        let (both, one) = (mean(&render(&scene, 0, &s), 4), mean(&render(&plain, 0, &s), 4));
-        assert!(both > 1.5 * one, "{method}: two lights give {both}, one {one}");
+    for freeze in [true, false] {
+        scene.freeze_instants = freeze;
+        for (method, render) in [("pt", render_frame as Renderer), ("lt", render_frame_light_traced)] {
+            assert_eq!(render(&scene, 1, &s).film.sums, render(&plain, 1, &s).film.sums, "{method}, frozen: {freeze}");
+            // At 0 s it shines.
+            let (both, one) = (mean(&render(&scene, 0, &s), 4), mean(&render(&plain, 0, &s), 4));
+            assert!(both > 1.5 * one, "{method}: two lights give {both}, one {one}");
+        }
     }
 }
 

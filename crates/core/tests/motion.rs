@@ -122,7 +122,7 @@ fn offsets_on_moving_instances_never_self_intersect() {
 fn geometric_pose_matches_the_full_pose() {
     let mut accel = moving_sphere_accel();
     let smooth: Vec<Vec3> = accel.meshes[0].positions.iter().map(|p| p.normalize()).collect();
-    accel.meshes[0].normals = Some(smooth);
+    std::sync::Arc::make_mut(&mut accel.meshes)[0].normals = Some(smooth);
     let tri = accel.meshes[0].triangle_count() as u32;
     let mut rng = SequentialRng::new(4);
     let mut shading_differs = 0;

@@ -72,7 +72,8 @@ pub struct Hit {
 
 #[derive(Clone, Debug)]
 pub struct Accel {
-    pub meshes: Vec<TriangleMesh>,
+    /// Shared with the structures of the same scene frozen at an instant.
+    pub meshes: Arc<Vec<TriangleMesh>>,
     pub instances: Vec<Instance>,
     /// Top level over the instances not flattened (`top_instances[i]` for leaf i).
     top: Bvh,
@@ -95,6 +96,37 @@ static NEXT_ACCEL_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU6
 impl Accel {
     pub fn new(mut meshes: Vec<TriangleMesh>, instances: Vec<Instance>) -> Accel {
         meshes.iter_mut().for_each(TriangleMesh::drop_flat_normals);
+        Accel::over(Arc::new(meshes), instances)
+    }
+
+    /// The structure as it is at `time`, when something in it moves or comes and goes: every
+    /// instance placed where it is then and, if hidden then, hidden for good; shown ones no
+    /// longer hidden, so the rigid ones are flattened with the static ones. Deforming meshes
+    /// still deform (at the rays' time, which is `time` for the frame this is built for).
+    /// `None` when nothing would change. The meshes are shared, not copied.
+    pub fn frozen_at(&self, time: f64) -> Option<Accel> {
+        if !self.instances.iter().any(|i| i.motion.is_animated() || i.visibility.is_some()) {
+            return None;
+        }
+        let instances = self
+            .instances
+            .iter()
+            .map(|i| Instance {
+                motion: if i.motion.is_animated() { Motion::fixed(i.motion.at(time)) } else { i.motion.clone() },
+                visibility: if i.shown_at(time) { None } else { Some(Visibility::constant(false)) },
+                ..i.clone()
+            })
+            .collect();
+        Some(Accel::over(self.meshes.clone(), instances))
+    }
+
+    /// The number of triangles over all instances (what `frozen_at` flattens at most).
+    pub fn instanced_triangles(&self) -> usize {
+        self.instances.iter().map(|i| self.meshes[i.mesh].triangle_count()).sum()
+    }
+
+    /// The structure over `instances` of meshes already prepared by `new`.
+    fn over(meshes: Arc<Vec<TriangleMesh>>, instances: Vec<Instance>) -> Accel {
         let fixed: Vec<Option<Placement>> =
             instances.iter().map(|i| if i.motion.is_animated() || i.deformation.is_some() { None } else { Some(Placement::new(i.motion.at(0.0))) }).collect();
         let mut static_uses = vec![0usize; meshes.len()];

@@ -12,7 +12,8 @@ use std::f32::consts::PI;
 #[derive(Clone, Debug)]
 pub enum Environment {
     Constant(Rgb),
-    Map(EnvironmentMap),
+    /// Shared: a scene frozen at an instant keeps its parent's map.
+    Map(std::sync::Arc<EnvironmentMap>),
 }
 
 #[derive(Clone, Debug)]
@@ -69,7 +70,7 @@ impl EnvironmentMap {
 
 impl Environment {
     pub fn map(width: usize, height: usize, texels: Vec<Rgb>, rotation_deg: f32) -> Self {
-        Environment::Map(EnvironmentMap::new(width, height, texels, rotation_deg))
+        Environment::Map(std::sync::Arc::new(EnvironmentMap::new(width, height, texels, rotation_deg)))
     }
 
     /// Radiance arriving from direction `d` (unit, pointing away from the scene).

@@ -24,11 +24,16 @@ pub struct LightKeys {
 impl LightKeys {
     /// (cos outer, cos inner) at `time`.
     pub fn cone_at(&self, time: f64) -> (f32, f32) {
+        let (inner, outer) = self.cone_angles_at(time);
+        (outer.cos(), inner.cos())
+    }
+
+    /// The cone angles (inner, outer) at `time`, clamped.
+    pub fn cone_angles_at(&self, time: f64) -> (f32, f32) {
         let t = time as f32;
         let inner = self.inner_cone_keys.as_ref().map_or(self.cone.0, |k| k.sample(t));
         let outer = self.outer_cone_keys.as_ref().map_or(self.cone.1, |k| k.sample(t));
-        let (inner, outer) = clamp_cone(inner, outer);
-        (outer.cos(), inner.cos())
+        clamp_cone(inner, outer)
     }
 }
 

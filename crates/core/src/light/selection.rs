@@ -41,10 +41,9 @@ impl LightSelection {
     /// reach in the bin.
     pub fn over_time(powers: Vec<f32>, emissions: &[Option<&KeyedColor>]) -> Self {
         debug_assert_eq!(powers.len(), emissions.len());
+        // Without change times there is one bin, which still weighs a light that is never
+        // shown (a frozen scene's hidden lights) by nothing.
         let starts = bin_starts(emissions.iter().flatten().copied(), powers.len());
-        if starts.is_empty() {
-            return LightSelection::fixed(powers);
-        }
         let peaks: Vec<f32> = emissions.iter().map(|e| e.map_or(0.0, |k| luminance(k.peak()))).collect();
         let bin_ends = starts.iter().copied().chain([f32::INFINITY]);
         let tables = std::iter::once(f32::NEG_INFINITY)
@@ -134,6 +133,9 @@ mod tests {
         assert_eq!((s.at(1.0).pmf(0), s.at(1.0).pmf(1)), (1.0, 0.0));
         let gone = LightSelection::over_time(vec![2.0], &[Some(&blink)]);
         assert!(gone.at(2.0).is_empty() && !gone.at(0.0).is_empty());
+        let never = KeyedColor { shown: Some(Visibility::constant(false)), ..KeyedColor::constant(Rgb::ONE) };
+        let s = LightSelection::over_time(vec![1.0, 3.0], &[None, Some(&never)]);
+        assert_eq!((s.bins(), s.at(0.0).pmf(0)), (1, 1.0), "a light never shown gets nothing");
     }
 
     #[test]

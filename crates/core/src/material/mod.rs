@@ -258,10 +258,22 @@ impl MaterialDesc {
     /// holds no keys and no name: shading reads neither, and copying them (a baked animation
     /// has a key per frame) allocated at every hit; the rest of it is plain values.
     pub fn at_time(&self, time: f64) -> Cow<'_, MaterialDesc> {
-        let Some(keys) = &self.factor_keys else { return Cow::Borrowed(self) };
+        if self.factor_keys.is_none() {
+            return Cow::Borrowed(self);
+        }
+        Cow::Owned(self.snapshot(time, String::new()))
+    }
+
+    /// The material as it is at `time`, every key evaluated (emission and alpha too), with its
+    /// name: what a scene frozen at an instant holds.
+    pub fn frozen_at(&self, time: f64) -> MaterialDesc {
+        self.snapshot(time, self.name.clone())
+    }
+
+    fn snapshot(&self, time: f64, name: String) -> MaterialDesc {
         let t = time as f32;
         let mut d = MaterialDesc {
-            name: String::new(),
+            name,
             emission: self.emission_keys.as_ref().map_or(self.emission, |k| k.at(time)),
             emission_keys: None,
             factor_keys: None,
@@ -269,6 +281,7 @@ impl MaterialDesc {
             alpha_keys: None,
             ..*self
         };
+        let Some(keys) = &self.factor_keys else { return d };
         if let Some(k) = &keys.base_color {
             d.base_color = k.sample(t).clamp(Vec3::ZERO, Vec3::ONE);
         }
@@ -278,7 +291,12 @@ impl MaterialDesc {
         if let Some(k) = &keys.roughness {
             d.roughness = k.sample(t).clamp(MIN_ANIMATED_ROUGHNESS, 1.0);
         }
-        Cow::Owned(d)
+        d
+    }
+
+    /// Whether anything about it changes over time.
+    pub fn is_animated(&self) -> bool {
+        self.factor_keys.is_some() || self.emission_keys.is_some() || self.alpha_keys.is_some()
     }
 
     /// Asked at every hit: per-component tests, not `max_element`'s NaN-aware maximum.

@@ -93,10 +93,17 @@ impl Scene {
             lights: Vec::new(),
             channels,
         };
-        Ok(Scene {
+        let parts = Parts { source, accel, materials, textures: std::sync::Arc::new(textures), camera, camera_name, punctual_lights, environment, duration };
+        Ok(Scene::from_parts(parts, lights, SceneInfo { lights: light_info, ..info }, warnings))
+    }
+
+    /// The scene of these parts, with what it derives from them for shading.
+    pub(super) fn from_parts(parts: Parts, lights: LightSampler, info: SceneInfo, warnings: Vec<String>) -> Scene {
+        let Parts { source, accel, materials, textures, camera, camera_name, punctual_lights, environment, duration } = parts;
+        Scene {
             uniform_bsdfs: materials.iter().map(uniform_bsdf).collect(),
             vertex_colors: accel.meshes.iter().any(|m| m.colors.is_some()),
-            reads_tex_coord_1,
+            reads_tex_coord_1: materials.iter().map(MaterialDesc::reads_tex_coord_1).collect(),
             normal_maps: materials.iter().any(|m| m.normal_texture.is_some()) && accel.meshes.iter().any(|m| m.tangents.is_some()),
             cutout_instances: if materials.iter().any(|m| m.has_cutouts()) {
                 accel.instances.iter().map(|i| materials[i.material].has_cutouts()).collect()
@@ -113,14 +120,17 @@ impl Scene {
             punctual_lights,
             environment,
             duration,
-            info: SceneInfo { lights: light_info, ..info },
+            info,
             warnings,
-        })
+            freeze_instants: true,
+            instant: super::instant::Memo::default(),
+        }
     }
 
     /// Sets the film resolution (the camera's horizontal extent follows the aspect).
     pub fn set_resolution(&mut self, width: u32, height: u32) {
         self.camera = self.camera.with_resolution(width, height);
+        self.instant = Default::default();
     }
 
     /// Replaces the environment light (and rebuilds light selection).
@@ -129,11 +139,25 @@ impl Scene {
         let (lights, info) = build_lights(&self.accel, &self.materials, &self.punctual_lights, self.environment.as_ref());
         self.lights = lights;
         self.info.lights = info;
+        self.instant = Default::default();
     }
 }
 
+/// What a scene is made of, before light selection and the shading tables.
+pub(super) struct Parts {
+    pub source: String,
+    pub accel: Accel,
+    pub materials: Vec<MaterialDesc>,
+    pub textures: std::sync::Arc<Vec<crate::material::Texture>>,
+    pub camera: Camera,
+    pub camera_name: String,
+    pub punctual_lights: Vec<super::PunctualLightDesc>,
+    pub environment: Option<Environment>,
+    pub duration: f32,
+}
+
 /// Light table with selection by approximate emitted power, plus its description for `info`.
-fn build_lights(
+pub(super) fn build_lights(
     accel: &Accel,
     materials: &[crate::material::MaterialDesc],
     punctual: &[super::PunctualLightDesc],

@@ -5,6 +5,7 @@
 pub mod build;
 pub mod environment_io;
 pub mod gltf_import;
+pub mod instant;
 
 use crate::animation::{Motion, Track};
 use crate::geometry::accel::Instance;
@@ -98,7 +99,8 @@ pub struct Scene {
     pub accel: Accel,
     /// As built: `bsdf_at` serves untextured materials from BSDFs computed at build time.
     pub materials: Vec<MaterialDesc>,
-    pub textures: Vec<Texture>,
+    /// Shared with the scene's frozen instants.
+    pub textures: std::sync::Arc<Vec<Texture>>,
     pub camera: Camera,
     pub camera_name: String,
     pub lights: LightSampler,
@@ -119,6 +121,11 @@ pub struct Scene {
     /// For each instance, whether its material may be cut out somewhere (alphaMode MASK); empty
     /// when none is, so rays go straight to the acceleration structure.
     cutout_instances: Vec<bool>,
+    /// Whether frames of a shutter of 0 render the scene frozen at their instant (the same
+    /// image, sooner: `Scene::instant`); on unless turned off to compare the two.
+    pub freeze_instants: bool,
+    /// The scene frozen at the instant last asked for.
+    instant: instant::Memo,
 }
 
 /// The uniform number in [0, 1) that decides whether `ray` crosses a BLEND surface at `hit`: a

@@ -1,0 +1,111 @@
+//! A frame whose shutter is an instant renders the scene frozen at that instant
+//! (`Scene::instant`): moving instances flattened, keyed materials and lights made plain, the
+//! camera fixed. It must be the same image as the animated scene gives, from the same random
+//! numbers: equal up to the rounding of the flattened route against the instanced one, and
+//! statistically equal where light selection differs (frozen lights are weighed by their power
+//! at the instant, animated ones by a bound over a time bin).
+
+mod common;
+
+use pathsweep_core::animation::Visibility;
+use pathsweep_core::render::{render_frame, render_frame_light_traced, FrameResult, RenderSettings};
+use pathsweep_core::scene::gltf_import::load_gltf;
+use pathsweep_core::scene::{Scene, SceneDesc};
+use pathsweep_core::time::TimeDomain;
+
+const SIZE: u32 = 24;
+const FPS: f64 = 24.0;
+
+fn repo_scene(name: &str) -> SceneDesc {
+    load_gltf(&format!("{}/../../scenes/{name}.gltf", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+fn settings(spp_start: u32, spp: u32, shutter: f64) -> RenderSettings {
+    RenderSettings { width: SIZE, height: SIZE, spp_start, spp_count: spp, max_depth: 6, seed: 9, nee: true, time: TimeDomain::new(FPS, shutter) }
+}
+
+type Renderer = fn(&Scene, u32, &RenderSettings) -> FrameResult;
+
+/// Per-pass image means of `frame`, frozen or not.
+fn pass_means(scene: &mut Scene, render: Renderer, frame: u32, freeze: bool, passes: u32, spp: u32) -> Vec<f64> {
+    scene.freeze_instants = freeze;
+    let pixels = (SIZE * SIZE * 3) as f64;
+    (0..passes).map(|k| render(scene, frame, &settings(k * spp, spp, 0.0)).film.sums.iter().sum::<f64>() / (pixels * spp as f64)).collect()
+}
+
+#[test]
+fn frozen_instants_render_what_the_animated_scene_renders() {
+    // The repo's animated scenes, mid-animation: moving objects, cameras, lights and, in the
+    // test files, skins, morphs, fades, blinking nodes and keyed lights.
+    let mut scenes: Vec<(String, SceneDesc)> = ["cornell", "room", "chess", "basement"].iter().map(|n| (n.to_string(), repo_scene(n))).collect();
+    for file in ["animation_pointer.gltf", "fading.gltf", "gpu_instancing.gltf", "hierarchy.gltf", "interpolation.gltf"] {
+        scenes.push((file.to_string(), common::load_test_file(file)));
+    }
+    // The moving Cornell box with its tall block gone from 0.5 s (frames from 0.8 s).
+    let mut blinking = repo_scene("cornell");
+    blinking.instances.iter_mut().find(|i| i.name == "tall_block").unwrap().visibility = Some(Visibility::from_keys(&[0.0, 0.5], &[true, false]));
+    scenes.push(("cornell without its block".to_string(), blinking));
+    for (name, desc) in scenes {
+        let mut scene = Scene::build(desc, None).unwrap();
+        assert!(scene.is_animated(), "{name} is animated");
+        let frame = (0.4 * scene.duration as f64 * FPS) as u32;
+        let frozen = scene.frozen_at(frame as f64 / FPS).unwrap_or_else(|| panic!("{name}: nothing to freeze"));
+        assert_eq!(
+            (frozen.accel.instances.len(), frozen.materials.len(), frozen.lights.lights.len()),
+            (scene.accel.instances.len(), scene.materials.len(), scene.lights.lights.len()),
+            "{name}: every instance and material keeps its index, and here every light too"
+        );
+        assert!(!frozen.materials.iter().any(|m| m.is_animated()) && frozen.lights.selection_bins() == 1, "{name}: nothing keyed is left");
+        for (method, render) in [("pt", render_frame as Renderer), ("lt", render_frame_light_traced)] {
+            let (passes, spp) = (8, 4);
+            let animated = pass_means(&mut scene, render, frame, false, passes, spp);
+            let still = pass_means(&mut scene, render, frame, true, passes, spp);
+            // The same random numbers in both: the pass-by-pass differences are far smaller
+            // than either pass's noise (zero where nothing took another route), and average to
+            // zero within their own spread.
+            let differences: Vec<f64> = animated.iter().zip(&still).map(|(a, b)| a - b).collect();
+            let (d, e_d) = common::mean_and_standard_error(&differences);
+            let (mean, e) = common::mean_and_standard_error(&animated);
+            assert!(d.abs() <= 4.0 * e_d + 1e-6 * mean.abs(), "{name} {method}: animated {mean} ± {e}, frozen {d} ± {e_d} away");
+        }
+    }
+}
+
+#[test]
+fn where_light_selection_is_the_same_the_images_are_the_same() {
+    // The Cornell box's glass sphere and camera move, its light does not: at frame 0 the
+    // frozen box is the static one, bit for bit, and at later frames the frozen and animated
+    // images agree pixel by pixel but for the rounding of the two routes.
+    let mut moving = Scene::build(repo_scene("cornell"), None).unwrap();
+    let still = Scene::build(repo_scene("cornell_static"), None).unwrap();
+    let s = settings(0, 4, 0.0);
+    assert_eq!(render_frame(&moving, 0, &s).film.sums, render_frame(&still, 0, &s).film.sums);
+    let frozen = render_frame(&moving, 30, &s).film.sums;
+    moving.freeze_instants = false;
+    let animated = render_frame(&moving, 30, &s).film.sums;
+    let total: f64 = animated.iter().sum();
+    let differ = frozen.iter().zip(&animated).filter(|(a, b)| (*a - *b).abs() > 1e-4 * b.abs().max(1e-3)).count();
+    let moved: f64 = frozen.iter().zip(&animated).map(|(a, b)| (a - b).abs()).sum();
+    assert!(differ * 50 <= frozen.len() && moved < 0.02 * total, "{differ} of {} values differ, by {moved} of {total} in all", frozen.len());
+    assert_ne!(frozen, render_frame(&still, 0, &s).film.sums, "frame 30 is not frame 0");
+}
+
+#[test]
+fn an_open_shutter_is_never_frozen_and_the_last_instant_is_kept() {
+    let mut scene = Scene::build(repo_scene("cornell"), None).unwrap();
+    let blurred = settings(0, 2, 0.5);
+    let frozen_setting = render_frame(&scene, 12, &blurred).film.sums;
+    scene.freeze_instants = false;
+    assert_eq!(frozen_setting, render_frame(&scene, 12, &blurred).film.sums, "a shutter open over time samples the animation");
+    let (a, b) = (scene.instant(0.5).unwrap(), scene.instant(0.5).unwrap());
+    assert!(std::sync::Arc::ptr_eq(&a, &b), "the passes of one frame share one frozen scene");
+    let c = scene.instant(0.75).unwrap();
+    assert!(!std::sync::Arc::ptr_eq(&a, &c));
+    scene.set_environment(None);
+    assert!(!std::sync::Arc::ptr_eq(&c, &scene.instant(0.75).unwrap()), "a changed scene freezes anew");
+    let still = Scene::build(repo_scene("cornell_static"), None).unwrap();
+    assert!(!still.is_animated() && still.instant(0.5).is_none(), "a static scene has nothing to freeze");
+    // Deforming meshes deform at the ray's time either way: no faster frozen.
+    let deforming = Scene::build(common::load_test_file("deforming.gltf"), None).unwrap();
+    assert!(deforming.is_animated() && deforming.instant(0.5).is_none(), "only deformation changes");
+}
