@@ -7,7 +7,9 @@
 
 mod common;
 
-use pathsweep_core::animation::Visibility;
+use pathsweep_core::animation::{Motion, Visibility};
+use pathsweep_core::geometry::accel::Instance;
+use pathsweep_core::math::Affine3A;
 use pathsweep_core::render::{render_frame, render_frame_light_traced, FrameResult, RenderSettings};
 use pathsweep_core::scene::gltf_import::load_gltf;
 use pathsweep_core::scene::{Scene, SceneDesc};
@@ -105,6 +107,13 @@ fn an_open_shutter_is_never_frozen_and_the_last_instant_is_kept() {
     assert!(!std::sync::Arc::ptr_eq(&c, &scene.instant(0.75).unwrap()), "a changed scene freezes anew");
     let still = Scene::build(repo_scene("cornell_static"), None).unwrap();
     assert!(!still.is_animated() && still.instant(0.5).is_none(), "a static scene has nothing to freeze");
+    // A scene too large to flatten again for every frame renders as it is.
+    let mut huge = SceneDesc { meshes: vec![common::inward_sphere(2.0, 260, 512), common::inward_sphere(0.2, 8, 16)], materials: vec![common::lambert_emitter(0.5, 1.0)], ..SceneDesc::default() };
+    huge.instances.push(Instance::new("wall", 0, 0, Motion::fixed(Affine3A::IDENTITY)));
+    let sliding = scene.accel.instances.iter().find(|i| i.name == "glass_sphere").unwrap().motion.clone();
+    huge.instances.push(Instance::new("ball", 1, 0, sliding));
+    let huge = Scene::build(huge, None).unwrap();
+    assert!(huge.is_animated() && huge.accel.instanced_triangles() > 1 << 18 && huge.instant(0.5).is_none(), "{} triangles", huge.accel.instanced_triangles());
     // Deforming meshes deform at the ray's time either way: no faster frozen.
     let deforming = Scene::build(common::load_test_file("deforming.gltf"), None).unwrap();
     assert!(deforming.is_animated() && deforming.instant(0.5).is_none(), "only deformation changes");

@@ -14,8 +14,10 @@ use super::{PunctualKind, PunctualLightDesc, Scene};
 use crate::animation::Motion;
 
 /// Above this many triangles over all instances a frozen scene is not built: flattening them
-/// again for every frame could cost more than the frame gains.
-const FREEZE_TRIANGLES: usize = 1 << 20;
+/// again for every frame could cost more than a frame gains (0.32 s for 2¹⁸ triangles, 1.7 s
+/// for 2²⁰ on a 2-core AMD EPYC). The choice depends on the scene alone, never on the samples
+/// of a call, so that how a frame is split into passes does not change its image.
+const FREEZE_TRIANGLES: usize = 1 << 18;
 
 /// The last frozen instant of a scene, so that the passes of one frame build it once.
 #[derive(Default)]
