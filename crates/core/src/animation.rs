@@ -20,6 +20,8 @@ pub enum Interpolation {
 pub trait Keyable: Copy {
     fn lerp_key(a: Self, b: Self, s: f32) -> Self;
     fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, s: f32, dt: f32) -> Self;
+    /// Whether it is zero in every component (a tangent that holds a spline's value).
+    fn is_zero(self) -> bool;
     fn finish(self) -> Self {
         self
     }
@@ -29,6 +31,9 @@ impl Keyable for Vec3 {
     fn lerp_key(a: Self, b: Self, s: f32) -> Self {
         a.lerp(b, s)
     }
+    fn is_zero(self) -> bool {
+        self == Vec3::ZERO
+    }
     fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, s: f32, dt: f32) -> Self {
         hermite_sum(p0, m0, p1, m1, s, dt)
     }
@@ -37,6 +42,9 @@ impl Keyable for Vec3 {
 impl Keyable for f32 {
     fn lerp_key(a: Self, b: Self, s: f32) -> Self {
         a + (b - a) * s
+    }
+    fn is_zero(self) -> bool {
+        self == 0.0
     }
     fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, s: f32, dt: f32) -> Self {
         hermite_sum(p0, m0, p1, m1, s, dt)
@@ -70,6 +78,9 @@ impl Bounded for f32 {
 impl Keyable for Quat {
     fn lerp_key(a: Self, b: Self, s: f32) -> Self {
         slerp_shortest(a, b, s)
+    }
+    fn is_zero(self) -> bool {
+        glam::Vec4::from(self) == glam::Vec4::ZERO
     }
     fn hermite(p0: Self, m0: Self, p1: Self, m1: Self, s: f32, dt: f32) -> Self {
         let [p0, m0, p1, m1] = [p0, m0, p1, m1].map(glam::Vec4::from);
@@ -159,6 +170,28 @@ impl<T: Keyable> Track<T> {
 
     pub fn time_range(&self) -> (f32, f32) {
         (self.times[0], *self.times.last().unwrap())
+    }
+}
+
+impl<T: Keyable + PartialEq> Track<T> {
+    /// Whether `sample` gives one value at every time in [a, b] (up to the rounding of
+    /// interpolating between equal keys): the keys that take over inside repeat the value at
+    /// a, and for a spline the tangents of the segments that meet [a, b] are zero.
+    pub fn constant_over(&self, a: f32, b: f32) -> bool {
+        let v = self.sample(a);
+        let inside = self.times.partition_point(|&t| t <= a)..self.times.partition_point(|&t| t <= b);
+        if !inside.clone().all(|i| self.value(i).finish() == v) {
+            return false;
+        }
+        match self.interpolation {
+            Interpolation::Step => true,
+            Interpolation::Linear => self.sample(b) == v,
+            Interpolation::CubicSpline => {
+                let first = inside.start.saturating_sub(1);
+                let last = inside.end.min(self.times.len() - 1);
+                self.sample(b) == v && (first..last).all(|i| self.values[3 * i + 2].is_zero() && self.values[3 * (i + 1)].is_zero())
+            }
+        }
     }
 }
 
@@ -274,6 +307,12 @@ impl Visibility {
         self.changes.iter().map(|c| c.0)
     }
 
+    /// Whether it does not change at any time in (a, b] (seconds).
+    pub fn constant_over(&self, a: f64, b: f64) -> bool {
+        let (a, b) = (a as f32, b as f32);
+        !self.changes.iter().any(|c| a < c.0 && c.0 <= b)
+    }
+
     /// Whether it is there at some time in [a, b) (seconds on the key clock).
     pub fn shown_during(&self, a: f32, b: f32) -> bool {
         self.at_key_time(a) || self.changes.iter().any(|&(t, shown)| shown && a < t && t < b)
@@ -337,6 +376,14 @@ impl KeyedColor {
         color * scale
     }
 
+    /// Whether `at` gives one value at every time in [a, b] (seconds).
+    pub fn constant_over(&self, a: f64, b: f64) -> bool {
+        let (ka, kb) = (a as f32, b as f32);
+        self.shown.as_ref().is_none_or(|v| v.constant_over(a, b))
+            && self.color_keys.as_ref().is_none_or(|k| k.constant_over(ka, kb))
+            && self.scale_keys.as_ref().is_none_or(|k| k.constant_over(ka, kb))
+    }
+
     /// The moments from which `at` can change: the keys' times and the visibility's changes.
     pub fn change_times(&self) -> Vec<f32> {
         let keys = self.color_keys.iter().flat_map(|k| k.key_times()).chain(self.scale_keys.iter().flat_map(|k| k.key_times()));
@@ -369,6 +416,13 @@ impl NodeMotion {
 
     pub fn is_animated(&self) -> bool {
         self.translation.is_some() || self.rotation.is_some() || self.scale.is_some()
+    }
+
+    /// Whether its local transform is the same at every time in [a, b].
+    pub fn constant_over(&self, a: f32, b: f32) -> bool {
+        self.translation.as_ref().is_none_or(|k| k.constant_over(a, b))
+            && self.rotation.as_ref().is_none_or(|k| k.constant_over(a, b))
+            && self.scale.as_ref().is_none_or(|k| k.constant_over(a, b))
     }
 
     pub fn local(&self, t: f32) -> Affine3A {
@@ -474,6 +528,15 @@ impl Motion {
 
     pub fn is_animated(&self) -> bool {
         self.animated
+    }
+
+    /// Whether it places its object the same at every time in [a, b] (seconds).
+    pub fn constant_over(&self, a: f64, b: f64) -> bool {
+        let (a, b) = (a as f32, b as f32);
+        self.segments.iter().all(|s| match s {
+            MotionSegment::Fixed(_) => true,
+            MotionSegment::Animated(n) => n.constant_over(a, b),
+        })
     }
 
     pub fn key_times(&self) -> &[f32] {

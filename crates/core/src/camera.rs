@@ -84,6 +84,16 @@ impl Camera {
         Camera { lens_keys: keys, ..self }
     }
 
+    /// Whether it moves or zooms at all.
+    pub fn is_animated(&self) -> bool {
+        self.motion.is_animated() || self.lens_keys.is_some()
+    }
+
+    /// Whether it is the same at every time in [a, b] (seconds).
+    pub fn constant_over(&self, a: f64, b: f64) -> bool {
+        self.motion.constant_over(a, b) && self.lens_keys.as_ref().is_none_or(|k| k.constant_over(a as f32, b as f32))
+    }
+
     /// The camera as it is at `time`, no longer animated.
     pub fn frozen_at(&self, time: f64) -> Self {
         Camera::new(Motion::fixed(self.motion.at(time)), lens_at(self.lens, self.lens_keys.as_ref(), time), self.width, self.height)

@@ -59,16 +59,18 @@ fn start_sample(camera: &Camera, s: &RenderSettings, frame: u32, (x, y): (u32, u
     (sampler, camera.generate_ray(film, t), film)
 }
 
-/// The scene frozen at the frame's instant, when every sample is taken then (a shutter of 0)
-/// and freezing would make it faster (`Scene::instant`): the same image, sooner.
-fn at_instant(scene: &Scene, frame: u32, s: &RenderSettings) -> Option<std::sync::Arc<Scene>> {
-    (s.time.shutter == 0.0 && scene.freeze_instants).then(|| scene.instant(s.time.frame_open(frame))).flatten()
+/// The scene frozen over the frame's shutter, when something in it rests while the shutter
+/// is open (everything but deforming meshes, for an instant) and freezing would make it faster
+/// (`Scene::frozen`): the same image, sooner.
+fn frozen_shutter(scene: &Scene, frame: u32, s: &RenderSettings) -> Option<std::sync::Arc<Scene>> {
+    let open = s.time.frame_open(frame);
+    scene.freeze_instants.then(|| scene.frozen(open, open + s.time.shutter_length())).flatten()
 }
 
 /// Path-traced sums for one frame (divide by the total samples per pixel for the image).
 /// Runs on the current rayon pool; rows are merged in order, so the result is thread-count free.
 pub fn render_frame(scene: &Scene, frame: u32, s: &RenderSettings) -> FrameResult {
-    let frozen = at_instant(scene, frame, s);
+    let frozen = frozen_shutter(scene, frame, s);
     let scene = frozen.as_deref().unwrap_or(scene);
     let camera = scene.camera.with_resolution(s.width, s.height);
     let pt = PathTracer { max_depth: s.max_depth, nee: s.nee, ..PathTracer::default() };
@@ -231,7 +233,7 @@ const LIGHT_PATH_STREAM: u32 = u32::MAX;
 /// the image. Light path i of the frame (counting from the first pass) always has the same
 /// random numbers, so passes and threads split the work without changing it.
 pub fn render_frame_light_traced(scene: &Scene, frame: u32, s: &RenderSettings) -> FrameResult {
-    let frozen = at_instant(scene, frame, s);
+    let frozen = frozen_shutter(scene, frame, s);
     let scene = frozen.as_deref().unwrap_or(scene);
     let camera = scene.camera.with_resolution(s.width, s.height);
     let tracer = LightTracer { max_depth: s.max_depth, ..LightTracer::default() };

@@ -29,10 +29,25 @@ fn settings(spp_start: u32, spp: u32, shutter: f64) -> RenderSettings {
 type Renderer = fn(&Scene, u32, &RenderSettings) -> FrameResult;
 
 /// Per-pass image means of `frame`, frozen or not.
-fn pass_means(scene: &mut Scene, render: Renderer, frame: u32, freeze: bool, passes: u32, spp: u32) -> Vec<f64> {
+fn pass_means(scene: &mut Scene, render: Renderer, frame: u32, shutter: f64, freeze: bool, passes: u32, spp: u32) -> Vec<f64> {
     scene.freeze_instants = freeze;
     let pixels = (SIZE * SIZE * 3) as f64;
-    (0..passes).map(|k| render(scene, frame, &settings(k * spp, spp, 0.0)).film.sums.iter().sum::<f64>() / (pixels * spp as f64)).collect()
+    (0..passes).map(|k| render(scene, frame, &settings(k * spp, spp, shutter)).film.sums.iter().sum::<f64>() / (pixels * spp as f64)).collect()
+}
+
+/// Asserts that frozen and animated renders of `frame` agree: the same random numbers in both,
+/// so the pass-by-pass differences are far smaller than either pass's noise (zero where nothing
+/// took another route) and average to zero within their own spread.
+fn assert_frozen_agrees(name: &str, scene: &mut Scene, frame: u32, shutter: f64) {
+    for (method, render) in [("pt", render_frame as Renderer), ("lt", render_frame_light_traced)] {
+        let (passes, spp) = (8, 4);
+        let animated = pass_means(scene, render, frame, shutter, false, passes, spp);
+        let still = pass_means(scene, render, frame, shutter, true, passes, spp);
+        let differences: Vec<f64> = animated.iter().zip(&still).map(|(a, b)| a - b).collect();
+        let (d, e_d) = common::mean_and_standard_error(&differences);
+        let (mean, e) = common::mean_and_standard_error(&animated);
+        assert!(d.abs() <= 4.0 * e_d + 1e-6 * mean.abs(), "{name} {method}, shutter {shutter}: animated {mean} ± {e}, frozen {d} ± {e_d} away");
+    }
 }
 
 #[test]
@@ -51,25 +66,49 @@ fn frozen_instants_render_what_the_animated_scene_renders() {
         let mut scene = Scene::build(desc, None).unwrap();
         assert!(scene.is_animated(), "{name} is animated");
         let frame = (0.4 * scene.duration as f64 * FPS) as u32;
-        let frozen = scene.frozen_at(frame as f64 / FPS).unwrap_or_else(|| panic!("{name}: nothing to freeze"));
+        let t = frame as f64 / FPS;
+        let frozen = scene.frozen_over(t, t).unwrap_or_else(|| panic!("{name}: nothing to freeze"));
         assert_eq!(
             (frozen.accel.instances.len(), frozen.materials.len(), frozen.lights.lights.len()),
             (scene.accel.instances.len(), scene.materials.len(), scene.lights.lights.len()),
             "{name}: every instance and material keeps its index, and here every light too"
         );
         assert!(!frozen.materials.iter().any(|m| m.is_animated()) && frozen.lights.selection_bins() == 1, "{name}: nothing keyed is left");
-        for (method, render) in [("pt", render_frame as Renderer), ("lt", render_frame_light_traced)] {
-            let (passes, spp) = (8, 4);
-            let animated = pass_means(&mut scene, render, frame, false, passes, spp);
-            let still = pass_means(&mut scene, render, frame, true, passes, spp);
-            // The same random numbers in both: the pass-by-pass differences are far smaller
-            // than either pass's noise (zero where nothing took another route), and average to
-            // zero within their own spread.
-            let differences: Vec<f64> = animated.iter().zip(&still).map(|(a, b)| a - b).collect();
-            let (d, e_d) = common::mean_and_standard_error(&differences);
-            let (mean, e) = common::mean_and_standard_error(&animated);
-            assert!(d.abs() <= 4.0 * e_d + 1e-6 * mean.abs(), "{name} {method}: animated {mean} ± {e}, frozen {d} ± {e_d} away");
+        assert_frozen_agrees(&name, &mut scene, frame, 0.0);
+    }
+}
+
+#[test]
+fn what_rests_during_an_open_shutter_is_frozen_for_it() {
+    // The chess pieces move one after another: while one moves, the others rest, and so, in
+    // the test files, do lights and materials between their keys.
+    let chess = Scene::build(repo_scene("chess"), None).unwrap();
+    let resting = |scene: &Scene, a: f64, b: f64| scene.accel.instances.iter().filter(|i| i.motion.is_animated() && i.motion.constant_over(a, b)).count();
+    let shutter = 0.5;
+    let frames: Vec<u32> = (0..(chess.duration as f64 * FPS) as u32).filter(|&k| {
+        let a = k as f64 / FPS;
+        let r = resting(&chess, a, a + shutter / FPS);
+        r > 0 && r < chess.accel.instances.iter().filter(|i| i.motion.is_animated()).count()
+    }).collect();
+    assert!(!frames.is_empty(), "some frames have moving and resting pieces");
+    let mut chess = chess;
+    let frame = frames[frames.len() / 2];
+    let open = frame as f64 / FPS;
+    let frozen = chess.frozen(open, open + shutter / FPS).expect("the resting pieces freeze");
+    let moving = |s: &Scene| s.accel.instances.iter().filter(|i| i.motion.is_animated()).count();
+    assert_eq!(moving(&frozen), moving(&chess) - resting(&chess, open, open + shutter / FPS), "the moving ones stay animated");
+    assert_frozen_agrees("chess", &mut chess, frame, shutter);
+    // At 1.5 s the test files' materials have reached their last keys; in animation_pointer.gltf
+    // the spot light's cone, the zoom and "mover" still change (to 2 s).
+    for file in ["animation_pointer.gltf", "fading.gltf"] {
+        let mut scene = Scene::build(common::load_test_file(file), None).unwrap();
+        let (frame, open) = ((1.5 * FPS) as u32, 1.5);
+        let frozen = scene.frozen(open, open + shutter / FPS).expect("the materials freeze");
+        assert!(scene.materials.iter().any(|m| m.is_animated()) && !frozen.materials.iter().any(|m| m.is_animated()), "{file}");
+        if file == "animation_pointer.gltf" {
+            assert!(frozen.punctual_lights.iter().any(|l| l.keys.is_some()) && moving(&frozen) == 1, "what still changes stays animated");
         }
+        assert_frozen_agrees(file, &mut scene, frame, shutter);
     }
 }
 
@@ -93,12 +132,14 @@ fn where_light_selection_is_the_same_the_images_are_the_same() {
 }
 
 #[test]
-fn an_open_shutter_is_never_frozen_and_the_last_instant_is_kept() {
+fn a_shutter_over_which_everything_moves_is_not_frozen_and_the_last_instant_is_kept() {
+    // The Cornell box's sphere and camera move all the time and nothing else is animated.
     let mut scene = Scene::build(repo_scene("cornell"), None).unwrap();
     let blurred = settings(0, 2, 0.5);
+    assert!(scene.frozen(0.5, 0.5 + 0.5 / FPS).is_none());
     let frozen_setting = render_frame(&scene, 12, &blurred).film.sums;
     scene.freeze_instants = false;
-    assert_eq!(frozen_setting, render_frame(&scene, 12, &blurred).film.sums, "a shutter open over time samples the animation");
+    assert_eq!(frozen_setting, render_frame(&scene, 12, &blurred).film.sums, "a shutter open over motion samples the animation");
     let (a, b) = (scene.instant(0.5).unwrap(), scene.instant(0.5).unwrap());
     assert!(std::sync::Arc::ptr_eq(&a, &b), "the passes of one frame share one frozen scene");
     let c = scene.instant(0.75).unwrap();

@@ -99,21 +99,27 @@ impl Accel {
         Accel::over(Arc::new(meshes), instances)
     }
 
-    /// The structure as it is at `time`, when something in it moves or comes and goes: every
-    /// instance placed where it is then and, if hidden then, hidden for good; shown ones no
-    /// longer hidden, so the rigid ones are flattened with the static ones. Deforming meshes
-    /// still deform (at the rays' time, which is `time` for the frame this is built for).
-    /// `None` when nothing would change. The meshes are shared, not copied.
-    pub fn frozen_at(&self, time: f64) -> Option<Accel> {
-        if !self.instances.iter().any(|i| i.motion.is_animated() || i.visibility.is_some()) {
+    /// The structure over the times [a, b] (a shutter; a = b for an instant), when something
+    /// in it that moves or comes and goes does not during them: such an instance is placed
+    /// where it is then and, if hidden then, hidden for good; shown ones are no longer hidden,
+    /// so the rigid ones are flattened with the static ones. Instances that change during
+    /// [a, b], and deforming meshes, stay as they are. `None` when nothing would change. The
+    /// meshes are shared, not copied.
+    pub fn frozen_over(&self, a: f64, b: f64) -> Option<Accel> {
+        let moves = |i: &Instance| i.motion.is_animated() && i.motion.constant_over(a, b);
+        let blinks = |i: &Instance| i.visibility.as_ref().is_some_and(|v| v.fixed().is_none() && v.constant_over(a, b));
+        if !self.instances.iter().any(|i| moves(i) || blinks(i)) {
             return None;
         }
         let instances = self
             .instances
             .iter()
             .map(|i| Instance {
-                motion: if i.motion.is_animated() { Motion::fixed(i.motion.at(time)) } else { i.motion.clone() },
-                visibility: if i.shown_at(time) { None } else { Some(Visibility::constant(false)) },
+                motion: if moves(i) { Motion::fixed(i.motion.at(a)) } else { i.motion.clone() },
+                visibility: match &i.visibility {
+                    Some(_) if blinks(i) => (!i.shown_at(a)).then(|| Visibility::constant(false)),
+                    other => other.clone(),
+                },
                 ..i.clone()
             })
             .collect();

@@ -28,6 +28,14 @@ impl LightKeys {
         (outer.cos(), inner.cos())
     }
 
+    /// Whether colour, intensity and cone are the same at every time in [a, b] (seconds).
+    pub fn constant_over(&self, a: f64, b: f64) -> bool {
+        let (ka, kb) = (a as f32, b as f32);
+        self.intensity.constant_over(a, b)
+            && self.inner_cone_keys.as_ref().is_none_or(|k| k.constant_over(ka, kb))
+            && self.outer_cone_keys.as_ref().is_none_or(|k| k.constant_over(ka, kb))
+    }
+
     /// The cone angles (inner, outer) at `time`, clamped.
     pub fn cone_angles_at(&self, time: f64) -> (f32, f32) {
         let t = time as f32;

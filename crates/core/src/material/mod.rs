@@ -299,6 +299,18 @@ impl MaterialDesc {
         self.factor_keys.is_some() || self.emission_keys.is_some() || self.alpha_keys.is_some()
     }
 
+    /// Whether it is the same at every time in [a, b] (seconds).
+    pub fn constant_over(&self, a: f64, b: f64) -> bool {
+        let (ka, kb) = (a as f32, b as f32);
+        self.emission_keys.as_ref().is_none_or(|k| k.constant_over(a, b))
+            && self.alpha_keys.as_ref().is_none_or(|k| k.constant_over(ka, kb))
+            && self.factor_keys.as_ref().is_none_or(|k| {
+                k.base_color.as_ref().is_none_or(|t| t.constant_over(ka, kb))
+                    && k.metallic.as_ref().is_none_or(|t| t.constant_over(ka, kb))
+                    && k.roughness.as_ref().is_none_or(|t| t.constant_over(ka, kb))
+            })
+    }
+
     /// Asked at every hit: per-component tests, not `max_element`'s NaN-aware maximum.
     pub fn is_emissive(&self) -> bool {
         self.emission.cmpgt(Rgb::ZERO).any() || self.emission_keys.as_ref().is_some_and(|k| k.peak().cmpgt(Rgb::ZERO).any())

@@ -93,7 +93,7 @@ impl Scene {
             lights: Vec::new(),
             channels,
         };
-        let parts = Parts { source, accel, materials, textures: std::sync::Arc::new(textures), camera, camera_name, punctual_lights, environment, duration };
+        let parts = Parts { source, accel: std::sync::Arc::new(accel), materials, textures: std::sync::Arc::new(textures), camera, camera_name, punctual_lights, environment, duration };
         Ok(Scene::from_parts(parts, lights, SceneInfo { lights: light_info, ..info }, warnings))
     }
 
@@ -146,7 +146,7 @@ impl Scene {
 /// What a scene is made of, before light selection and the shading tables.
 pub(super) struct Parts {
     pub source: String,
-    pub accel: Accel,
+    pub accel: std::sync::Arc<Accel>,
     pub materials: Vec<MaterialDesc>,
     pub textures: std::sync::Arc<Vec<crate::material::Texture>>,
     pub camera: Camera,

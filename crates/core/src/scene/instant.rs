@@ -1,8 +1,10 @@
-//! A scene frozen at one instant. When every sample of a frame is taken at the same time (a
-//! shutter of 0), nothing in the scene needs to move during the frame: the scene as it is then
-//! renders the same image faster. Its moving instances are flattened with the static ones into
-//! the world-space BVH, its keyed materials and lights become plain ones (the vector lanes and
-//! the static light paths take them), and its camera stops evaluating its motion per ray.
+//! A scene frozen over a frame's shutter. What does not change while the shutter is open need
+//! not move during the frame: the scene with it fixed renders the same image faster. With a
+//! shutter of 0 (an instant, the default) that is everything but deforming meshes; with an
+//! open one, the objects, lights, materials and camera that rest during it. Resting instances
+//! are flattened with the static ones into the world-space BVH, keyed materials and lights
+//! become plain ones (the vector lanes and the static light paths take them), and a camera at
+//! rest stops evaluating its motion per ray.
 //!
 //! The frozen scene keeps every instance and material at its index, so a path's addresses
 //! mean the same in both; meshes, textures and environment maps are shared.
@@ -19,56 +21,68 @@ use crate::animation::Motion;
 /// of a call, so that how a frame is split into passes does not change its image.
 const FREEZE_TRIANGLES: usize = 1 << 18;
 
-/// The last frozen instant of a scene, so that the passes of one frame build it once.
+/// The last frozen shutter of a scene, so that the passes of one frame build it once.
 #[derive(Default)]
-pub(super) struct Memo(Mutex<Option<(u64, Arc<Scene>)>>);
+pub(super) struct Memo(Mutex<Option<((u64, u64), Arc<Scene>)>>);
 
 impl Scene {
     /// Whether anything in the scene changes over time.
     pub fn is_animated(&self) -> bool {
-        self.accel.instances.iter().any(|i| i.deformation.is_some()) || self.changes_rigidly()
-    }
-
-    /// Whether something that freezing fixes changes over time: an instance's placement or
-    /// visibility, the camera, a material, a punctual light.
-    fn changes_rigidly(&self) -> bool {
-        self.accel.instances.iter().any(|i| i.motion.is_animated() || i.visibility.is_some())
-            || self.camera.motion.is_animated()
-            || self.camera.lens_keys.is_some()
+        self.accel.instances.iter().any(|i| i.deformation.is_some() || i.motion.is_animated() || i.visibility.as_ref().is_some_and(|v| v.fixed().is_none()))
+            || self.camera.is_animated()
             || self.materials.iter().any(|m| m.is_animated())
             || self.punctual_lights.iter().any(|l| l.motion.is_animated() || l.keys.is_some())
     }
 
-    /// The scene frozen at `time`, or `None` when it would not be faster (nothing in it
-    /// changes except deforming meshes, or it is too large to flatten again per frame). The
-    /// last one asked for is kept.
-    pub fn instant(&self, time: f64) -> Option<Arc<Scene>> {
+    /// Whether something that freezing fixes is animated but does not change during [a, b]:
+    /// an instance's placement or visibility, the camera, a material, a punctual light.
+    fn rests_during(&self, a: f64, b: f64) -> bool {
+        let light_rests = |l: &PunctualLightDesc| (l.motion.is_animated() || l.keys.is_some()) && light_constant_over(l, a, b);
+        self.accel.instances.iter().any(|i| (i.motion.is_animated() && i.motion.constant_over(a, b)) || i.visibility.as_ref().is_some_and(|v| v.fixed().is_none() && v.constant_over(a, b)))
+            || (self.camera.is_animated() && self.camera.constant_over(a, b))
+            || self.materials.iter().any(|m| m.is_animated() && m.constant_over(a, b))
+            || self.punctual_lights.iter().any(light_rests)
+    }
+
+    /// The scene frozen over the shutter [a, b] (a = b for an instant), or `None` when it would
+    /// not be faster: nothing in it that changes rests during [a, b] (deforming meshes are
+    /// never frozen), or it is too large to flatten again per frame. The last one asked for is
+    /// kept.
+    pub fn frozen(&self, a: f64, b: f64) -> Option<Arc<Scene>> {
+        let key = (a.to_bits(), b.to_bits());
         let mut memo = self.instant.0.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some((bits, scene)) = memo.as_ref() {
-            if *bits == time.to_bits() {
+        if let Some((k, scene)) = memo.as_ref() {
+            if *k == key {
                 return Some(scene.clone());
             }
         }
-        let frozen = Arc::new(self.frozen_at(time)?);
-        *memo = Some((time.to_bits(), frozen.clone()));
+        let frozen = Arc::new(self.frozen_over(a, b)?);
+        *memo = Some((key, frozen.clone()));
         Some(frozen)
     }
 
-    /// The scene as it is at `time` (see `instant`, which keeps the last one).
-    pub fn frozen_at(&self, time: f64) -> Option<Scene> {
-        if !self.changes_rigidly() || self.accel.instanced_triangles() > FREEZE_TRIANGLES {
+    /// The scene frozen at the instant `time` (`frozen(time, time)`).
+    pub fn instant(&self, time: f64) -> Option<Arc<Scene>> {
+        self.frozen(time, time)
+    }
+
+    /// The scene as it is over [a, b]: what does not change then fixed at its value then, the
+    /// rest as it is (see `frozen`, which keeps the last one).
+    pub fn frozen_over(&self, a: f64, b: f64) -> Option<Scene> {
+        if !self.rests_during(a, b) || self.accel.instanced_triangles() > FREEZE_TRIANGLES {
             return None;
         }
-        let accel = self.accel.frozen_at(time).unwrap_or_else(|| self.accel.clone());
-        let materials: Vec<_> = self.materials.iter().map(|m| m.frozen_at(time)).collect();
-        let punctual_lights: Vec<_> = self.punctual_lights.iter().map(|l| frozen_light(l, time)).collect();
+        let accel = self.accel.frozen_over(a, b).map_or_else(|| self.accel.clone(), Arc::new);
+        let materials: Vec<_> = self.materials.iter().map(|m| if m.constant_over(a, b) { m.frozen_at(a) } else { m.clone() }).collect();
+        let punctual_lights: Vec<_> = self.punctual_lights.iter().map(|l| if light_constant_over(l, a, b) { frozen_light(l, a) } else { l.clone() }).collect();
         let (lights, _) = build_lights(&accel, &materials, &punctual_lights, self.environment.as_ref());
+        let camera = if self.camera.constant_over(a, b) { self.camera.frozen_at(a) } else { self.camera.clone() };
         let parts = Parts {
             source: self.source.clone(),
             accel,
             materials,
             textures: self.textures.clone(),
-            camera: self.camera.frozen_at(time),
+            camera,
             camera_name: self.camera_name.clone(),
             punctual_lights,
             environment: self.environment.clone(),
@@ -76,6 +90,11 @@ impl Scene {
         };
         Some(Scene::from_parts(parts, lights, self.info.clone(), Vec::new()))
     }
+}
+
+/// Whether a punctual light is placed and shines the same at every time in [a, b].
+fn light_constant_over(l: &PunctualLightDesc, a: f64, b: f64) -> bool {
+    l.motion.constant_over(a, b) && l.keys.as_ref().is_none_or(|k| k.constant_over(a, b))
 }
 
 /// A punctual light as it is at `time`: placed, with its colour × intensity and cone then.

@@ -96,7 +96,8 @@ pub struct SceneDesc {
 /// The render-ready scene.
 pub struct Scene {
     pub source: String,
-    pub accel: Accel,
+    /// Shared with the scene's frozen instants when nothing in it moves.
+    pub accel: std::sync::Arc<Accel>,
     /// As built: `bsdf_at` serves untextured materials from BSDFs computed at build time.
     pub materials: Vec<MaterialDesc>,
     /// Shared with the scene's frozen instants.
