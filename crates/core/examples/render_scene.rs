@@ -1,6 +1,6 @@
 //! Renders one frame of a glTF scene and prints samples per second (for profiling the core alone).
-//! Usage: cargo run --release --example render_scene -- SCENE [WIDTH] [SPP] [THREADS] [FRAME] [animated]
-//! (FRAME at 30 fps; `animated` renders the instant through the animated scene, not frozen).
+//! Usage: cargo run --release --example render_scene -- SCENE [WIDTH] [SPP] [THREADS] [FRAME] [frozen|animated] [SHUTTER]
+//! (FRAME at 30 fps; `animated` renders the frame through the animated scene, not frozen).
 
 use pathsweep_core::render::{render_frame, with_threads, RenderSettings};
 use pathsweep_core::scene::{gltf_import::load_gltf, Scene};
@@ -14,8 +14,9 @@ fn main() {
     let threads: usize = args.get(4).map_or(0, |s| s.parse().unwrap());
     let frame: u32 = args.get(5).map_or(0, |s| s.parse().unwrap());
     let mut scene = Scene::build(load_gltf(path).unwrap_or_else(|e| panic!("{e}")), None).unwrap();
-    scene.freeze_instants = args.get(6).is_none_or(|s| s != "animated");
-    let s = RenderSettings { width, height: width, spp_start: 0, spp_count: spp, max_depth: 8, seed: 0, nee: true, time: TimeDomain::new(30.0, 0.0) };
+    scene.freeze = args.get(6).is_none_or(|s| s != "animated");
+    let shutter: f64 = args.get(7).map_or(0.0, |s| s.parse().unwrap());
+    let s = RenderSettings { width, height: width, spp_start: 0, spp_count: spp, max_depth: 8, seed: 0, nee: true, time: TimeDomain::new(30.0, shutter) };
     let t = std::time::Instant::now();
     let r = with_threads(threads, || render_frame(&scene, frame, &s));
     let dt = t.elapsed().as_secs_f64();

@@ -638,6 +638,32 @@ mod tests {
     }
 
     #[test]
+    fn a_track_is_constant_only_where_every_interpolated_value_is_the_same() {
+        // Held from 1 s to 2 s, moving before and after.
+        let held = |interpolation| {
+            let per_key: &[f32] = &[0.0, 1.0, 1.0, 3.0];
+            let values = match interpolation {
+                Interpolation::CubicSpline => per_key.iter().flat_map(|&v| [0.0, v, 0.0]).collect(),
+                _ => per_key.to_vec(),
+            };
+            Track { interpolation, times: vec![0.0, 1.0, 2.0, 3.0], values }
+        };
+        for interpolation in [Interpolation::Step, Interpolation::Linear, Interpolation::CubicSpline] {
+            let k = held(interpolation);
+            assert!(k.constant_over(1.0, 2.0) && k.constant_over(1.2, 1.9) && k.constant_over(3.0, 9.0) && k.constant_over(-5.0, 0.0), "{interpolation:?}");
+            assert!(!k.constant_over(1.5, 3.5) && !k.constant_over(0.5, 1.5), "{interpolation:?}");
+            // A step holds its value until the next key.
+            assert_eq!(k.constant_over(0.2, 0.9), interpolation == Interpolation::Step, "{interpolation:?}");
+            assert_eq!(k.constant_over(1.5, 2.5), interpolation == Interpolation::Step, "{interpolation:?}");
+        }
+        let mut k = held(Interpolation::CubicSpline);
+        k.values[5] = 0.5;
+        assert!(!k.constant_over(1.2, 1.9), "an out-tangent bends the held segment");
+        let v = Visibility::from_keys(&[0.0, 1.0], &[true, false]);
+        assert!(v.constant_over(0.0, 0.99) && v.constant_over(1.0, 5.0) && !v.constant_over(0.5, 1.0));
+    }
+
+    #[test]
     fn a_colour_is_bounded_by_zero_while_hidden_and_by_its_keys_while_shown() {
         let ramp = Track { interpolation: Interpolation::Linear, times: vec![0.0, 2.0], values: vec![1.0, 3.0] };
         let c = KeyedColor { scale_keys: Some(ramp), shown: Some(Visibility::from_keys(&[0.0, 1.0, 1.5], &[true, false, true])), ..KeyedColor::constant(Rgb::new(1.0, 0.5, 0.0)) };

@@ -64,7 +64,7 @@ fn start_sample(camera: &Camera, s: &RenderSettings, frame: u32, (x, y): (u32, u
 /// (`Scene::frozen`): the same image, sooner.
 fn frozen_shutter(scene: &Scene, frame: u32, s: &RenderSettings) -> Option<std::sync::Arc<Scene>> {
     let open = s.time.frame_open(frame);
-    scene.freeze_instants.then(|| scene.frozen(open, open + s.time.shutter_length())).flatten()
+    scene.freeze.then(|| scene.frozen(open, open + s.time.shutter_length())).flatten()
 }
 
 /// Path-traced sums for one frame (divide by the total samples per pixel for the image).

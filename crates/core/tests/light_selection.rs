@@ -70,7 +70,7 @@ fn while_a_light_is_hidden_the_others_get_all_of_its_samples() {
     // whether the instant is rendered frozen or through the animated scene's time bins.
     // Chosen by its peak power, the hidden light would take half of the samples and waste them.
     for freeze in [true, false] {
-        scene.freeze_instants = freeze;
+        scene.freeze = freeze;
         for (method, render) in [("pt", render_frame as Renderer), ("lt", render_frame_light_traced)] {
             assert_eq!(render(&scene, 1, &s).film.sums, render(&plain, 1, &s).film.sums, "{method}, frozen: {freeze}");
             // At 0 s it shines.

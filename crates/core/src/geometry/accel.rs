@@ -72,7 +72,7 @@ pub struct Hit {
 
 #[derive(Clone, Debug)]
 pub struct Accel {
-    /// Shared with the structures of the same scene frozen at an instant.
+    /// Shared with the structures of the same scene frozen over a shutter.
     pub meshes: Arc<Vec<TriangleMesh>>,
     pub instances: Vec<Instance>,
     /// Top level over the instances not flattened (`top_instances[i]` for leaf i).
@@ -99,12 +99,12 @@ impl Accel {
         Accel::over(Arc::new(meshes), instances)
     }
 
-    /// The structure over the times [a, b] (a shutter; a = b for an instant), when something
-    /// in it that moves or comes and goes does not during them: such an instance is placed
-    /// where it is then and, if hidden then, hidden for good; shown ones are no longer hidden,
-    /// so the rigid ones are flattened with the static ones. Instances that change during
-    /// [a, b], and deforming meshes, stay as they are. `None` when nothing would change. The
-    /// meshes are shared, not copied.
+    /// The structure for the times [a, b] (a shutter; a = b for an instant): every instance
+    /// that moves or comes and goes, but not during [a, b], is fixed as it is then, placed
+    /// where it is at a and, if hidden then, hidden for good (shown ones are no longer
+    /// hidden), so the rigid ones are flattened with the static ones. Instances that change
+    /// during [a, b], and deforming meshes, stay as they are. `None` when nothing would
+    /// change. The meshes are shared, not copied.
     pub fn frozen_over(&self, a: f64, b: f64) -> Option<Accel> {
         let moves = |i: &Instance| i.motion.is_animated() && i.motion.constant_over(a, b);
         let blinks = |i: &Instance| i.visibility.as_ref().is_some_and(|v| v.fixed().is_none() && v.constant_over(a, b));
@@ -126,7 +126,7 @@ impl Accel {
         Some(Accel::over(self.meshes.clone(), instances))
     }
 
-    /// The number of triangles over all instances (what `frozen_at` flattens at most).
+    /// The number of triangles over all instances (what `frozen_over` flattens at most).
     pub fn instanced_triangles(&self) -> usize {
         self.instances.iter().map(|i| self.meshes[i.mesh].triangle_count()).sum()
     }

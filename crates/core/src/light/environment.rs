@@ -12,7 +12,7 @@ use std::f32::consts::PI;
 #[derive(Clone, Debug)]
 pub enum Environment {
     Constant(Rgb),
-    /// Shared: a scene frozen at an instant keeps its parent's map.
+    /// Shared: a scene frozen over a shutter keeps its parent's map.
     Map(std::sync::Arc<EnvironmentMap>),
 }
 

@@ -265,7 +265,7 @@ impl MaterialDesc {
     }
 
     /// The material as it is at `time`, every key evaluated (emission and alpha too), with its
-    /// name: what a scene frozen at an instant holds.
+    /// name: what a scene frozen over a shutter holds for a material at rest.
     pub fn frozen_at(&self, time: f64) -> MaterialDesc {
         self.snapshot(time, self.name.clone())
     }

@@ -122,15 +122,15 @@ impl Scene {
             duration,
             info,
             warnings,
-            freeze_instants: true,
-            instant: super::instant::Memo::default(),
+            freeze: true,
+            frozen: super::frozen::Memo::default(),
         }
     }
 
     /// Sets the film resolution (the camera's horizontal extent follows the aspect).
     pub fn set_resolution(&mut self, width: u32, height: u32) {
         self.camera = self.camera.with_resolution(width, height);
-        self.instant = Default::default();
+        self.frozen = Default::default();
     }
 
     /// Replaces the environment light (and rebuilds light selection).
@@ -139,7 +139,7 @@ impl Scene {
         let (lights, info) = build_lights(&self.accel, &self.materials, &self.punctual_lights, self.environment.as_ref());
         self.lights = lights;
         self.info.lights = info;
-        self.instant = Default::default();
+        self.frozen = Default::default();
     }
 }
 

@@ -5,7 +5,7 @@
 pub mod build;
 pub mod environment_io;
 pub mod gltf_import;
-pub mod instant;
+pub mod frozen;
 
 use crate::animation::{Motion, Track};
 use crate::geometry::accel::Instance;
@@ -96,11 +96,11 @@ pub struct SceneDesc {
 /// The render-ready scene.
 pub struct Scene {
     pub source: String,
-    /// Shared with the scene's frozen instants when nothing in it moves.
+    /// Shared with the scene frozen over a shutter when nothing in it rests then.
     pub accel: std::sync::Arc<Accel>,
     /// As built: `bsdf_at` serves untextured materials from BSDFs computed at build time.
     pub materials: Vec<MaterialDesc>,
-    /// Shared with the scene's frozen instants.
+    /// Shared with the scene frozen over a shutter.
     pub textures: std::sync::Arc<Vec<Texture>>,
     pub camera: Camera,
     pub camera_name: String,
@@ -122,11 +122,11 @@ pub struct Scene {
     /// For each instance, whether its material may be cut out somewhere (alphaMode MASK); empty
     /// when none is, so rays go straight to the acceleration structure.
     cutout_instances: Vec<bool>,
-    /// Whether frames of a shutter of 0 render the scene frozen at their instant (the same
-    /// image, sooner: `Scene::instant`); on unless turned off to compare the two.
-    pub freeze_instants: bool,
-    /// The scene frozen at the instant last asked for.
-    instant: instant::Memo,
+    /// Whether frames render the scene with what rests during their shutter frozen (the same
+    /// image, sooner: `Scene::frozen`); on unless turned off to compare the two.
+    pub freeze: bool,
+    /// The scene frozen over the shutter last asked for.
+    frozen: frozen::Memo,
 }
 
 /// The uniform number in [0, 1) that decides whether `ray` crosses a BLEND surface at `hit`: a

@@ -1,9 +1,11 @@
-//! A frame whose shutter is an instant renders the scene frozen at that instant
-//! (`Scene::instant`): moving instances flattened, keyed materials and lights made plain, the
-//! camera fixed. It must be the same image as the animated scene gives, from the same random
-//! numbers: equal up to the rounding of the flattened route against the instanced one, and
-//! statistically equal where light selection differs (frozen lights are weighed by their power
-//! at the instant, animated ones by a bound over a time bin).
+//! A frame renders the scene with what rests while its shutter is open frozen
+//! (`Scene::frozen`): for an instant everything but deforming meshes, for an open shutter the
+//! objects, materials, lights and camera whose keys hold during it. Frozen instances are
+//! flattened, keyed materials and lights made plain, the camera fixed. It must be the same
+//! image as the animated scene gives, from the same random numbers: equal up to the rounding
+//! of the flattened route against the instanced one, and statistically equal where light
+//! selection differs (frozen lights are weighed by their power then, animated ones by a bound
+//! over a time bin).
 
 mod common;
 
@@ -30,7 +32,7 @@ type Renderer = fn(&Scene, u32, &RenderSettings) -> FrameResult;
 
 /// Per-pass image means of `frame`, frozen or not.
 fn pass_means(scene: &mut Scene, render: Renderer, frame: u32, shutter: f64, freeze: bool, passes: u32, spp: u32) -> Vec<f64> {
-    scene.freeze_instants = freeze;
+    scene.freeze = freeze;
     let pixels = (SIZE * SIZE * 3) as f64;
     (0..passes).map(|k| render(scene, frame, &settings(k * spp, spp, shutter)).film.sums.iter().sum::<f64>() / (pixels * spp as f64)).collect()
 }
@@ -122,7 +124,7 @@ fn where_light_selection_is_the_same_the_images_are_the_same() {
     let s = settings(0, 4, 0.0);
     assert_eq!(render_frame(&moving, 0, &s).film.sums, render_frame(&still, 0, &s).film.sums);
     let frozen = render_frame(&moving, 30, &s).film.sums;
-    moving.freeze_instants = false;
+    moving.freeze = false;
     let animated = render_frame(&moving, 30, &s).film.sums;
     let total: f64 = animated.iter().sum();
     let differ = frozen.iter().zip(&animated).filter(|(a, b)| (*a - *b).abs() > 1e-4 * b.abs().max(1e-3)).count();
@@ -138,7 +140,7 @@ fn a_shutter_over_which_everything_moves_is_not_frozen_and_the_last_instant_is_k
     let blurred = settings(0, 2, 0.5);
     assert!(scene.frozen(0.5, 0.5 + 0.5 / FPS).is_none());
     let frozen_setting = render_frame(&scene, 12, &blurred).film.sums;
-    scene.freeze_instants = false;
+    scene.freeze = false;
     assert_eq!(frozen_setting, render_frame(&scene, 12, &blurred).film.sums, "a shutter open over motion samples the animation");
     let (a, b) = (scene.instant(0.5).unwrap(), scene.instant(0.5).unwrap());
     assert!(std::sync::Arc::ptr_eq(&a, &b), "the passes of one frame share one frozen scene");

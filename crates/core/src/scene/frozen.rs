@@ -50,7 +50,7 @@ impl Scene {
     /// kept.
     pub fn frozen(&self, a: f64, b: f64) -> Option<Arc<Scene>> {
         let key = (a.to_bits(), b.to_bits());
-        let mut memo = self.instant.0.lock().unwrap_or_else(|e| e.into_inner());
+        let mut memo = self.frozen.0.lock().unwrap_or_else(|e| e.into_inner());
         if let Some((k, scene)) = memo.as_ref() {
             if *k == key {
                 return Some(scene.clone());
