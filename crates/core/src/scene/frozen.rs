@@ -23,7 +23,13 @@ const FREEZE_TRIANGLES: usize = 1 << 18;
 
 /// The last frozen shutter of a scene, so that the passes of one frame build it once.
 #[derive(Default)]
-pub(super) struct Memo(Mutex<Option<((u64, u64), Arc<Scene>)>>);
+pub(super) struct Memo(Mutex<Option<Kept>>);
+
+struct Kept {
+    /// The shutter's ends, bit for bit.
+    shutter: (u64, u64),
+    scene: Arc<Scene>,
+}
 
 impl Scene {
     /// Whether anything in the scene changes over time.
@@ -49,16 +55,14 @@ impl Scene {
     /// never frozen), or it is too large to flatten again per frame. The last one asked for is
     /// kept.
     pub fn frozen(&self, a: f64, b: f64) -> Option<Arc<Scene>> {
-        let key = (a.to_bits(), b.to_bits());
+        let shutter = (a.to_bits(), b.to_bits());
         let mut memo = self.frozen.0.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some((k, scene)) = memo.as_ref() {
-            if *k == key {
-                return Some(scene.clone());
-            }
+        if let Some(kept) = memo.as_ref().filter(|kept| kept.shutter == shutter) {
+            return Some(kept.scene.clone());
         }
-        let frozen = Arc::new(self.frozen_over(a, b)?);
-        *memo = Some((key, frozen.clone()));
-        Some(frozen)
+        let scene = Arc::new(self.frozen_over(a, b)?);
+        *memo = Some(Kept { shutter, scene: scene.clone() });
+        Some(scene)
     }
 
     /// The scene frozen at the instant `time` (`frozen(time, time)`).
