@@ -171,6 +171,12 @@ impl<T: Keyable> Track<T> {
     pub fn time_range(&self) -> (f32, f32) {
         (self.times[0], *self.times.last().unwrap())
     }
+
+    /// The key segments (segment i from key i to key i + 1) that an interval meets, given the
+    /// keys inside it: from the one its start is in to the one its end is in.
+    fn segments_meeting(&self, inside: std::ops::Range<usize>) -> std::ops::Range<usize> {
+        inside.start.saturating_sub(1)..inside.end.min(self.times.len() - 1)
+    }
 }
 
 impl<T: Keyable + PartialEq> Track<T> {
@@ -187,9 +193,7 @@ impl<T: Keyable + PartialEq> Track<T> {
             Interpolation::Step => true,
             Interpolation::Linear => self.sample(b) == v,
             Interpolation::CubicSpline => {
-                let first = inside.start.saturating_sub(1);
-                let last = inside.end.min(self.times.len() - 1);
-                self.sample(b) == v && (first..last).all(|i| self.values[3 * i + 2].is_zero() && self.values[3 * (i + 1)].is_zero())
+                self.sample(b) == v && self.segments_meeting(inside).all(|i| self.values[3 * i + 2].is_zero() && self.values[3 * (i + 1)].is_zero())
             }
         }
     }
@@ -215,10 +219,7 @@ impl<T: Bounded> Track<T> {
                 }
             }
             Interpolation::CubicSpline => {
-                // The segments that meet [a, b): from the one a is in to the one b ends in.
-                let first = inside.start.saturating_sub(1);
-                let last = inside.end.min(self.times.len() - 1);
-                for i in first..last {
+                for i in self.segments_meeting(inside) {
                     let dt = self.times[i + 1] - self.times[i];
                     let values = self.value(i).magnitude().larger(self.value(i + 1).magnitude());
                     let tangents = self.values[3 * i + 2].magnitude() + self.values[3 * (i + 1)].magnitude();
@@ -227,11 +228,6 @@ impl<T: Bounded> Track<T> {
             }
         }
         m
-    }
-
-    /// The key times, as a list of the moments it can start changing.
-    pub fn key_times(&self) -> &[f32] {
-        &self.times
     }
 }
 
@@ -386,7 +382,7 @@ impl KeyedColor {
 
     /// The moments from which `at` can change: the keys' times and the visibility's changes.
     pub fn change_times(&self) -> Vec<f32> {
-        let keys = self.color_keys.iter().flat_map(|k| k.key_times()).chain(self.scale_keys.iter().flat_map(|k| k.key_times()));
+        let keys = self.color_keys.iter().flat_map(|k| &k.times).chain(self.scale_keys.iter().flat_map(|k| &k.times));
         keys.copied().chain(self.shown.iter().flat_map(|v| v.change_times())).collect()
     }
 

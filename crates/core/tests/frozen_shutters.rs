@@ -142,22 +142,22 @@ fn a_shutter_over_which_everything_moves_is_not_frozen_and_the_last_instant_is_k
     let frozen_setting = render_frame(&scene, 12, &blurred).film.sums;
     scene.freeze = false;
     assert_eq!(frozen_setting, render_frame(&scene, 12, &blurred).film.sums, "a shutter open over motion samples the animation");
-    let (a, b) = (scene.instant(0.5).unwrap(), scene.instant(0.5).unwrap());
+    let (a, b) = (scene.frozen(0.5, 0.5).unwrap(), scene.frozen(0.5, 0.5).unwrap());
     assert!(std::sync::Arc::ptr_eq(&a, &b), "the passes of one frame share one frozen scene");
-    let c = scene.instant(0.75).unwrap();
+    let c = scene.frozen(0.75, 0.75).unwrap();
     assert!(!std::sync::Arc::ptr_eq(&a, &c));
     scene.set_environment(None);
-    assert!(!std::sync::Arc::ptr_eq(&c, &scene.instant(0.75).unwrap()), "a changed scene freezes anew");
+    assert!(!std::sync::Arc::ptr_eq(&c, &scene.frozen(0.75, 0.75).unwrap()), "a changed scene freezes anew");
     let still = Scene::build(repo_scene("cornell_static"), None).unwrap();
-    assert!(!still.is_animated() && still.instant(0.5).is_none(), "a static scene has nothing to freeze");
+    assert!(!still.is_animated() && still.frozen(0.5, 0.5).is_none(), "a static scene has nothing to freeze");
     // A scene too large to flatten again for every frame renders as it is.
     let mut huge = SceneDesc { meshes: vec![common::inward_sphere(2.0, 260, 512), common::inward_sphere(0.2, 8, 16)], materials: vec![common::lambert_emitter(0.5, 1.0)], ..SceneDesc::default() };
     huge.instances.push(Instance::new("wall", 0, 0, Motion::fixed(Affine3A::IDENTITY)));
     let sliding = scene.accel.instances.iter().find(|i| i.name == "glass_sphere").unwrap().motion.clone();
     huge.instances.push(Instance::new("ball", 1, 0, sliding));
     let huge = Scene::build(huge, None).unwrap();
-    assert!(huge.is_animated() && huge.accel.instanced_triangles() > 1 << 18 && huge.instant(0.5).is_none(), "{} triangles", huge.accel.instanced_triangles());
+    assert!(huge.is_animated() && huge.accel.instanced_triangles() > 1 << 18 && huge.frozen(0.5, 0.5).is_none(), "{} triangles", huge.accel.instanced_triangles());
     // Deforming meshes deform at the ray's time either way: no faster frozen.
     let deforming = Scene::build(common::load_test_file("deforming.gltf"), None).unwrap();
-    assert!(deforming.is_animated() && deforming.instant(0.5).is_none(), "only deformation changes");
+    assert!(deforming.is_animated() && deforming.frozen(0.5, 0.5).is_none(), "only deformation changes");
 }

@@ -57,6 +57,16 @@ impl Instance {
     pub fn shown_at(&self, time: f64) -> bool {
         self.visibility.as_ref().is_none_or(|v| v.at(time))
     }
+
+    /// Whether it moves, but not during [a, b] (seconds).
+    pub fn motion_rests(&self, a: f64, b: f64) -> bool {
+        self.motion.is_animated() && self.motion.constant_over(a, b)
+    }
+
+    /// Whether it comes and goes, but not during [a, b] (seconds).
+    pub fn visibility_rests(&self, a: f64, b: f64) -> bool {
+        self.visibility.as_ref().is_some_and(|v| v.fixed().is_none() && v.constant_over(a, b))
+    }
 }
 
 /// The surface address of a hit: enough to re-pose the same point at another time.
@@ -106,18 +116,16 @@ impl Accel {
     /// during [a, b], and deforming meshes, stay as they are. `None` when nothing would
     /// change. The meshes are shared, not copied.
     pub fn frozen_over(&self, a: f64, b: f64) -> Option<Accel> {
-        let moves = |i: &Instance| i.motion.is_animated() && i.motion.constant_over(a, b);
-        let blinks = |i: &Instance| i.visibility.as_ref().is_some_and(|v| v.fixed().is_none() && v.constant_over(a, b));
-        if !self.instances.iter().any(|i| moves(i) || blinks(i)) {
+        if !self.instances.iter().any(|i| i.motion_rests(a, b) || i.visibility_rests(a, b)) {
             return None;
         }
         let instances = self
             .instances
             .iter()
             .map(|i| Instance {
-                motion: if moves(i) { Motion::fixed(i.motion.at(a)) } else { i.motion.clone() },
+                motion: if i.motion_rests(a, b) { Motion::fixed(i.motion.at(a)) } else { i.motion.clone() },
                 visibility: match &i.visibility {
-                    Some(_) if blinks(i) => (!i.shown_at(a)).then(|| Visibility::constant(false)),
+                    Some(_) if i.visibility_rests(a, b) => (!i.shown_at(a)).then(|| Visibility::constant(false)),
                     other => other.clone(),
                 },
                 ..i.clone()

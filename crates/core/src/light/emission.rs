@@ -47,11 +47,7 @@ impl LightSampler {
         u_point: Vec2,
         u_dir: Vec2,
     ) -> Option<Emission> {
-        let table = self.selection.at(time);
-        if table.is_empty() {
-            return None;
-        }
-        let (i, pmf, _) = table.sample(u_select);
+        let (i, pmf) = self.selection.choose(time, u_select)?;
         let none = Emission { p: Vec3::ZERO, surface: None, dir: Vec3::Z, weight: Rgb::ZERO, radiance: Rgb::ZERO, two_sided: false, pdf_area: 0.0 };
         match &self.lights[i] {
             Light::Area(a) => {

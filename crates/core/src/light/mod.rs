@@ -142,11 +142,7 @@ impl LightSampler {
         u_select: f32,
         u: Vec2,
     ) -> Option<LightSample> {
-        let table = self.selection.at(time);
-        if table.is_empty() {
-            return None;
-        }
-        let (i, pmf, _) = table.sample(u_select);
+        let (i, pmf) = self.selection.choose(time, u_select)?;
         let mut s = match &self.lights[i] {
             Light::Area(a) => a.sample(accel, textures, p, time, u)?,
             Light::Punctual(l) => l.sample(p, time)?,
@@ -174,11 +170,7 @@ impl LightSampler {
         u_select: f32,
         u: Vec2,
     ) -> Chosen<'a> {
-        let table = self.selection.at(time);
-        if table.is_empty() {
-            return Chosen::Nothing;
-        }
-        let (i, pmf, _) = table.sample(u_select);
+        let Some((i, pmf)) = self.selection.choose(time, u_select) else { return Chosen::Nothing };
         if let Light::Area(a) = &self.lights[i] {
             // An untextured, unmasked light that never moves and whose emission is not
             // animated: its point is left to pose on the triangle.

@@ -25,17 +25,13 @@ pub struct LightSelection {
 }
 
 impl Default for LightSelection {
+    /// No lights: one empty table.
     fn default() -> Self {
-        LightSelection::fixed(Vec::new())
+        LightSelection { starts: Vec::new(), tables: vec![Distribution1D::default()] }
     }
 }
 
 impl LightSelection {
-    /// The same weights at every time.
-    pub fn fixed(powers: Vec<f32>) -> Self {
-        LightSelection { starts: Vec::new(), tables: vec![Distribution1D::new(powers)] }
-    }
-
     /// `powers[i]` weighs light i at its peak emission; `emissions[i]`, where the emission
     /// changes over time, scales that weight bin by bin by the share of its peak the light can
     /// reach in the bin.
@@ -68,6 +64,17 @@ impl LightSelection {
         }
         let t = time as f32;
         &self.tables[self.starts.partition_point(|&s| s <= t)]
+    }
+
+    /// A light chosen at `time` with `u` and its probability; `None` when no light shines then.
+    #[inline]
+    pub fn choose(&self, time: f64, u: f32) -> Option<(usize, f32)> {
+        let table = self.at(time);
+        if table.is_empty() {
+            return None;
+        }
+        let (i, pmf, _) = table.sample(u);
+        Some((i, pmf))
     }
 
     /// How many time bins there are (1 when every light's emission is fixed).

@@ -66,10 +66,9 @@ impl Scene {
             environment = Some(Environment::Constant(Rgb::ONE));
             (lights, light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref());
         }
-        let reads_tex_coord_1: Vec<bool> = materials.iter().map(MaterialDesc::reads_tex_coord_1).collect();
         let mut without_second_set = BTreeSet::new();
         for inst in &accel.instances {
-            if reads_tex_coord_1[inst.material] && accel.meshes[inst.mesh].uvs1.is_none() {
+            if materials[inst.material].reads_tex_coord_1() && accel.meshes[inst.mesh].uvs1.is_none() {
                 without_second_set.insert((inst.mesh, inst.material));
             }
         }

@@ -44,7 +44,7 @@ impl Scene {
     /// an instance's placement or visibility, the camera, a material, a punctual light.
     fn rests_during(&self, a: f64, b: f64) -> bool {
         let light_rests = |l: &PunctualLightDesc| (l.motion.is_animated() || l.keys.is_some()) && light_constant_over(l, a, b);
-        self.accel.instances.iter().any(|i| (i.motion.is_animated() && i.motion.constant_over(a, b)) || i.visibility.as_ref().is_some_and(|v| v.fixed().is_none() && v.constant_over(a, b)))
+        self.accel.instances.iter().any(|i| i.motion_rests(a, b) || i.visibility_rests(a, b))
             || (self.camera.is_animated() && self.camera.constant_over(a, b))
             || self.materials.iter().any(|m| m.is_animated() && m.constant_over(a, b))
             || self.punctual_lights.iter().any(light_rests)
@@ -63,11 +63,6 @@ impl Scene {
         let scene = Arc::new(self.frozen_over(a, b)?);
         *memo = Some(Kept { shutter, scene: scene.clone() });
         Some(scene)
-    }
-
-    /// The scene frozen at the instant `time` (`frozen(time, time)`).
-    pub fn instant(&self, time: f64) -> Option<Arc<Scene>> {
-        self.frozen(time, time)
     }
 
     /// The scene as it is over [a, b]: what does not change then fixed at its value then, the
