@@ -1,11 +1,12 @@
 //! Light selection follows the animation: a light that is hidden or dimmed for a while gets
 //! the share of the samples that its emission then earns, not the share of its peak, and the
-//! densities that MIS and light tracing use are those of the sample's time. The scene is the
+//! densities that MIS and light tracing use are those of the sample's time. A light that grows
+//! from nothing is weighed by its size at each time. The scene is the
 //! repo's static Cornell box at 1 frame per second with a second ceiling light beside the first.
 
 mod common;
 
-use pathsweep_core::animation::{Interpolation, KeyedColor, Motion, Track, Visibility};
+use pathsweep_core::animation::{Interpolation, KeyedColor, Motion, NodeGraph, NodeMotion, Track, Visibility};
 use pathsweep_core::geometry::accel::Instance;
 use pathsweep_core::math::{Affine3A, Vec3};
 use pathsweep_core::render::{render_frame, render_frame_light_traced, FrameResult, RenderSettings};
@@ -23,6 +24,11 @@ fn cornell() -> SceneDesc {
 /// says, its emission scaled over time by `scale` (None: fixed); without the glass sphere when
 /// `glass` is false (light tracing cannot see through it).
 fn with_second_light(shown: Option<Visibility>, scale: Option<Track<f32>>, glass: bool) -> Scene {
+    with_second_light_sized(shown, scale, glass, None)
+}
+
+/// The same, with the second light's size scaled about its centre over time by `size`.
+fn with_second_light_sized(shown: Option<Visibility>, scale: Option<Track<f32>>, glass: bool, size: Option<Track<Vec3>>) -> Scene {
     let mut desc = cornell();
     if !glass {
         desc.instances.retain(|i| i.name != "glass_sphere");
@@ -34,7 +40,18 @@ fn with_second_light(shown: Option<Visibility>, scale: Option<Track<f32>>, glass
         material.emission_keys = Some(Box::new(KeyedColor { scale_keys: scale, ..KeyedColor::constant(material.emission) }));
     }
     desc.materials.push(material);
-    let beside = Motion::fixed(Affine3A::from_translation(Vec3::new(0.55, -0.002, 0.4)));
+    let offset = Vec3::new(0.55, -0.002, 0.4);
+    let beside = match size {
+        None => Motion::fixed(Affine3A::from_translation(offset)),
+        Some(scale) => {
+            let centre = desc.meshes[first.mesh].bounds().center();
+            let mut nodes = NodeGraph::default();
+            let placed = nodes.add(NodeMotion::fixed("placed", Affine3A::from_translation(centre + offset)), None);
+            let grown = nodes.add(NodeMotion { scale: Some(scale), ..NodeMotion::fixed("grown", Affine3A::IDENTITY) }, Some(placed));
+            let centred = nodes.add(NodeMotion::fixed("centred", Affine3A::from_translation(-centre)), Some(grown));
+            Motion::from_graph(&nodes, centred)
+        }
+    };
     let mut second = Instance::new("second_light", first.mesh, desc.materials.len() - 1, beside);
     second.visibility = shown;
     desc.instances.push(second);
@@ -104,5 +121,32 @@ fn a_light_fading_in_is_weighed_by_its_emission_at_each_time() {
         let z = (nee - other) / (e_nee * e_nee + e_other * e_other).sqrt();
         assert!(z.abs() < 4.0, "path tracing with NEE {nee} ± {e_nee}, {what} {other} ± {e_other}: z = {z}");
     }
+    assert!(e_nee < 0.01 * nee, "tight enough: {nee} ± {e_nee}");
+}
+
+#[test]
+fn a_light_that_grows_from_nothing_is_weighed_by_its_size_at_each_time() {
+    // Scaled about its centre from 0 at 0 s to 1 at 1 s: its area grows as t². Weighed by its
+    // area at 0 s it would never be chosen, so light tracing would never start from it and
+    // next-event estimation would leave it to BSDF sampling.
+    let grow = Track { interpolation: Interpolation::Linear, times: vec![0.0, 1.0], values: vec![Vec3::ZERO, Vec3::ONE] };
+    let scene = with_second_light_sized(None, None, false, Some(grow));
+    let pmf = |t: f64| scene.lights.selection_pmf(1, t);
+    assert_eq!(pmf(-1.0), 0.0);
+    assert_eq!(pmf(1.5), 0.5);
+    for t in [0.1, 0.25, 0.5, 0.9] {
+        let share = t * t / (1.0 + t * t);
+        assert!(pmf(t) as f64 >= share * (1.0 - 1e-4) && (pmf(t) as f64) < share + 0.1, "at {t} s: {} against an area share of {share}", pmf(t));
+    }
+    // The three estimators agree with the shutter open over the growth.
+    let (nee, e_nee) = time_average(&scene, render_frame, 16, 64, true);
+    let (bsdf, e_bsdf) = time_average(&scene, render_frame, 16, 256, false);
+    let (lt, e_lt) = time_average(&scene, render_frame_light_traced, 16, 64, true);
+    for (what, other, e_other) in [("BSDF sampling alone", bsdf, e_bsdf), ("light tracing", lt, e_lt)] {
+        let z = (nee - other) / (e_nee * e_nee + e_other * e_other).sqrt();
+        assert!(z.abs() < 4.0, "path tracing with NEE {nee} ± {e_nee}, {what} {other} ± {e_other}: z = {z}");
+    }
+    // The second light is a third of the first's time-averaged power: missing it is ~25 %
+    // of the image, far outside these errors.
     assert!(e_nee < 0.01 * nee, "tight enough: {nee} ± {e_nee}");
 }

@@ -1,5 +1,6 @@
 //! Emissive triangle meshes: uniform points by area at the query's time.
 
+use super::selection::SampledArea;
 use super::LightSample;
 use crate::animation::{KeyedColor, Track};
 use crate::geometry::{Accel, GeometricPoint, SurfacePoint};
@@ -25,6 +26,9 @@ pub struct AreaLight {
     pub mask: Option<AlphaMask>,
     /// The mask's alpha over time, when animated (a fade).
     pub alpha_keys: Option<Box<Track<f32>>>,
+    /// The world area over time, where it changes (an emitter scaled or deformed by the
+    /// animation), for light selection.
+    pub size: Option<SampledArea>,
     /// Triangles chosen by object-space area; the area-measure pdf uses the world area at time t.
     triangles: Distribution1D,
 }
@@ -33,7 +37,7 @@ impl AreaLight {
     pub fn new(accel: &Accel, instance: u32, radiance: Rgb, two_sided: bool, texture: Option<TextureRef>) -> Self {
         let mesh = &accel.meshes[accel.instances[instance as usize].mesh];
         let areas = (0..mesh.triangle_count()).map(|i| mesh.triangle_area(i)).collect();
-        AreaLight { instance, radiance, keys: None, two_sided, texture, mask: None, alpha_keys: None, triangles: Distribution1D::new(areas) }
+        AreaLight { instance, radiance, keys: None, two_sided, texture, mask: None, alpha_keys: None, size: None, triangles: Distribution1D::new(areas) }
     }
 
     /// emissiveFactor × strength at `time`.
@@ -76,6 +80,16 @@ impl AreaLight {
     pub fn world_area(&self, accel: &Accel, time: f64) -> f32 {
         let mesh = &accel.meshes[accel.instances[self.instance as usize].mesh];
         (0..mesh.triangle_count()).map(|i| accel.pose_geometric(self.instance, i as u32, 0.3, 0.3, time).triangle_area).sum()
+    }
+
+    /// The world area over time, sampled between the keys of the instance's motion and
+    /// deformation; `None` when it does not change.
+    pub fn size_over_time(&self, accel: &Accel) -> Option<SampledArea> {
+        let instance = &accel.instances[self.instance as usize];
+        let deformation_keys = instance.deformation.iter().flat_map(|d| (0..d.key_count()).map(|k| d.key_time(k) as f32));
+        let mut keys: Vec<f32> = instance.motion.key_times().iter().copied().chain(deformation_keys).collect();
+        keys.sort_by(f32::total_cmp);
+        SampledArea::new(keys, accel.meshes[instance.mesh].triangle_count(), |t| self.world_area(accel, t))
     }
 
     /// Area density (without light selection) of the point `sp` on this light.

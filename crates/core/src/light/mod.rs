@@ -16,7 +16,7 @@ use crate::math::{luminance, Rgb, Vec2, Vec3};
 use area::{AreaLight, AreaPoint};
 use environment::Environment;
 use punctual::{DirectionalLight, PunctualLight};
-use selection::LightSelection;
+use selection::{LightSelection, Weighing};
 
 /// Converts an area density at a light point to a solid-angle density seen from a point at
 /// distance `dist` (|cos θ| at the light).
@@ -94,9 +94,10 @@ pub struct LightSampler {
 }
 
 impl LightSampler {
-    /// `powers` are the selection weights (approximate emitted power, at its peak for a light
-    /// whose emission is animated), parallel to `lights`. A light whose emission changes over
-    /// time is weighed, time bin by time bin, by the share of that peak it can reach then.
+    /// `powers` are the selection weights (approximate emitted power, at its peak emission and
+    /// size for a light whose emission or area is animated), parallel to `lights`. A light
+    /// whose emission or area changes over time is weighed, time bin by time bin, by the share
+    /// of that peak it can reach then.
     pub fn new(lights: Vec<Light>, powers: Vec<f32>, instance_count: usize) -> Self {
         let mut area_of_instance = vec![None; instance_count];
         let mut environment_index = None;
@@ -107,8 +108,12 @@ impl LightSampler {
                 _ => {}
             }
         }
-        let emissions: Vec<Option<&KeyedColor>> = lights.iter().map(Light::emission_keys).collect();
-        let selection = LightSelection::over_time(powers, &emissions);
+        let weighings: Vec<Weighing> = lights
+            .iter()
+            .zip(powers)
+            .map(|(l, power)| Weighing { power, emission: l.emission_keys(), area: if let Light::Area(a) = l { a.size.as_ref() } else { None } })
+            .collect();
+        let selection = LightSelection::over_time(&weighings);
         LightSampler { lights, selection, area_of_instance, environment_index }
     }
 

@@ -180,8 +180,9 @@ pub(super) fn build_lights(
             a.keys.get_or_insert_with(|| Box::new(KeyedColor::constant(m.emission))).shown = Some(visibility.clone());
         }
         // doubleSided emitters radiate from both faces: twice the power; animated ones are
-        // weighed by their peak.
-        let area = a.world_area(accel, 0.0) * if two_sided { 2.0 } else { 1.0 };
+        // weighed by their peak emission and size.
+        a.size = a.size_over_time(accel);
+        let area = a.size.as_ref().map_or_else(|| a.world_area(accel, 0.0), |s| s.peak()) * if two_sided { 2.0 } else { 1.0 };
         let peak = a.keys.as_ref().map_or(m.emission, |k| k.peak());
         powers.push(LightSampler::power_of(peak, area * std::f32::consts::PI));
         let animated = animated_note(a.keys.is_some());
