@@ -557,24 +557,26 @@ impl Motion {
     }
 
     /// Conservative world bounds of an object-space box over the whole animation.
-    ///
-    /// The transform is sampled densely between key times; the box is padded by the largest
-    /// displacement of its corners between consecutive samples, which bounds the motion of the
-    /// chord-sampled path for the smooth TRS interpolants used here.
     pub fn swept_bounds(&self, local: &Aabb) -> Aabb {
-        if !self.animated || local.is_empty() {
-            return local.transformed(&self.at(0.0));
+        // Before the first key and after the last the animation holds; t = 0 may lie outside.
+        let (first, last) = (self.key_times.first().map_or(0.0, |&t| t as f64), self.key_times.last().map_or(0.0, |&t| t as f64));
+        self.swept_bounds_over(local, first.min(0.0), last.max(0.0))
+    }
+
+    /// Conservative world bounds of an object-space box over the times [a, b].
+    ///
+    /// The transform is sampled densely between a, the key times inside and b; the box is
+    /// padded by the largest displacement of its corners between consecutive samples, which
+    /// bounds the motion of the chord-sampled path for the smooth TRS interpolants used here.
+    pub fn swept_bounds_over(&self, local: &Aabb, a: f64, b: f64) -> Aabb {
+        if !self.animated || local.is_empty() || self.constant_over(a, b) {
+            return local.transformed(&self.at(a));
         }
-        let mut times: Vec<f64> = Vec::new();
-        let kt = &self.key_times;
         const STEPS: usize = 32;
-        for w in kt.windows(2) {
-            for i in 0..STEPS {
-                times.push(w[0] as f64 + (w[1] - w[0]) as f64 * i as f64 / STEPS as f64);
-            }
-        }
-        times.push(*kt.last().unwrap_or(&0.0) as f64);
-        times.push(0.0);
+        let inside = self.key_times.iter().map(|&t| t as f64).filter(|&t| t > a && t < b);
+        let ends: Vec<f64> = std::iter::once(a).chain(inside).chain(std::iter::once(b)).collect();
+        let mut times: Vec<f64> = ends.windows(2).flat_map(|w| (0..STEPS).map(move |i| w[0] + (w[1] - w[0]) * i as f64 / STEPS as f64)).collect();
+        times.push(b);
         let mut out = Aabb::EMPTY;
         let mut pad = 0.0f32;
         let mut prev: Option<Aabb> = None;

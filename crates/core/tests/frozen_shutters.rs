@@ -9,9 +9,10 @@
 
 mod common;
 
-use pathsweep_core::animation::{Motion, Visibility};
+use pathsweep_core::animation::{Interpolation, Motion, NodeGraph, NodeMotion, Track, Visibility};
 use pathsweep_core::geometry::accel::Instance;
-use pathsweep_core::math::Affine3A;
+use pathsweep_core::geometry::mesh::TriangleMesh;
+use pathsweep_core::math::{Affine3A, Vec3};
 use pathsweep_core::render::{render_frame, render_frame_light_traced, FrameResult, RenderSettings};
 use pathsweep_core::scene::gltf_import::load_gltf;
 use pathsweep_core::scene::{Scene, SceneDesc};
@@ -150,14 +151,75 @@ fn a_shutter_over_which_everything_moves_is_not_frozen_and_the_last_instant_is_k
     assert!(!std::sync::Arc::ptr_eq(&c, &scene.frozen(0.75, 0.75).unwrap()), "a changed scene freezes anew");
     let still = Scene::build(repo_scene("cornell_static"), None).unwrap();
     assert!(!still.is_animated() && still.frozen(0.5, 0.5).is_none(), "a static scene has nothing to freeze");
-    // A scene too large to flatten again for every frame renders as it is.
+    // A scene with many static triangles keeps its static BVH: only what rests is flattened
+    // anew, into a BVH of its own.
     let mut huge = SceneDesc { meshes: vec![common::inward_sphere(2.0, 260, 512), common::inward_sphere(0.2, 8, 16)], materials: vec![common::lambert_emitter(0.5, 1.0)], ..SceneDesc::default() };
     huge.instances.push(Instance::new("wall", 0, 0, Motion::fixed(Affine3A::IDENTITY)));
     let sliding = scene.accel.instances.iter().find(|i| i.name == "glass_sphere").unwrap().motion.clone();
-    huge.instances.push(Instance::new("ball", 1, 0, sliding));
+    huge.instances.push(Instance::new("ball", 1, 0, sliding.clone()));
+    let huge_scene = Scene::build(huge.clone(), None).unwrap();
+    let frozen = huge_scene.frozen(0.5, 0.5).expect("the ball freezes");
+    assert!(frozen.accel.shares_static_bvh(&huge_scene.accel), "the wall's 266 000 triangles are not flattened again");
+    // Unless what rests is too large itself.
+    huge.meshes[1] = common::inward_sphere(0.2, 260, 512);
     let huge = Scene::build(huge, None).unwrap();
-    assert!(huge.is_animated() && huge.accel.instanced_triangles() > 1 << 18 && huge.frozen(0.5, 0.5).is_none(), "{} triangles", huge.accel.instanced_triangles());
+    assert!(huge.is_animated() && huge.frozen(0.5, 0.5).is_none(), "a 266 000-triangle ball is not flattened for every frame");
     // Deforming meshes deform at the ray's time either way: no faster frozen.
     let deforming = Scene::build(common::load_test_file("deforming.gltf"), None).unwrap();
     assert!(deforming.is_animated() && deforming.frozen(0.5, 0.5).is_none(), "only deformation changes");
+}
+
+/// The Cornell box with a rug of `triangles` triangles on its floor, and `extra` more glass
+/// spheres moving as the first does, each shifted along x.
+fn cornell_with(rug_triangles: u32, extra_spheres: usize) -> SceneDesc {
+    let mut desc = repo_scene("cornell");
+    let n = ((rug_triangles / 2) as f32).sqrt().ceil() as u32;
+    let corner = |i: u32, j: u32| Vec3::new(-0.9 + 1.8 * i as f32 / n as f32, -0.995, -0.9 + 1.8 * j as f32 / n as f32);
+    let positions = (0..=n).flat_map(|j| (0..=n).map(move |i| corner(i, j))).collect();
+    let at = |i: u32, j: u32| j * (n + 1) + i;
+    // Counter-clockwise seen from above (+y).
+    let indices = (0..n).flat_map(|j| (0..n).flat_map(move |i| [[at(i, j), at(i, j + 1), at(i + 1, j)], [at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)]])).collect();
+    desc.meshes.push(TriangleMesh::new("rug", positions, indices));
+    let floor = common::instance(&desc, "floor").material;
+    desc.instances.push(Instance::new("rug", desc.meshes.len() - 1, floor, Motion::fixed(Affine3A::IDENTITY)));
+    let sphere = common::instance(&desc, "glass_sphere").clone();
+    for k in 0..extra_spheres {
+        // Across the box in 2 s, each at its own height and depth.
+        let (y, z) = (-0.5 + 0.4 * k as f32, -0.4 + 0.3 * k as f32);
+        let path = Track { interpolation: Interpolation::Linear, times: vec![0.0, 2.0], values: vec![Vec3::new(-0.7, y, z), Vec3::new(0.7, y, z)] };
+        let mut nodes = NodeGraph::default();
+        let node = nodes.add(NodeMotion { translation: Some(path), ..NodeMotion::fixed("path", Affine3A::from_scale(Vec3::splat(0.5))) }, None);
+        desc.instances.push(Instance { name: format!("sphere {k}"), motion: Motion::from_graph(&nodes, node), ..sphere.clone() });
+    }
+    desc
+}
+
+#[test]
+fn a_big_static_scene_freezes_without_flattening_its_static_triangles_again() {
+    // 300 000 static triangles: the glass sphere frozen at frame 30 gets a BVH of its own,
+    // and the image is what the animated scene renders.
+    let mut scene = Scene::build(cornell_with(300_000, 0), None).unwrap();
+    let t = 30.0 / FPS;
+    let frozen = scene.frozen(t, t).expect("the sphere and camera freeze");
+    assert!(frozen.accel.shares_static_bvh(&scene.accel));
+    assert_frozen_agrees("cornell with a rug", &mut scene, 30, 0.0);
+    // With a small static part the two are flattened together.
+    let small = Scene::build(cornell_with(2_000, 0), None).unwrap();
+    assert!(!small.frozen(t, t).unwrap().accel.shares_static_bvh(&small.accel));
+}
+
+#[test]
+fn moving_instances_are_bounded_over_the_shutter_alone() {
+    // Four glass spheres move all the time: with the shutter open nothing rests, but their
+    // boxes swept over the frame's shutter are far smaller than over the animation. The hits
+    // are the same, so the images are too, bit for bit.
+    let mut scene = Scene::build(cornell_with(0, 3), None).unwrap();
+    let (frame, shutter) = (20, 0.5);
+    let open = frame as f64 / FPS;
+    let frozen = scene.frozen(open, open + shutter / FPS).expect("the boxes are tightened");
+    assert_eq!(frozen.accel.instances.iter().filter(|i| i.motion.is_animated()).count(), 4, "all of them still move");
+    let blurred = settings(0, 4, shutter);
+    let tightened = render_frame(&scene, frame, &blurred).film.sums;
+    scene.freeze = false;
+    assert_eq!(tightened, render_frame(&scene, frame, &blurred).film.sums);
 }

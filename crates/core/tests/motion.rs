@@ -152,3 +152,23 @@ fn swept_bounds_cover_every_pose() {
         assert!(b.min.cmpge(bounds.min).all() && b.max.cmple(bounds.max).all(), "t = {t}: {b:?} outside {bounds:?}");
     }
 }
+
+#[test]
+fn bounds_swept_over_a_shutter_cover_its_poses_and_no_more() {
+    let accel = moving_sphere_accel();
+    let (motion, local) = (&accel.instances[0].motion, accel.meshes[0].bounds());
+    let whole = motion.swept_bounds(&local);
+    for (a, b) in [(0.2, 0.2 + 0.5 / 24.0), (0.9, 1.3), (-1.0, 0.01), (0.5, 0.5)] {
+        let bounds = motion.swept_bounds_over(&local, a, b);
+        for i in 0..=200 {
+            let t = a + (b - a) * i as f64 / 200.0;
+            let posed = local.transformed(&motion.at(t));
+            assert!(posed.min.cmpge(bounds.min).all() && posed.max.cmple(bounds.max).all(), "t = {t}: {posed:?} outside {bounds:?}");
+        }
+        // Tight: a sliver of the path over the animation (the sphere travels 300 units in 1 s,
+        // growing to 30), at most the poses' extent and their largest step between samples.
+        let (first, last) = (local.transformed(&motion.at(a)), local.transformed(&motion.at(b.min(1.0))));
+        let span = first.union(&last).extent().max_element();
+        assert!(bounds.extent().x <= 1.1 * span + 0.5 && bounds.extent().x < whole.extent().x, "[{a}, {b}]: {bounds:?} for poses spanning {span}, the whole sweep {whole:?}");
+    }
+}

@@ -1,6 +1,7 @@
 //! Two-level acceleration: object-space BVHs per mesh and a top level over instances whose
 //! transforms are functions of time. Instance boxes cover the whole swept motion, so one top
-//! level answers queries at any time.
+//! level answers queries at any time; a structure frozen over a shutter (`frozen_over`) sweeps
+//! them over the shutter alone and answers queries at times in it.
 //!
 //! Instances that never move are also flattened into one world-space BVH (when that does not
 //! copy too much geometry): rays then skip the per-instance transforms and the overlapping
@@ -69,6 +70,37 @@ impl Instance {
     }
 }
 
+/// World-space triangles in one BVH, with each one's (instance, primitive) address.
+#[derive(Clone, Debug, Default)]
+struct FlatTriangles {
+    bvh: PackedBvh,
+    address: Vec<(u32, u32)>,
+    bounds: Aabb,
+}
+
+impl FlatTriangles {
+    fn new(triangles: &[[glam::Vec3; 3]], address: Vec<(u32, u32)>) -> FlatTriangles {
+        let bounds = triangles.iter().flatten().fold(Aabb::EMPTY, |mut b, &v| {
+            b.grow(v);
+            b
+        });
+        FlatTriangles { bvh: PackedBvh::build(triangles.len(), |i| triangles[i as usize]), address, bounds }
+    }
+
+    fn len(&self) -> usize {
+        self.address.len()
+    }
+
+    /// The closest hit with t in (0, t_max).
+    #[inline(always)]
+    fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
+        self.bvh.intersect(ray.o, ray.d, t_max).map(|(flat, h)| {
+            let (instance, prim) = self.address[flat as usize];
+            Hit { instance, prim, b1: h.b1, b2: h.b2, t: h.t }
+        })
+    }
+}
+
 /// The surface address of a hit: enough to re-pose the same point at another time.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit {
@@ -88,10 +120,12 @@ pub struct Accel {
     /// Top level over the instances not flattened (`top_instances[i]` for leaf i).
     top: Bvh,
     top_instances: Vec<u32>,
-    /// World-space triangles of flattened static instances, and each one's (instance, primitive)
-    /// address.
-    flat: PackedBvh,
-    flat_address: Vec<(u32, u32)>,
+    /// World-space triangles of flattened static instances; shared with the structures of the
+    /// same scene frozen over a shutter when it is too big to flatten again for each.
+    flat: Arc<FlatTriangles>,
+    /// The instances fixed for a shutter (they rest during it), when they are not flattened
+    /// with the static ones.
+    resting: Option<FlatTriangles>,
     bounds: Aabb,
     /// Placements of the instances that do not move.
     fixed: Vec<Option<Placement>>,
@@ -106,20 +140,24 @@ static NEXT_ACCEL_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU6
 impl Accel {
     pub fn new(mut meshes: Vec<TriangleMesh>, instances: Vec<Instance>) -> Accel {
         meshes.iter_mut().for_each(TriangleMesh::drop_flat_normals);
-        Accel::over(Arc::new(meshes), instances)
+        Accel::over(Arc::new(meshes), instances, None, None)
     }
 
     /// The structure for the times [a, b] (a shutter; a = b for an instant): every instance
     /// that moves or comes and goes, but not during [a, b], is fixed as it is then, placed
     /// where it is at a and, if hidden then, hidden for good (shown ones are no longer
-    /// hidden), so the rigid ones are flattened with the static ones. Instances that change
-    /// during [a, b], and deforming meshes, stay as they are. `None` when nothing would
-    /// change. The meshes are shared, not copied.
-    pub fn frozen_over(&self, a: f64, b: f64) -> Option<Accel> {
-        if !self.instances.iter().any(|i| i.motion_rests(a, b) || i.visibility_rests(a, b)) {
+    /// hidden), so the rigid ones are flattened into world space; the instances that move
+    /// during [a, b] get boxes swept over [a, b] alone. Deforming meshes stay as they are.
+    /// The meshes are shared, not copied. The instances fixed then are flattened with the
+    /// static ones into one BVH (a ray then walks one tree) when that is at most
+    /// `most_triangles`; otherwise into a BVH of their own, and the static one is shared.
+    /// `None` when nothing would change, or when what is fixed is more than `most_triangles`.
+    pub fn frozen_over(&self, a: f64, b: f64, most_triangles: usize) -> Option<Accel> {
+        let tightened = self.top_instances.len() > DIRECT_INSTANCES && self.top_instances.iter().any(|&i| self.instances[i as usize].motion.is_animated());
+        if !tightened && !self.instances.iter().any(|i| i.motion_rests(a, b) || i.visibility_rests(a, b)) {
             return None;
         }
-        let instances = self
+        let instances: Vec<Instance> = self
             .instances
             .iter()
             .map(|i| Instance {
@@ -131,16 +169,28 @@ impl Accel {
                 ..i.clone()
             })
             .collect();
-        Some(Accel::over(self.meshes.clone(), instances))
+        let fixed_anew: usize = instances
+            .iter()
+            .zip(&self.fixed)
+            .filter(|(i, was)| was.is_none() && !i.motion.is_animated() && i.deformation.is_none())
+            .map(|(i, _)| self.meshes[i.mesh].triangle_count())
+            .sum();
+        if fixed_anew > most_triangles {
+            return None;
+        }
+        let keep_static = self.flat.len() + fixed_anew > most_triangles;
+        Some(Accel::over(self.meshes.clone(), instances, keep_static.then_some(self), Some((a, b))))
     }
 
-    /// The number of triangles over all instances (what `frozen_over` flattens at most).
-    pub fn instanced_triangles(&self) -> usize {
-        self.instances.iter().map(|i| self.meshes[i.mesh].triangle_count()).sum()
+    /// Whether the two structures share their static world-space BVH (see `frozen_over`).
+    pub fn shares_static_bvh(&self, other: &Accel) -> bool {
+        Arc::ptr_eq(&self.flat, &other.flat)
     }
 
-    /// The structure over `instances` of meshes already prepared by `new`.
-    fn over(meshes: Arc<Vec<TriangleMesh>>, instances: Vec<Instance>) -> Accel {
+    /// The structure over `instances` of meshes already prepared by `new`, for rays with
+    /// times in `shutter` (any time if `None`). The instances that `base` flattened keep its
+    /// world-space BVH.
+    fn over(meshes: Arc<Vec<TriangleMesh>>, instances: Vec<Instance>, base: Option<&Accel>, shutter: Option<(f64, f64)>) -> Accel {
         let fixed: Vec<Option<Placement>> =
             instances.iter().map(|i| if i.motion.is_animated() || i.deformation.is_some() { None } else { Some(Placement::new(i.motion.at(0.0))) }).collect();
         let mut static_uses = vec![0usize; meshes.len()];
@@ -152,8 +202,11 @@ impl Accel {
         let mut shared_budget = FLATTEN_SHARED_BUDGET;
         let (mut flat_triangles, mut flat_address, mut top_instances) = (Vec::new(), Vec::new(), Vec::new());
         let mut world = vec![WorldMesh::default(); instances.len()];
-        let mut bounds = Aabb::EMPTY;
         for (i, inst) in instances.iter().enumerate() {
+            if let Some(kept) = base.filter(|b| b.world_triangles(i).is_some()) {
+                world[i] = kept.world[i].clone();
+                continue;
+            }
             let mesh = &meshes[inst.mesh];
             let flatten = match fixed[i] {
                 _ if inst.visibility.is_some() => false,
@@ -168,9 +221,7 @@ impl Accel {
                 let pl = fixed[i].as_ref().unwrap();
                 let first = flat_triangles.len();
                 for prim in 0..mesh.triangle_count() {
-                    let tri = mesh.vertices(prim).map(|v| pl.object_to_world.transform_point3(v));
-                    tri.iter().for_each(|v| bounds.grow(*v));
-                    flat_triangles.push(tri);
+                    flat_triangles.push(mesh.vertices(prim).map(|v| pl.object_to_world.transform_point3(v)));
                     flat_address.push((i as u32, prim as u32));
                 }
                 world[i] = WorldMesh::new(mesh, pl, &flat_triangles[first..]);
@@ -184,24 +235,20 @@ impl Accel {
                 let inst = &instances[i as usize];
                 let mesh = &meshes[inst.mesh];
                 let local = inst.deformation.as_ref().map_or_else(|| mesh.bounds(), |d| d.bounds(mesh));
-                inst.motion.swept_bounds(&local)
+                match shutter {
+                    Some((a, b)) => inst.motion.swept_bounds_over(&local, a, b),
+                    None => inst.motion.swept_bounds(&local),
+                }
             })
             .collect();
-        boxes.iter().for_each(|b| bounds = bounds.union(b));
-        let flat = PackedBvh::build(flat_triangles.len(), |i| flat_triangles[i as usize]);
+        let fixed_here = FlatTriangles::new(&flat_triangles, flat_address);
+        let (flat, resting) = match base {
+            Some(b) => (b.flat.clone(), (fixed_here.len() > 0).then_some(fixed_here)),
+            None => (Arc::new(fixed_here), None),
+        };
+        let bounds = boxes.iter().chain(resting.as_ref().map(|f| &f.bounds)).fold(flat.bounds, |b, other| b.union(other));
         let id = NEXT_ACCEL_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        Accel {
-            top: Bvh::build(&boxes),
-            top_instances,
-            flat,
-            flat_address,
-            bounds,
-            meshes,
-            instances,
-            fixed,
-            world,
-            id,
-        }
+        Accel { top: Bvh::build(&boxes), top_instances, flat, resting, bounds, meshes, instances, fixed, world, id }
     }
 
     /// World posing data of a flattened instance (without triangles for other instances).
@@ -266,10 +313,10 @@ impl Accel {
     /// instructions).
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        let best = self.flat.intersect(ray.o, ray.d, ray.t_max).map(|(flat, h)| {
-            let (instance, prim) = self.flat_address[flat as usize];
-            Hit { instance, prim, b1: h.b1, b2: h.b2, t: h.t }
-        });
+        let mut best = self.flat.intersect(ray, ray.t_max);
+        if let Some(resting) = &self.resting {
+            best = resting.intersect(ray, best.map_or(ray.t_max, |h| h.t)).or(best);
+        }
         // Scenes that are all flattened (the common static case) skip the top level's setup.
         if self.top.is_empty() {
             best
@@ -313,7 +360,9 @@ impl Accel {
 
     /// Whether anything blocks the open segment (0, t_max) of the ray.
     pub fn occluded(&self, ray: &Ray) -> bool {
-        self.flat.occluded(ray.o, ray.d, ray.t_max) || (!self.top.is_empty() && self.occluded_instances(ray))
+        self.flat.bvh.occluded(ray.o, ray.d, ray.t_max)
+            || self.resting.as_ref().is_some_and(|f| f.bvh.occluded(ray.o, ray.d, ray.t_max))
+            || (!self.top.is_empty() && self.occluded_instances(ray))
     }
 
     /// Whether an instance not flattened blocks the segment.

@@ -2,18 +2,21 @@
 //! tests rays against these very corners, so a point posed on them is an interpolation, with no
 //! object-to-world products at each hit or light sample.
 
+use std::sync::Arc;
+
 use super::mesh::TriangleMesh;
 use super::placement::Placement;
 use super::surface::world_face;
 use crate::math::{gamma, Vec3, Vec3A, Vec4};
 
-/// A flattened instance's mesh in world space, as far as posing reads it.
+/// A flattened instance's mesh in world space, as far as posing reads it. Shared, not copied,
+/// by the structures of the same scene frozen over a shutter.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct WorldMesh {
-    pub triangles: Vec<WorldTriangle>,
+    pub triangles: Arc<[WorldTriangle]>,
     /// Vertex normals through the normal matrix, not renormalised: interpolating them gives the
     /// direction that interpolating in object space and then transforming gives.
-    pub normals: Option<Vec<Vec3A>>,
+    pub normals: Option<Arc<[Vec3A]>>,
 }
 
 impl WorldMesh {

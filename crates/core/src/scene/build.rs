@@ -60,11 +60,11 @@ impl Scene {
         let height = ((DEFAULT_RES as f32 / aspect).round() as u32).max(1);
         let camera = Camera::new(camera_motion, lens, width, height).with_lens_keys(lens_keys);
 
-        let (mut lights, mut light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref());
+        let (mut lights, mut light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref(), None);
         if lights.is_empty() {
             warnings.push(format!("{source}: scene has no light; using a uniform environment of radiance 1"));
             environment = Some(Environment::Constant(Rgb::ONE));
-            (lights, light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref());
+            (lights, light_info) = build_lights(&accel, &materials, &punctual_lights, environment.as_ref(), None);
         }
         let mut without_second_set = BTreeSet::new();
         for inst in &accel.instances {
@@ -135,7 +135,7 @@ impl Scene {
     /// Replaces the environment light (and rebuilds light selection).
     pub fn set_environment(&mut self, env: Option<Environment>) {
         self.environment = env;
-        let (lights, info) = build_lights(&self.accel, &self.materials, &self.punctual_lights, self.environment.as_ref());
+        let (lights, info) = build_lights(&self.accel, &self.materials, &self.punctual_lights, self.environment.as_ref(), Some(&self.lights));
         self.lights = lights;
         self.info.lights = info;
         self.frozen = Default::default();
@@ -156,11 +156,14 @@ pub(super) struct Parts {
 }
 
 /// Light table with selection by approximate emitted power, plus its description for `info`.
+/// `sampled`, the lights of the same instances built before, spares sampling the size of
+/// the emitters again.
 pub(super) fn build_lights(
     accel: &Accel,
     materials: &[crate::material::MaterialDesc],
     punctual: &[super::PunctualLightDesc],
     environment: Option<&Environment>,
+    sampled: Option<&LightSampler>,
 ) -> (LightSampler, Vec<(String, String, String)>) {
     let mut lights = Vec::new();
     let mut powers = Vec::new();
@@ -181,7 +184,12 @@ pub(super) fn build_lights(
         }
         // doubleSided emitters radiate from both faces: twice the power; animated ones are
         // weighed by their peak emission and size.
-        a.size = a.size_over_time(accel);
+        // An instance that still moves as it did in `sampled` has the size sampled there.
+        let known = sampled.filter(|_| inst.motion.is_animated() || inst.deformation.is_some()).and_then(|l| l.area_light_of(i as u32).map(|k| &l.lights[k as usize]));
+        a.size = match known {
+            Some(Light::Area(known)) => known.size.clone(),
+            _ => a.size_over_time(accel),
+        };
         let area = a.size.as_ref().map_or_else(|| a.world_area(accel, 0.0), |s| s.peak()) * if two_sided { 2.0 } else { 1.0 };
         let peak = a.keys.as_ref().map_or(m.emission, |k| k.peak());
         powers.push(LightSampler::power_of(peak, area * std::f32::consts::PI));

@@ -2,9 +2,10 @@
 //! not move during the frame: the scene with it fixed renders the same image faster. With a
 //! shutter of 0 (an instant, the default) that is everything but deforming meshes; with an
 //! open one, the objects, lights, materials and camera that rest during it. Resting instances
-//! are flattened with the static ones into the world-space BVH, keyed materials and lights
-//! become plain ones (the vector lanes and the static light paths take them), and a camera at
-//! rest stops evaluating its motion per ray.
+//! are flattened into world space (with the static ones, or beside them when those are many),
+//! keyed materials and lights become plain ones (the vector lanes and the static light paths
+//! take them), a camera at rest stops evaluating its motion per ray, and the instances that
+//! move are bounded by their sweep over the shutter alone.
 //!
 //! The frozen scene keeps every instance and material at its index, so a path's addresses
 //! mean the same in both; meshes, textures and environment maps are shared.
@@ -15,10 +16,12 @@ use super::build::{build_lights, Parts};
 use super::{PunctualKind, PunctualLightDesc, Scene};
 use crate::animation::Motion;
 
-/// Above this many triangles over all instances a frozen scene is not built: flattening them
-/// again for every frame could cost more than a frame gains (0.32 s for 2¹⁸ triangles, 1.7 s
-/// for 2²⁰ on a 2-core AMD EPYC). The choice depends on the scene alone, never on the samples
-/// of a call, so that how a frame is split into passes does not change its image.
+/// At most this many triangles are flattened again for a frozen shutter (the instances fixed
+/// then, and the static ones with them when there are few of those: `Accel::frozen_over`):
+/// flattening costs 0.32 s for 2¹⁸ triangles and 1.7 s for 2²⁰ on a 2-core AMD EPYC, which
+/// could be more than a frame gains. The choice depends on the scene and the shutter alone,
+/// never on the samples of a call, so that how a frame is split into passes does not change
+/// its image.
 const FREEZE_TRIANGLES: usize = 1 << 18;
 
 /// The last frozen shutter of a scene, so that the passes of one frame build it once.
@@ -40,20 +43,19 @@ impl Scene {
             || self.punctual_lights.iter().any(|l| l.motion.is_animated() || l.keys.is_some())
     }
 
-    /// Whether something that freezing fixes is animated but does not change during [a, b]:
-    /// an instance's placement or visibility, the camera, a material, a punctual light.
-    fn rests_during(&self, a: f64, b: f64) -> bool {
+    /// Whether the camera, a material or a punctual light is animated but does not change
+    /// during [a, b].
+    fn others_rest_during(&self, a: f64, b: f64) -> bool {
         let light_rests = |l: &PunctualLightDesc| (l.motion.is_animated() || l.keys.is_some()) && light_constant_over(l, a, b);
-        self.accel.instances.iter().any(|i| i.motion_rests(a, b) || i.visibility_rests(a, b))
-            || (self.camera.is_animated() && self.camera.constant_over(a, b))
+        (self.camera.is_animated() && self.camera.constant_over(a, b))
             || self.materials.iter().any(|m| m.is_animated() && m.constant_over(a, b))
             || self.punctual_lights.iter().any(light_rests)
     }
 
     /// The scene frozen over the shutter [a, b] (a = b for an instant), or `None` when it would
     /// not be faster: nothing in it that changes rests during [a, b] (deforming meshes are
-    /// never frozen), or it is too large to flatten again per frame. The last one asked for is
-    /// kept.
+    /// never frozen) and at most two instances move then, or what rests is too large to
+    /// flatten again per frame. The last one asked for is kept.
     pub fn frozen(&self, a: f64, b: f64) -> Option<Arc<Scene>> {
         let shutter = (a.to_bits(), b.to_bits());
         let mut memo = self.frozen.0.lock().unwrap_or_else(|e| e.into_inner());
@@ -68,13 +70,14 @@ impl Scene {
     /// The scene as it is over [a, b]: what does not change then fixed at its value then, the
     /// rest as it is (see `frozen`, which keeps the last one).
     pub fn frozen_over(&self, a: f64, b: f64) -> Option<Scene> {
-        if !self.rests_during(a, b) || self.accel.instanced_triangles() > FREEZE_TRIANGLES {
+        let accel = self.accel.frozen_over(a, b, FREEZE_TRIANGLES);
+        if accel.is_none() && !self.others_rest_during(a, b) {
             return None;
         }
-        let accel = self.accel.frozen_over(a, b).map_or_else(|| self.accel.clone(), Arc::new);
+        let accel = accel.map_or_else(|| self.accel.clone(), Arc::new);
         let materials: Vec<_> = self.materials.iter().map(|m| if m.constant_over(a, b) { m.frozen_at(a) } else { m.clone() }).collect();
         let punctual_lights: Vec<_> = self.punctual_lights.iter().map(|l| if light_constant_over(l, a, b) { frozen_light(l, a) } else { l.clone() }).collect();
-        let (lights, _) = build_lights(&accel, &materials, &punctual_lights, self.environment.as_ref());
+        let (lights, _) = build_lights(&accel, &materials, &punctual_lights, self.environment.as_ref(), Some(&self.lights));
         let camera = if self.camera.constant_over(a, b) { self.camera.frozen_at(a) } else { self.camera.clone() };
         let parts = Parts {
             source: self.source.clone(),
