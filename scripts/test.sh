@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-source scripts/install.sh test
+source scripts/install.sh test test-release
 
 # The report's browser test (tests/test_report_browser.py) drives the system chromium through
 # Playwright; install Debian's package when it is missing and we may (root, apt-get).

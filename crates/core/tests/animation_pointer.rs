@@ -2,7 +2,7 @@
 //! there): channels that animate a node, a camera's zoom, a spot light's colour, intensity
 //! and cone, and a material's emission. Every expected number is worked out by hand from the keys in make_files.py.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::glam::{Vec2, Vec3};
 use pathsweep_core::scene::{Scene, SceneDesc};

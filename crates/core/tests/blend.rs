@@ -2,7 +2,7 @@
 //! surface with probability 1 − coverage, shadow rays too, and light sampling sees the covered
 //! fraction of a BLEND emitter's light.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::geometry::Ray;
 use pathsweep_core::glam::Vec3;

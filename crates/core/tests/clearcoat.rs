@@ -2,7 +2,7 @@
 //! importer reads factors and textures and warns about what it cannot map, and a smooth coat
 //! over black, lit by the default environment of radiance 1, shows exactly its Fresnel share.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::glam::{Vec2, Vec3};
 use pathsweep_core::material::fresnel::schlick_f;

@@ -2,7 +2,7 @@
 //! tests/data/gltf/deforming.gltf (written by make_files.py there) and rendered with motion blur.
 //! Every expected number is worked out by hand from the keys in make_files.py.
 
-mod common;
+use crate::common;
 
 use std::sync::Arc;
 

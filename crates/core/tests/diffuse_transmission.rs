@@ -3,7 +3,7 @@
 //! map, and a thin translucent sheet lit from both sides by the default environment of radiance
 //! 1 shows exactly what it reflects plus what it transmits, from the front and from behind.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::animation::Motion;
 use pathsweep_core::glam::{Affine3A, Quat, Vec2, Vec3};

@@ -3,7 +3,7 @@
 //! 1 − alpha(t) at each ray's time, a MASK one is cut out while alpha(t) is below its cutoff,
 //! and light sampling sees a fading emitter's covered fraction at the sample's time.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::animation::Motion;
 use pathsweep_core::geometry::Ray;

@@ -7,7 +7,7 @@
 //! selection differs (frozen lights are weighed by their power then, animated ones by a bound
 //! over a time bin).
 
-mod common;
+use crate::common;
 
 use pathsweep_core::animation::{Interpolation, Motion, NodeGraph, NodeMotion, Track, Visibility};
 use pathsweep_core::geometry::accel::Instance;

@@ -3,7 +3,7 @@
 //! instances, primitive modes, materials, textures, lights, external files and .glb.
 //! Every expected number below is worked out by hand from the keys in make_files.py.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::geometry::Accel;
 use pathsweep_core::glam::{Quat, Vec3, Vec4};

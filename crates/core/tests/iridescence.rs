@@ -3,7 +3,7 @@
 //! on black, lit by the default environment of radiance 1, reflects a colour that moves with
 //! the film's thickness, of about the brightness of the bare Fresnel reflection.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::glam::{Vec2, Vec3};
 use pathsweep_core::material::{bsdf_at, uniform_bsdf, Iridescent, SurfaceBsdf};

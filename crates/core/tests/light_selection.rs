@@ -4,7 +4,7 @@
 //! from nothing is weighed by its size at each time. The scene is the
 //! repo's static Cornell box at 1 frame per second with a second ceiling light beside the first.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::animation::{Interpolation, KeyedColor, Motion, NodeGraph, NodeMotion, Track, Visibility};
 use pathsweep_core::geometry::accel::Instance;

@@ -4,7 +4,7 @@
 //! image is the mean of independent runs, whose spread gives the standard error of every block
 //! of pixels.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::animation::{Interpolation, Motion, NodeGraph, NodeMotion, Track};
 use pathsweep_core::camera::Lens;

@@ -1,6 +1,6 @@
 //! Time: motion blur over the shutter, and robust ray offsets on moving instances.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::camera::Lens;
 use pathsweep_core::animation::{Interpolation, Motion, NodeGraph, NodeMotion, Track};

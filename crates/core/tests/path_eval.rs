@@ -4,7 +4,7 @@
 //! rays, `eval_path` in area measure from re-posed vertex addresses), so a missing cosine, a
 //! wrong pdf, a lost 1/d² or a side rule that differs shows up as a mismatch.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::animation::{Motion, Visibility};
 use pathsweep_core::camera::Camera;

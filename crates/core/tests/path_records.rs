@@ -1,6 +1,6 @@
 //! Path records: what the path tracer adds to a pixel is the sum of the paths it records.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::path::VertexKind;
 use pathsweep_core::render::{render_frame, sample_pixel_paths, RenderSettings};

@@ -4,7 +4,7 @@
 //! radiance is the same everywhere: with paths of at most D segments it is L_e·Σ_{k<D} ρ^k.
 //! A missing cosine, a wrong pdf or a wrong MIS weight changes that value.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::render::{render_frame, RenderSettings};
 use pathsweep_core::time::TimeDomain;

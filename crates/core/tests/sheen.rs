@@ -2,7 +2,7 @@
 //! reads factors and textures and warns about what it cannot map, and a sheen over black, lit by
 //! the default environment of radiance 1, shows exactly sheenColor times the lobe's albedo.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::glam::{Vec2, Vec3};
 use pathsweep_core::material::{bsdf_at, uniform_bsdf, Sheened, SurfaceBsdf};

@@ -4,7 +4,7 @@
 //! average. The scene is the repo's static Cornell box at 1 frame per second, with a blocker
 //! under its light or the light itself shown until 0.5 s and hidden from then on.
 
-mod common;
+use crate::common;
 
 use pathsweep_core::animation::{Motion, Visibility};
 use pathsweep_core::camera::Camera;
