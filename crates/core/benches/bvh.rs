@@ -1,6 +1,6 @@
 //! Our binned-SAH BVH (`geometry::bvh`, through `TriangleMesh`) against the `obvhs` crate.
 //!
-//! `cargo bench -p pathsweep-core --bench bvh` (plain `main`, no harness). Single-threaded.
+//! `cargo bench -p pathsweep-core --features bvh-bench --bench bvh` (plain `main`, no harness). Single-threaded.
 //! For each mesh generated below it measures build time, closest-hit rays/s (incoherent and
 //! camera-coherent) and any-hit (occlusion) rays/s, checks that every structure finds the same
 //! closest-hit distances, prints a Markdown table and writes it to `benches/bvh_results.md`

@@ -146,14 +146,16 @@ impl Accel {
     /// The structure for the times [a, b] (a shutter; a = b for an instant): every instance
     /// that moves or comes and goes, but not during [a, b], is fixed as it is then, placed
     /// where it is at a and, if hidden then, hidden for good (shown ones are no longer
-    /// hidden), so the rigid ones are flattened into world space; the instances that move
-    /// during [a, b] get boxes swept over [a, b] alone. Deforming meshes stay as they are.
+    /// hidden), so the rigid ones are flattened into world space; the instances that move or
+    /// deform during [a, b] get boxes swept over [a, b] alone. Deforming meshes stay as they
+    /// are.
     /// The meshes are shared, not copied. The instances fixed then are flattened with the
     /// static ones into one BVH (a ray then walks one tree) when that is at most
     /// `most_triangles`; otherwise into a BVH of their own, and the static one is shared.
     /// `None` when nothing would change, or when what is fixed is more than `most_triangles`.
     pub fn frozen_over(&self, a: f64, b: f64, most_triangles: usize) -> Option<Accel> {
-        let tightened = self.top_instances.len() > DIRECT_INSTANCES && self.top_instances.iter().any(|&i| self.instances[i as usize].motion.is_animated());
+        let tightened = self.top_instances.len() > DIRECT_INSTANCES
+            && self.top_instances.iter().map(|&i| &self.instances[i as usize]).any(|i| i.motion.is_animated() || i.deformation.is_some());
         if !tightened && !self.instances.iter().any(|i| i.motion_rests(a, b) || i.visibility_rests(a, b)) {
             return None;
         }
@@ -234,10 +236,11 @@ impl Accel {
             .map(|&i| {
                 let inst = &instances[i as usize];
                 let mesh = &meshes[inst.mesh];
-                let local = inst.deformation.as_ref().map_or_else(|| mesh.bounds(), |d| d.bounds(mesh));
-                match shutter {
-                    Some((a, b)) => inst.motion.swept_bounds_over(&local, a, b),
-                    None => inst.motion.swept_bounds(&local),
+                match (shutter, &inst.deformation) {
+                    (Some((a, b)), Some(d)) => inst.motion.swept_bounds_over(&d.bounds_over(mesh, a, b), a, b),
+                    (Some((a, b)), None) => inst.motion.swept_bounds_over(&mesh.bounds(), a, b),
+                    (None, Some(d)) => inst.motion.swept_bounds(&d.bounds(mesh)),
+                    (None, None) => inst.motion.swept_bounds(&mesh.bounds()),
                 }
             })
             .collect();

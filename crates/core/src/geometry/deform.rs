@@ -301,6 +301,24 @@ impl Deformation {
         out
     }
 
+    /// Bounds of the mesh's vertices at the times [a, b] (a shutter), in the instance's object
+    /// space: the exact poses at the keys around [a, b], between which each vertex moves on a
+    /// straight line (padded for the rounding of that blend). Over more than `MOST_KEYS` keys,
+    /// the bounds over all time.
+    pub fn bounds_over(&self, mesh: &TriangleMesh, a: f64, b: f64) -> Aabb {
+        const MOST_KEYS: usize = 64;
+        let key = |t: f64| (t / KEY_STEP - self.first_key as f64).clamp(0.0, (self.keys - 1) as f64);
+        let (first, last) = (key(a).floor() as usize, key(b).ceil() as usize);
+        if last + 1 - first > MOST_KEYS {
+            return self.bounds(mesh);
+        }
+        let posed = (first..=last).flat_map(|k| self.pose(mesh, self.key_time(k)).positions).fold(Aabb::EMPTY, |mut b, p| {
+            b.grow(p);
+            b
+        });
+        posed.padded(1e-5 * posed.extent().max_element())
+    }
+
     /// The closest hit of the ray (object space) on the mesh as it is at `time`.
     pub fn intersect(&self, mesh: &TriangleMesh, o: Vec3, d: Vec3, t_max: f32, time: f64) -> Option<(u32, TriangleHit)> {
         let at = self.locate(time);
@@ -593,6 +611,31 @@ mod tests {
             }
         }
         assert!(hits > 800, "only {hits} hits");
+    }
+
+    /// Bounds over a shutter hold every corner the queries see during it, and are those of
+    /// the keys around it: a sliver of the bounds over all time.
+    #[test]
+    fn bounds_over_a_shutter_hold_its_poses() {
+        let (mesh, deformation) = strip();
+        let whole = deformation.bounds(&mesh);
+        let mut rng = SequentialRng::new(4);
+        for _ in 0..200 {
+            let a = rng.next_f64() * 1.2 - 0.1;
+            let b = a + rng.next_f64() / 48.0;
+            let bounds = deformation.bounds_over(&mesh, a, b);
+            assert!(whole.min.cmple(bounds.min + 1e-4).all() && bounds.max.cmple(whole.max + 1e-4).all(), "{bounds:?} outside {whole:?}");
+            for i in 0..=8 {
+                let t = a + (b - a) * i as f64 / 8.0;
+                for prim in 0..mesh.triangle_count() as u32 {
+                    for p in deformation.corners(&mesh, prim, t).positions {
+                        assert!(bounds.min.cmple(p).all() && p.cmple(bounds.max).all(), "at {t}: {p:?} outside {bounds:?}");
+                    }
+                }
+            }
+        }
+        let instant = deformation.bounds_over(&mesh, 0.5, 0.5);
+        assert!(instant.extent().x < 0.9 * whole.extent().x, "an instant's pose {instant:?}, all poses {whole:?}");
     }
 
     /// Between keys the corners are the linear blend of the two keys' exact poses, and they
