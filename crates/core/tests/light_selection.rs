@@ -76,6 +76,19 @@ fn time_average(scene: &Scene, render: Renderer, passes: u32, spp: u32, nee: boo
     common::mean_and_standard_error(&means)
 }
 
+/// Path tracing with NEE, BSDF sampling alone and light tracing give the same time average
+/// of frame 0 with its shutter open over the whole second (z < 4), to within 1 %.
+fn assert_the_estimators_agree(scene: &Scene) {
+    let (nee, e_nee) = time_average(scene, render_frame, 16, 64, true);
+    let (bsdf, e_bsdf) = time_average(scene, render_frame, 16, 256, false);
+    let (lt, e_lt) = time_average(scene, render_frame_light_traced, 16, 64, true);
+    for (what, other, e_other) in [("BSDF sampling alone", bsdf, e_bsdf), ("light tracing", lt, e_lt)] {
+        let z = (nee - other) / (e_nee * e_nee + e_other * e_other).sqrt();
+        assert!(z.abs() < 4.0, "path tracing with NEE {nee} ± {e_nee}, {what} {other} ± {e_other}: z = {z}");
+    }
+    assert!(e_nee < 0.01 * nee, "tight enough: {nee} ± {e_nee}");
+}
+
 #[test]
 fn while_a_light_is_hidden_the_others_get_all_of_its_samples() {
     let mut scene = with_second_light(Some(Visibility::from_keys(&[0.0, 0.5], &[true, false])), None, true);
@@ -114,14 +127,7 @@ fn a_light_fading_in_is_weighed_by_its_emission_at_each_time() {
     // MIS weighs with must be those of that time: weighing a hit on the second light by its
     // selection at 0 s (almost none) would count its light twice, once by each strategy.
     // Light tracing, which starts only from what the selection gives it, must agree too.
-    let (nee, e_nee) = time_average(&scene, render_frame, 16, 64, true);
-    let (bsdf, e_bsdf) = time_average(&scene, render_frame, 16, 256, false);
-    let (lt, e_lt) = time_average(&scene, render_frame_light_traced, 16, 64, true);
-    for (what, other, e_other) in [("BSDF sampling alone", bsdf, e_bsdf), ("light tracing", lt, e_lt)] {
-        let z = (nee - other) / (e_nee * e_nee + e_other * e_other).sqrt();
-        assert!(z.abs() < 4.0, "path tracing with NEE {nee} ± {e_nee}, {what} {other} ± {e_other}: z = {z}");
-    }
-    assert!(e_nee < 0.01 * nee, "tight enough: {nee} ± {e_nee}");
+    assert_the_estimators_agree(&scene);
 }
 
 #[test]
@@ -139,14 +145,7 @@ fn a_light_that_grows_from_nothing_is_weighed_by_its_size_at_each_time() {
         assert!(pmf(t) as f64 >= share * (1.0 - 1e-4) && (pmf(t) as f64) < share + 0.1, "at {t} s: {} against an area share of {share}", pmf(t));
     }
     // The three estimators agree with the shutter open over the growth.
-    let (nee, e_nee) = time_average(&scene, render_frame, 16, 64, true);
-    let (bsdf, e_bsdf) = time_average(&scene, render_frame, 16, 256, false);
-    let (lt, e_lt) = time_average(&scene, render_frame_light_traced, 16, 64, true);
-    for (what, other, e_other) in [("BSDF sampling alone", bsdf, e_bsdf), ("light tracing", lt, e_lt)] {
-        let z = (nee - other) / (e_nee * e_nee + e_other * e_other).sqrt();
-        assert!(z.abs() < 4.0, "path tracing with NEE {nee} ± {e_nee}, {what} {other} ± {e_other}: z = {z}");
-    }
     // The second light is a third of the first's time-averaged power: missing it is ~25 %
-    // of the image, far outside these errors.
-    assert!(e_nee < 0.01 * nee, "tight enough: {nee} ± {e_nee}");
+    // of the image, far outside their errors.
+    assert_the_estimators_agree(&scene);
 }
