@@ -28,7 +28,7 @@ pub struct AreaLight {
     pub alpha_keys: Option<Box<Track<f32>>>,
     /// The world area over time, where it changes (an emitter scaled or deformed by the
     /// animation), for light selection.
-    pub size: Option<SampledArea>,
+    pub size: Option<Box<SampledArea>>,
     /// Triangles chosen by object-space area; the area-measure pdf uses the world area at time t.
     triangles: Distribution1D,
 }

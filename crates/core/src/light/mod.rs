@@ -111,7 +111,7 @@ impl LightSampler {
         let weighings: Vec<Weighing> = lights
             .iter()
             .zip(powers)
-            .map(|(l, power)| Weighing { power, emission: l.emission_keys(), area: if let Light::Area(a) = l { a.size.as_ref() } else { None } })
+            .map(|(l, power)| Weighing { power, emission: l.emission_keys(), area: if let Light::Area(a) = l { a.size.as_deref() } else { None } })
             .collect();
         let selection = LightSelection::over_time(&weighings);
         LightSampler { lights, selection, area_of_instance, environment_index }

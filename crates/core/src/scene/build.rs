@@ -188,7 +188,7 @@ pub(super) fn build_lights(
         let known = sampled.filter(|_| inst.motion.is_animated() || inst.deformation.is_some()).and_then(|l| l.area_light_of(i as u32).map(|k| &l.lights[k as usize]));
         a.size = match known {
             Some(Light::Area(known)) => known.size.clone(),
-            _ => a.size_over_time(accel),
+            _ => a.size_over_time(accel).map(Box::new),
         };
         let area = a.size.as_ref().map_or_else(|| a.world_area(accel, 0.0), |s| s.peak()) * if two_sided { 2.0 } else { 1.0 };
         let peak = a.keys.as_ref().map_or(m.emission, |k| k.peak());
