@@ -164,8 +164,8 @@ fn a_shutter_over_which_everything_moves_is_not_frozen_and_the_last_instant_is_k
     huge.meshes[1] = common::inward_sphere(0.2, 260, 512);
     let huge = Scene::build(huge, None).unwrap();
     assert!(huge.is_animated() && huge.frozen(0.5, 0.5).is_none(), "a 266 000-triangle ball is not flattened for every frame");
-    // Deforming meshes deform at the ray's time either way; frozen, the three of this file are
-    // bounded by their pose then rather than over the whole animation, and the hits and the
+    // Deforming meshes deform at the ray's time either way; frozen, this file's (more than two)
+    // are bounded by their pose then rather than over the whole animation, and the hits and the
     // image stay the same, bit for bit.
     let mut deforming = Scene::build(common::load_test_file("deforming.gltf"), None).unwrap();
     let frozen = deforming.frozen(0.5, 0.5).expect("the boxes are tightened");
