@@ -159,6 +159,12 @@ impl Accel {
         if !tightened && !self.instances.iter().any(|i| i.motion_rests(a, b) || i.visibility_rests(a, b)) {
             return None;
         }
+        // The rigid instances that move, but not during [a, b]: what is flattened anew.
+        let fixed_anew: usize =
+            self.instances.iter().filter(|i| i.motion_rests(a, b) && i.deformation.is_none()).map(|i| self.meshes[i.mesh].triangle_count()).sum();
+        if fixed_anew > most_triangles {
+            return None;
+        }
         let instances: Vec<Instance> = self
             .instances
             .iter()
@@ -171,15 +177,6 @@ impl Accel {
                 ..i.clone()
             })
             .collect();
-        let fixed_anew: usize = instances
-            .iter()
-            .zip(&self.fixed)
-            .filter(|(i, was)| was.is_none() && !i.motion.is_animated() && i.deformation.is_none())
-            .map(|(i, _)| self.meshes[i.mesh].triangle_count())
-            .sum();
-        if fixed_anew > most_triangles {
-            return None;
-        }
         let keep_static = self.flat.len() + fixed_anew > most_triangles;
         Some(Accel::over(self.meshes.clone(), instances, keep_static.then_some(self), Some((a, b))))
     }

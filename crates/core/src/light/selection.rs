@@ -46,7 +46,8 @@ pub struct Weighing<'a> {
 }
 
 impl Weighing<'_> {
-    /// The share of the peak power the light can reach in [a, b].
+    /// The share of the peak power the light can reach in [a, b]; exactly 1 for a light that
+    /// never changes.
     fn share(&self, a: f32, b: f32) -> f32 {
         let emission = self.emission.map_or(1.0, |k| {
             let peak = luminance(k.peak());
@@ -73,7 +74,7 @@ impl LightSelection {
         let tables = std::iter::once(f32::NEG_INFINITY)
             .chain(starts.iter().copied())
             .zip(bin_ends)
-            .map(|(a, b)| Distribution1D::new(lights.iter().map(|l| if l.emission.is_none() && l.area.is_none() { l.power } else { l.power * l.share(a, b) }).collect()))
+            .map(|(a, b)| Distribution1D::new(lights.iter().map(|l| l.power * l.share(a, b)).collect()))
             .collect();
         LightSelection { starts, tables }
     }

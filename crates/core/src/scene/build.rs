@@ -182,14 +182,15 @@ pub(super) fn build_lights(
         if let Some(visibility) = &inst.visibility {
             a.keys.get_or_insert_with(|| Box::new(KeyedColor::constant(m.emission))).shown = Some(visibility.clone());
         }
-        // doubleSided emitters radiate from both faces: twice the power; animated ones are
-        // weighed by their peak emission and size.
-        // An instance that still moves as it did in `sampled` has the size sampled there.
+        // An instance that still moves or deforms as it did in `sampled` has the size sampled
+        // there (a frozen one has a fixed size, which `size_over_time` finds at once).
         let known = sampled.filter(|_| inst.motion.is_animated() || inst.deformation.is_some()).and_then(|l| l.area_light_of(i as u32).map(|k| &l.lights[k as usize]));
         a.size = match known {
             Some(Light::Area(known)) => known.size.clone(),
             _ => a.size_over_time(accel).map(Box::new),
         };
+        // doubleSided emitters radiate from both faces: twice the power; animated ones are
+        // weighed by their peak emission and size.
         let area = a.size.as_ref().map_or_else(|| a.world_area(accel, 0.0), |s| s.peak()) * if two_sided { 2.0 } else { 1.0 };
         let peak = a.keys.as_ref().map_or(m.emission, |k| k.peak());
         powers.push(LightSampler::power_of(peak, area * std::f32::consts::PI));
