@@ -121,6 +121,8 @@ class Geometry:
     positions: np.ndarray
     normals: np.ndarray
     indices: np.ndarray
+    #: TEXCOORD_0 per vertex (v down the image, as glTF), or None.
+    uvs: np.ndarray | None = None
 
     @property
     def triangles(self) -> int:
@@ -133,14 +135,14 @@ class Geometry:
         n = self.normals @ np.linalg.inv(m[:3, :3])
         n = n / np.linalg.norm(n, axis=1, keepdims=True)
         idx = self.indices if np.linalg.det(m[:3, :3]) > 0.0 else self.indices[:, ::-1]
-        return Geometry(p, n, idx.copy())
+        return Geometry(p, n, idx.copy(), self.uvs)
 
     def moved(self, translation=(0.0, 0.0, 0.0), rotation=(0.0, 0.0, 0.0, 1.0), scale=(1.0, 1.0, 1.0)) -> Geometry:
         return self.transformed(trs_matrix(translation, rotation, scale))
 
     def flipped(self) -> Geometry:
         """The same surface facing the other way."""
-        return Geometry(self.positions.copy(), -self.normals, self.indices[:, ::-1].copy())
+        return Geometry(self.positions.copy(), -self.normals, self.indices[:, ::-1].copy(), self.uvs)
 
     def check_winding(self, name: str) -> None:
         """Every face's winding normal must agree with its vertex normals (front face = CCW)."""
@@ -161,15 +163,20 @@ def merge(parts) -> Geometry:
         normals.append(g.normals)
         indices.append(g.indices + offset)
         offset += len(g.positions)
-    return Geometry(np.concatenate(positions), np.concatenate(normals), np.concatenate(indices))
+    uvs = np.concatenate([g.uvs for g in parts]) if all(g.uvs is not None for g in parts) else None
+    return Geometry(np.concatenate(positions), np.concatenate(normals), np.concatenate(indices), uvs)
 
 
-def quad(center, u, v) -> Geometry:
-    """Rectangle ``center ± u ± v`` whose front face (CCW winding) points along cross(u, v)."""
+def quad(center, u, v, with_uvs: bool = False) -> Geometry:
+    """Rectangle ``center ± u ± v`` whose front face (CCW winding) points along cross(u, v).
+
+    ``with_uvs``: texture coordinates with u along ``u`` and the image's top row at ``center + v``.
+    """
     c, u, v = (np.asarray(a, np.float64) for a in (center, u, v))
     positions = np.array([c - u - v, c + u - v, c + u + v, c - u + v])
     n = normalize(np.cross(u, v))
-    return Geometry(positions, np.tile(n, (4, 1)), np.array([[0, 1, 2], [0, 2, 3]], np.int64))
+    uvs = np.array([[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]) if with_uvs else None
+    return Geometry(positions, np.tile(n, (4, 1)), np.array([[0, 1, 2], [0, 2, 3]], np.int64), uvs)
 
 
 def box(lo, hi, faces: str = "+x-x+y-y+z-z") -> Geometry:
@@ -330,6 +337,12 @@ class Material:
     thickness: float = 0.0
     radiance: tuple[float, float, float] = (0.0, 0.0, 0.0)
     double_sided: bool = False
+    #: glass: KHR_materials_volume attenuation (Beer's law inside), None for clear glass.
+    attenuation: tuple[tuple[float, float, float], float] | None = None
+    #: diffuse: a PNG image (bytes) as baseColorTexture, read through TEXCOORD_0.
+    base_color_png: bytes | None = None
+    #: the texture's wrap mode (glTF sampler wrapS = wrapT).
+    wrap: int = 10497
 
     def to_json(self) -> dict:
         pbr = {"baseColorFactor": [*(_r(c) for c in self.base_color), 1.0]}
@@ -344,10 +357,15 @@ class Material:
             pbr.update(baseColorFactor=[1.0, 1.0, 1.0, 1.0], metallicFactor=1.0, roughnessFactor=0.0)
         elif self.kind == "glass":
             assert self.thickness > 0.0, self.name
-            pbr.update(metallicFactor=0.0, roughnessFactor=0.0)
+            pbr.update(metallicFactor=0.0, roughnessFactor=_r(self.roughness))
             ext["KHR_materials_transmission"] = {"transmissionFactor": 1.0}
             ext["KHR_materials_ior"] = {"ior": _r(self.ior)}
             ext["KHR_materials_volume"] = {"thicknessFactor": _r(self.thickness)}
+            if self.attenuation is not None:
+                colour, distance = self.attenuation
+                ext["KHR_materials_volume"].update(
+                    attenuationColor=[_r(c) for c in colour], attenuationDistance=_r(distance)
+                )
         else:
             raise ValueError(f"unknown material kind {self.kind!r}")
         out: dict = {"name": self.name, "pbrMetallicRoughness": pbr}
@@ -375,8 +393,14 @@ def mirror(name: str) -> Material:
     return Material(name, "mirror", metallic=1.0, roughness=0.0)
 
 
-def glass(name: str, ior: float, thickness: float) -> Material:
-    return Material(name, "glass", roughness=0.0, ior=ior, thickness=thickness)
+def glass(name: str, ior: float, thickness: float, roughness: float = 0.0, attenuation=None) -> Material:
+    """Closed glass; ``attenuation`` = (colour, distance) of KHR_materials_volume, or None."""
+    return Material(name, "glass", roughness=roughness, ior=ior, thickness=thickness, attenuation=attenuation)
+
+
+def textured(name: str, png: bytes, wrap: int = 10497) -> Material:
+    """Pure Lambert whose base colour is the sRGB ``png`` image (TEXCOORD_0, linear filtering)."""
+    return Material(name, "diffuse", base_color_png=png, wrap=wrap)
 
 
 def emitter(name: str, radiance, double_sided: bool = False) -> Material:
@@ -426,6 +450,7 @@ class Document:
         self.samplers: list[dict] = []
         self.channels: list[dict] = []
         self._geometry: dict[str, tuple[int, int, int, int]] = {}
+        self._uvs: dict[str, int] = {}
         self._mesh: dict[tuple[str, str], int] = {}
         self.triangles = 0  # rendered triangles (instances counted)
         self.emitters: list[str] = []
@@ -471,6 +496,8 @@ class Document:
             nrm = self._accessor(g.normals, "VEC3", ARRAY_BUFFER, False)
             idx = self._accessor(g.indices.reshape(-1), "SCALAR", ELEMENT_ARRAY_BUFFER, False)
             self._geometry[key] = (pos, nrm, idx, g.triangles)
+            if g.uvs is not None:
+                self._uvs[key] = self._accessor(g.uvs, "VEC2", ARRAY_BUFFER, False)
         return key
 
     def _mesh_index(self, geometry_key: str, material: Material) -> int:
@@ -478,6 +505,9 @@ class Document:
         if key not in self._mesh:
             pos, nrm, idx, _ = self._geometry[geometry_key]
             prim = {"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": idx}
+            if geometry_key in self._uvs:
+                prim["attributes"]["TEXCOORD_0"] = self._uvs[geometry_key]
+            assert material.base_color_png is None or geometry_key in self._uvs, f"{geometry_key}: no uvs"
             prim.update(material=self.material(material), mode=4)
             name = geometry_key if geometry_key == material.name else f"{geometry_key}:{material.name}"
             self.meshes.append({"name": name, "primitives": [prim]})
@@ -543,6 +573,15 @@ class Document:
         self._animate(i, "rotation", rotation_track)
         return i
 
+    def light(self, name: str, kind: str, color, intensity: float, translation=None, rotation=None) -> int:
+        """A KHR_lights_punctual ``point`` or ``directional`` light (down its local -Z) on its own node."""
+        assert kind in ("point", "directional"), kind
+        self.lights.append({"name": name, "type": kind, "color": [_r(c) for c in color], "intensity": _r(intensity)})
+        node = self._node(name, translation, rotation, None)
+        node["extensions"] = {"KHR_lights_punctual": {"light": len(self.lights) - 1}}
+        self.nodes.append(node)
+        return len(self.nodes) - 1
+
     def look_at_camera(self, name: str, yfov: float, times, eyes, targets) -> int:
         """A camera keyed (LINEAR) at ``times``: at ``eyes[k]``, looking at ``targets[k]``."""
         rotations = tuple(look_at(e, t) for e, t in zip(eyes, targets, strict=True))
@@ -573,7 +612,17 @@ class Document:
 
     def to_gltf(self) -> dict:
         materials = [m.to_json() for m in self.materials]
-        used = sorted({e for m in materials for e in m.get("extensions", {})})
+        images, textures, samplers = [], [], []
+        for m, out in zip(self.materials, materials, strict=True):
+            if m.base_color_png is not None:
+                images.append({"uri": "data:image/png;base64," + base64.b64encode(m.base_color_png).decode("ascii")})
+                samplers.append({"magFilter": 9729, "minFilter": 9729, "wrapS": m.wrap, "wrapT": m.wrap})
+                textures.append({"source": len(images) - 1, "sampler": len(samplers) - 1})
+                out["pbrMetallicRoughness"]["baseColorTexture"] = {"index": len(textures) - 1}
+        used = sorted(
+            {e for m in materials for e in m.get("extensions", {})}
+            | ({"KHR_lights_punctual"} if self.lights else set())
+        )
         doc: dict = {
             "asset": {"version": "2.0", "generator": self.generator},
             "extensionsUsed": used,
@@ -586,6 +635,10 @@ class Document:
         }
         if not used:
             del doc["extensionsUsed"]
+        if self.lights:
+            doc["extensions"] = {"KHR_lights_punctual": {"lights": self.lights}}
+        if images:
+            doc.update(images=images, samplers=samplers, textures=textures)
         if self.channels:
             doc["animations"] = [{"name": "motion", "samplers": self.samplers, "channels": self.channels}]
         doc["accessors"] = self.accessors

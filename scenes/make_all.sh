@@ -15,3 +15,4 @@ fi
 "$PY" scenes/room.py --out scenes/room.gltf
 "$PY" scenes/chess.py --out scenes/chess.gltf
 "$PY" scenes/basement.py --out scenes/basement.gltf
+"$PY" scenes/features.py --out-dir scenes/features

@@ -106,8 +106,10 @@ def set_variant(preferred: tuple[str, ...] = ("llvm_ad_rgb", "scalar_rgb")):
     raise RuntimeError("no usable Mitsuba variant: " + "; ".join(errors))
 
 
-def _write_ply(path: Path, positions: np.ndarray, indices: np.ndarray, normals: np.ndarray | None) -> None:
-    """Binary little-endian PLY with float32 vertices (and normals) and uint32 triangle lists."""
+def write_ply(
+    path: Path, positions: np.ndarray, indices: np.ndarray, normals: np.ndarray | None, uvs: np.ndarray | None = None
+) -> None:
+    """Binary little-endian PLY with float32 vertices (normals, texture coordinates) and uint32 triangles."""
     n_v, n_f = len(positions), len(indices)
     header = ["ply", "format binary_little_endian 1.0", f"element vertex {n_v}"]
     header += [f"property float {c}" for c in "xyz"]
@@ -115,6 +117,9 @@ def _write_ply(path: Path, positions: np.ndarray, indices: np.ndarray, normals: 
     if normals is not None:
         header += [f"property float {c}" for c in ("nx", "ny", "nz")]
         columns.append(normals.astype("<f4"))
+    if uvs is not None:
+        header += ["property float u", "property float v"]
+        columns.append(uvs.astype("<f4"))
     header += [f"element face {n_f}", "property list uchar uint vertex_indices", "end_header"]
     vertex_data = np.ascontiguousarray(np.concatenate(columns, axis=1), dtype="<f4")
     face_dtype = np.dtype([("n", "u1"), ("i", "<u4", (3,))])
@@ -193,7 +198,7 @@ def scene_dict(
     for obj in scene.objects:
         path = mesh_dir / f"{obj.name}.ply"
         smooth = obj.material.kind == "dielectric"
-        _write_ply(path, obj.world_positions(t), obj.indices, obj.world_normals(t) if smooth else None)
+        write_ply(path, obj.world_positions(t), obj.indices, obj.world_normals(t) if smooth else None)
         shape: dict = {"type": "ply", "filename": str(path), "bsdf": _bsdf(obj.material)}
         if not smooth:
             shape["face_normals"] = True

@@ -30,14 +30,24 @@ pub const ENVIRONMENT_DISTANCE: f32 = 1e30;
 
 impl EnvironmentMap {
     pub fn new(width: usize, height: usize, texels: Vec<Rgb>, rotation_deg: f32) -> Self {
-        // Weight by sin θ so the density is uniform in solid angle where the map is uniform.
-        let weights: Vec<f32> = (0..height)
-            .flat_map(|y| {
-                let s = (PI * (y as f32 + 0.5) / height as f32).sin();
-                let row = &texels[y * width..(y + 1) * width];
-                row.iter().map(move |c| crate::math::luminance(*c).max(0.0) * s).collect::<Vec<_>>()
-            })
-            .collect();
+        // The density is piecewise constant over the texel cells, proportional to the mean of the
+        // bilinear radiance over each cell (so it is positive wherever the radiance is), times
+        // sin θ so that it is uniform in solid angle where the map is uniform. Over a cell the
+        // bilinear interpolant weighs the texel and its two neighbours along an axis by 1/8, 3/4
+        // and 1/8 (the neighbours wrap in u and clamp at the poles, as `lookup` does).
+        let lum: Vec<f32> = texels.iter().map(|c| crate::math::luminance(*c).max(0.0)).collect();
+        let at = |x: usize, y: isize| lum[y.clamp(0, height as isize - 1) as usize * width + x];
+        const SIDE: f32 = 0.125;
+        const MIDDLE: f32 = 0.75;
+        let mut weights = Vec::with_capacity(width * height);
+        for y in 0..height as isize {
+            let s = (PI * (y as f32 + 0.5) / height as f32).sin();
+            for x in 0..width {
+                let column = |x: usize| SIDE * at(x, y - 1) + MIDDLE * at(x, y) + SIDE * at(x, y + 1);
+                let (left, right) = ((x + width - 1) % width, (x + 1) % width);
+                weights.push((SIDE * column(left) + MIDDLE * column(x) + SIDE * column(right)) * s);
+            }
+        }
         EnvironmentMap { width, height, texels, rotation_rad: rotation_deg.to_radians(), dist: Distribution2D::new(&weights, width, height) }
     }
 
@@ -61,10 +71,22 @@ impl EnvironmentMap {
         Vec3::new(c * x + s * z, ct, -s * x + c * z)
     }
 
+    /// Bilinear between texel centres ((i + ½)/width, (j + ½)/height), wrapping around in u and
+    /// clamped at the poles, as image textures are filtered (and Mitsuba's `envmap`).
     fn lookup(&self, uv: Vec2) -> Rgb {
-        let x = ((uv.x * self.width as f32) as usize).min(self.width - 1);
-        let y = ((uv.y * self.height as f32) as usize).min(self.height - 1);
-        self.texels[y * self.width + x]
+        let (w, h) = (self.width as i64, self.height as i64);
+        let x = uv.x * self.width as f32 - 0.5;
+        let y = uv.y * self.height as f32 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let i0 = (x0 as i64).rem_euclid(w);
+        let i1 = (i0 + 1) % w;
+        let j0 = (y0 as i64).clamp(0, h - 1);
+        let j1 = (y0 as i64 + 1).clamp(0, h - 1);
+        let texel = |i: i64, j: i64| self.texels[(j * w + i) as usize];
+        let top = texel(i0, j0) * (1.0 - fx) + texel(i1, j0) * fx;
+        let bottom = texel(i0, j1) * (1.0 - fx) + texel(i1, j1) * fx;
+        top * (1.0 - fy) + bottom * fy
     }
 }
 
@@ -137,5 +159,51 @@ impl Environment {
                 acc / wsum.max(1e-12)
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 4×2 map, black but for one texel (column 1 of the top row).
+    fn one_bright_texel() -> EnvironmentMap {
+        let mut texels = vec![Rgb::ZERO; 8];
+        texels[1] = Rgb::splat(8.0);
+        EnvironmentMap::new(4, 2, texels, 0.0)
+    }
+
+    #[test]
+    fn map_is_bilinear_between_texel_centres() {
+        let m = one_bright_texel();
+        let at = |u: f32, v: f32| m.lookup(m.to_uv(m.from_uv(Vec2::new(u, v)))).x;
+        let close = |a: f32, b: f32| (a - b).abs() < 1e-3;
+        assert!(close(at(1.5 / 4.0, 0.25), 8.0), "texel centre: {}", at(1.5 / 4.0, 0.25));
+        assert!(close(at(2.0 / 4.0, 0.25), 4.0), "between columns: {}", at(2.0 / 4.0, 0.25));
+        assert!(close(at(2.0 / 4.0, 0.5), 2.0), "between columns and rows: {}", at(2.0 / 4.0, 0.5));
+        assert!(close(at(1.5 / 4.0, 0.1), 8.0), "above the top row's centres: {}", at(1.5 / 4.0, 0.1));
+        assert!(close(at(3.5 / 4.0, 0.25), 0.0), "two columns away: {}", at(3.5 / 4.0, 0.25));
+        // Around the seam: column 3 and column 0 are neighbours.
+        let mut texels = vec![Rgb::ZERO; 8];
+        texels[3] = Rgb::splat(8.0);
+        let seam = EnvironmentMap::new(4, 2, texels, 0.0);
+        assert!(close(seam.lookup(Vec2::new(0.0, 0.25)).x, 4.0));
+        assert!(close(seam.lookup(Vec2::new(0.999, 0.25)).x, 8.0 * 0.504));
+    }
+
+    #[test]
+    fn density_covers_the_bilinear_radiance() {
+        // Wherever the filtered map gives light, importance sampling can find it.
+        let env = Environment::Map(std::sync::Arc::new(one_bright_texel()));
+        let mut rng = crate::rng::SequentialRng::new(9);
+        let mut lit = 0;
+        for _ in 0..20_000 {
+            let w = crate::sampling::uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32()));
+            if env.radiance(w).x > 0.0 && (1.0 - w.y * w.y) > 1e-6 {
+                lit += 1;
+                assert!(env.pdf(w) > 0.0, "radiance {} but no density at {w:?}", env.radiance(w).x);
+            }
+        }
+        assert!(lit > 1000, "{lit}");
     }
 }

@@ -1,0 +1,229 @@
+"""Small scenes that each exercise a few features against Mitsuba 3 (references/features/).
+
+Every scene is an open "studio" (floor, back wall, a red left and a green right wall, 2.4 m
+wide, 2 m high) with a camera looking in, and only materials and lights that
+``scripts/mitsuba_gltf.py`` maps onto Mitsuba exactly:
+
+* ``metal``: a rough white metal sphere (GGX, roughness 0.25) and a mirror sphere under a
+  ceiling area light, in a constant environment (given as ``--environment 0.2,0.25,0.3``);
+* ``glass``: a rough glass sphere (roughness 0.2, ior 1.5) and a smooth absorbing one (ior
+  1.33, attenuation colour (0.8, 0.45, 0.2) at 0.4 m: Beer's law inside), under the area light;
+* ``punctual``: a point light and a directional light on diffuse spheres and a box, with the
+  box, a sphere and the camera animated (LINEAR): compared at frame 10 (t = 1/3 s at 30 fps);
+* ``textured``: a textured back wall (an sRGB PNG with an asymmetric pattern, bilinear), a
+  doubleSided panel seen from behind and a one-sided one seen from behind (black), rendered at
+  96x64 (the horizontal field of view follows the film);
+* ``envmap``: a diffuse and a mirror sphere on a floor, lit only by an equirectangular map
+  (``features_sky.exr``, written here: a smooth sky with a warm sun patch and a green band)
+  turned by 30 degrees (``--environment scenes/features/sky.exr --environment-rotation 30``).
+
+``references/features/README.md`` lists how each reference is rendered.
+
+Usage::
+
+    python scenes/features.py --out-dir scenes/features
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import struct
+import sys
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from gltf_writer import (  # noqa: E402
+    Document,
+    Material,
+    Track,
+    box,
+    diffuse,
+    emitter,
+    glass,
+    glossy,
+    look_at,
+    mirror,
+    quad,
+    quat_axis_angle,
+    textured,
+    uv_sphere,
+)
+
+HALF_WIDTH, HEIGHT, DEPTH = 1.2, 2.0, 1.2
+EYE, TARGET, YFOV = (0.0, 1.0, 3.4), (0.0, 0.75, 0.0), math.radians(40.0)
+
+
+def studio(doc: Document, light: bool = True, floor: Material | None = None) -> None:
+    w, h, d = HALF_WIDTH, HEIGHT, DEPTH
+    doc.static("floor", quad((0, 0, 0), (0, 0, d), (w, 0, 0)), floor or diffuse("floor", (0.7, 0.7, 0.7)))
+    doc.static("left", quad((-w, h / 2, 0), (0, h / 2, 0), (0, 0, d)), diffuse("red", (0.63, 0.07, 0.05)))
+    doc.static("right", quad((w, h / 2, 0), (0, 0, d), (0, h / 2, 0)), diffuse("green", (0.12, 0.45, 0.09)))
+    doc.static("ceiling", quad((0, h, 0), (w, 0, 0), (0, 0, d)), diffuse("white", (0.75, 0.75, 0.75)))
+    if light:
+        doc.static("light", quad((0, h - 0.01, 0), (0.35, 0, 0), (0, 0, 0.3)), emitter("light", (14.0, 12.0, 9.0)))
+
+
+def back_wall(doc: Document, material: Material | None = None, with_uvs: bool = False) -> None:
+    w, h, d = HALF_WIDTH, HEIGHT, DEPTH
+    g = quad((0, h / 2, -d), (w, 0, 0), (0, h / 2, 0), with_uvs=with_uvs)
+    doc.static("back", g, material or diffuse("white", (0.75, 0.75, 0.75)))
+
+
+def camera(doc: Document, track: tuple | None = None) -> None:
+    if track is None:
+        doc.camera("camera", YFOV, EYE, look_at(EYE, TARGET))
+    else:
+        times, eyes = track
+        doc.look_at_camera("camera", YFOV, times, eyes, [TARGET] * len(eyes))
+
+
+def sphere(doc: Document, name: str, centre, radius: float, material: Material, **tracks) -> None:
+    key = f"sphere{radius:g}"
+    doc.geometry(key, uv_sphere(radius, rings=24, segments=48))
+    doc.instance(name, key, material, translation=centre, **tracks)
+
+
+def metal() -> Document:
+    doc = Document("metal", "scenes/features.py")
+    studio(doc)
+    back_wall(doc)
+    sphere(doc, "rough", (-0.5, 0.42, -0.2), 0.42, glossy("rough_white_metal", (1, 1, 1), 0.25, metallic=1.0))
+    sphere(doc, "mirror", (0.55, 0.35, 0.15), 0.35, mirror("mirror"))
+    camera(doc)
+    return doc
+
+
+def glass_scene() -> Document:
+    doc = Document("glass", "scenes/features.py")
+    studio(doc)
+    back_wall(doc)
+    sphere(doc, "rough", (-0.5, 0.42, -0.1), 0.42, glass("rough_glass", 1.5, 1.0, roughness=0.2))
+    amber = glass("amber", 1.33, 1.0, attenuation=((0.8, 0.45, 0.2), 0.4))
+    sphere(doc, "amber", (0.55, 0.35, 0.2), 0.35, amber)
+    camera(doc)
+    return doc
+
+
+def punctual() -> Document:
+    doc = Document("punctual", "scenes/features.py")
+    studio(doc, light=False)
+    back_wall(doc)
+    times = (0.0, 0.5, 1.0)
+    sphere(
+        doc, "ball", (-0.6, 0.3, 0.0), 0.3, diffuse("ball", (0.8, 0.8, 0.3)),
+        translation_track=Track(times, ((-0.6, 0.3, 0.0), (-0.2, 0.3, 0.3), (0.3, 0.3, 0.2))),
+    )  # fmt: skip
+    doc.geometry("cube", box((-0.25, 0.0, -0.25), (0.25, 0.5, 0.25)))
+    turns = tuple(quat_axis_angle((0, 1, 0), a) for a in (0.0, 0.6, 1.4))
+    doc.instance(
+        "cube", "cube", diffuse("cube", (0.3, 0.5, 0.8)), translation=(0.5, 0.0, -0.4), rotation=turns[0],
+        rotation_track=Track(times, turns),
+    )  # fmt: skip
+    doc.light("bulb", "point", (1.0, 0.85, 0.7), 2.5, translation=(0.2, 1.6, 0.6))
+    doc.light("sun", "directional", (0.9, 0.95, 1.0), 1.8, rotation=look_at((0, 0, 0), (-0.5, -1.0, -0.6)))
+    camera(doc, track=(times, (EYE, (0.3, 1.1, 3.3), (0.5, 1.2, 3.2))))
+    return doc
+
+
+def png_bytes(rgb: np.ndarray) -> bytes:
+    """An 8-bit RGB PNG of ``rgb`` (H, W, 3), stored uncompressed so the bytes never depend on zlib."""
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    h, w, _ = rgb.shape
+    raw = b"".join(b"\x00" + rgb[y].astype(np.uint8).tobytes() for y in range(h))  # filter 0 per row
+    header = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, 0)) + chunk(b"IEND", b"")
+
+
+def checker_png() -> bytes:
+    """An 8x8 sRGB checker with a red top-left corner and a blue bottom-right one (orientation)."""
+    n = 8
+    img = np.zeros((n, n, 3), np.uint8)
+    for y in range(n):
+        for x in range(n):
+            img[y, x] = (230, 230, 230) if (x + y) % 2 == 0 else (40, 40, 40)
+    img[:2, :2] = (220, 30, 30)
+    img[-2:, -2:] = (30, 60, 220)
+    img[0, -1] = (40, 200, 40)
+    return png_bytes(img)
+
+
+def textured_scene() -> Document:
+    doc = Document("textured", "scenes/features.py")
+    studio(doc)
+    back_wall(doc, textured("checker", checker_png(), wrap=33071), with_uvs=True)
+    # Two panels facing the back wall, seen from behind by the camera.
+    two = Material("two_sided", "diffuse", base_color=(0.8, 0.6, 0.3), double_sided=True)
+    doc.static("two_sided", quad((-0.55, 0.45, 0.3), (0.35, 0, 0), (0, -0.45, 0)), two)
+    doc.static("one_sided", quad((0.55, 0.45, 0.3), (0.35, 0, 0), (0, -0.45, 0)), diffuse("one_sided", (0.8, 0.6, 0.3)))
+    camera(doc)
+    return doc
+
+
+def sky_exr(path: Path, width: int = 1024, height: int = 512) -> None:
+    """A smooth sky: blue above, brown below, a warm sun patch at u = 0.8, v = 0.3, a green band.
+
+    Smooth in v on purpose: Mitsuba's ``envmap`` puts its first and last rows at the poles
+    (row j at v = j / (height - 1)), pathsweep (like Blender) at the texel centres (j + 1/2) /
+    height. The two differ by (v - 1/2) rows, which a smooth map at this height makes negligible,
+    while the sharp band in u checks the orientation and the rotation.
+    """
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
+    from exr_io import write_rgb
+
+    u = (np.arange(width) + 0.5) / width
+    v = (np.arange(height) + 0.5) / height
+    uu, vv = np.meshgrid(u, v)
+    up = np.cos(np.pi * vv)[..., None]
+    above = np.clip((up + 0.15) / 0.3, 0.0, 1.0)
+    above = above * above * (3 - 2 * above)
+    sky = above * np.array([0.35, 0.55, 1.0]) * (0.4 + 0.6 * np.maximum(up, 0)) + (1 - above) * np.array(
+        [0.25, 0.18, 0.1]
+    ) * (1 + np.minimum(up, 0))
+    du = np.minimum(np.abs(uu - 0.8), 1 - np.abs(uu - 0.8))
+    sun = np.exp(-((du / 0.04) ** 2 + ((vv - 0.3) / 0.06) ** 2))[..., None] * np.array([40.0, 32.0, 22.0])
+    band = np.exp(-(((uu - 0.15) / 0.02) ** 2))[..., None] * above * np.array([0.1, 1.2, 0.2])
+    write_rgb(path, (sky + sun + band).astype(np.float32))
+
+
+def envmap_scene() -> Document:
+    doc = Document("envmap", "scenes/features.py")
+    doc.static("floor", quad((0, 0, 0), (0, 0, 1.2), (1.2, 0, 0)), diffuse("floor", (0.5, 0.5, 0.5)))
+    sphere(doc, "ball", (-0.5, 0.4, -0.1), 0.4, diffuse("ball", (0.7, 0.7, 0.7)))
+    sphere(doc, "mirror", (0.5, 0.35, 0.2), 0.35, mirror("mirror"))
+    camera(doc)
+    return doc
+
+
+SCENES = {
+    "metal": metal,
+    "glass": glass_scene,
+    "punctual": punctual,
+    "textured": textured_scene,
+    "envmap": envmap_scene,
+}
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out-dir", default=str(Path(__file__).resolve().parent / "features"))
+    args = parser.parse_args(argv)
+    out = Path(args.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    for name, build in SCENES.items():
+        doc = build()
+        doc.write(out / f"{name}.gltf")
+        print(doc.summary(out / f"{name}.gltf"))
+    sky_exr(out / "sky.exr")
+    print(f"wrote {out / 'sky.exr'}")
+
+
+if __name__ == "__main__":
+    main()
