@@ -6,6 +6,9 @@ wide, 2 m high) with a camera looking in, and only materials and lights that
 
 * ``metal``: a rough white metal sphere (GGX, roughness 0.25) and a mirror sphere under a
   ceiling area light, in a constant environment (given as ``--environment 0.2,0.25,0.3``);
+* ``gltf_model``: the glTF metallic-roughness model itself (a red dielectric at roughness 0.4,
+  gold at 0.35, a half-metal at 0.6, a glossy floor at 0.7), which Mitsuba renders through the
+  ``gltf_metallic_roughness`` plugin of ``scripts/mitsuba_gltf_bsdf.py``;
 * ``glass``: a rough glass sphere (roughness 0.2, ior 1.5) and a smooth absorbing one (ior
   1.33, attenuation colour (0.8, 0.45, 0.2) at 0.4 m: Beer's law inside), under the area light;
 * ``punctual``: a point light and a directional light on diffuse spheres and a box, with the
@@ -13,6 +16,8 @@ wide, 2 m high) with a camera looking in, and only materials and lights that
 * ``textured``: a textured back wall (an sRGB PNG with an asymmetric pattern, bilinear), a
   doubleSided panel seen from behind and a one-sided one seen from behind (black), rendered at
   96x64 (the horizontal field of view follows the film);
+* ``texture_transform``: the checker repeated on the back wall through a KHR_texture_transform
+  (offset, rotation, scale);
 * ``envmap``: a diffuse and a mirror sphere on a floor, lit only by an equirectangular map
   (``features_sky.exr``, written here: a smooth sky with a warm sun patch and a green band)
   turned by 30 degrees (``--environment scenes/features/sky.exr --environment-rotation 30``).
@@ -98,6 +103,17 @@ def metal() -> Document:
     return doc
 
 
+def gltf_model() -> Document:
+    doc = Document("gltf_model", "scenes/features.py")
+    studio(doc, floor=glossy("glossy_floor", (0.6, 0.6, 0.55), 0.7))
+    back_wall(doc)
+    sphere(doc, "plastic", (-0.6, 0.32, -0.1), 0.32, glossy("red_plastic", (0.8, 0.15, 0.08), 0.4))
+    sphere(doc, "gold", (0.05, 0.32, -0.35), 0.32, glossy("gold", (1.0, 0.78, 0.34), 0.35, metallic=1.0))
+    sphere(doc, "half", (0.6, 0.32, 0.15), 0.32, glossy("half_metal", (0.3, 0.5, 0.9), 0.6, metallic=0.5))
+    camera(doc)
+    return doc
+
+
 def glass_scene() -> Document:
     doc = Document("glass", "scenes/features.py")
     studio(doc)
@@ -167,6 +183,15 @@ def textured_scene() -> Document:
     return doc
 
 
+def texture_transform_scene() -> Document:
+    doc = Document("texture_transform", "scenes/features.py")
+    studio(doc)
+    transform = ((0.1, 0.25), 0.4, (2.0, 1.5))
+    back_wall(doc, textured("checker_turned", checker_png(), wrap=10497, transform=transform), with_uvs=True)
+    camera(doc)
+    return doc
+
+
 def sky_exr(path: Path, width: int = 1024, height: int = 512) -> None:
     """A smooth sky: blue above, brown below, a warm sun patch at u = 0.8, v = 0.3, a green band.
 
@@ -205,8 +230,10 @@ def envmap_scene() -> Document:
 SCENES = {
     "metal": metal,
     "glass": glass_scene,
+    "gltf_model": gltf_model,
     "punctual": punctual,
     "textured": textured_scene,
+    "texture_transform": texture_transform_scene,
     "envmap": envmap_scene,
 }
 

@@ -343,6 +343,8 @@ class Material:
     base_color_png: bytes | None = None
     #: the texture's wrap mode (glTF sampler wrapS = wrapT).
     wrap: int = 10497
+    #: KHR_texture_transform of the base colour texture: (offset (u, v), rotation (rad), scale (u, v)).
+    texture_transform: tuple[tuple[float, float], float, tuple[float, float]] | None = None
 
     def to_json(self) -> dict:
         pbr = {"baseColorFactor": [*(_r(c) for c in self.base_color), 1.0]}
@@ -398,9 +400,12 @@ def glass(name: str, ior: float, thickness: float, roughness: float = 0.0, atten
     return Material(name, "glass", roughness=roughness, ior=ior, thickness=thickness, attenuation=attenuation)
 
 
-def textured(name: str, png: bytes, wrap: int = 10497) -> Material:
-    """Pure Lambert whose base colour is the sRGB ``png`` image (TEXCOORD_0, linear filtering)."""
-    return Material(name, "diffuse", base_color_png=png, wrap=wrap)
+def textured(name: str, png: bytes, wrap: int = 10497, transform=None) -> Material:
+    """Pure Lambert whose base colour is the sRGB ``png`` image (TEXCOORD_0, linear filtering).
+
+    ``transform``: a KHR_texture_transform (offset (u, v), rotation in radians, scale (u, v)).
+    """
+    return Material(name, "diffuse", base_color_png=png, wrap=wrap, texture_transform=transform)
 
 
 def emitter(name: str, radiance, double_sided: bool = False) -> Material:
@@ -618,10 +623,20 @@ class Document:
                 images.append({"uri": "data:image/png;base64," + base64.b64encode(m.base_color_png).decode("ascii")})
                 samplers.append({"magFilter": 9729, "minFilter": 9729, "wrapS": m.wrap, "wrapT": m.wrap})
                 textures.append({"source": len(images) - 1, "sampler": len(samplers) - 1})
-                out["pbrMetallicRoughness"]["baseColorTexture"] = {"index": len(textures) - 1}
+                info: dict = {"index": len(textures) - 1}
+                if m.texture_transform is not None:
+                    offset, rotation, scale = m.texture_transform
+                    transform = {
+                        "offset": [_r(c) for c in offset],
+                        "rotation": _r(rotation),
+                        "scale": [_r(c) for c in scale],
+                    }
+                    info["extensions"] = {"KHR_texture_transform": transform}
+                out["pbrMetallicRoughness"]["baseColorTexture"] = info
         used = sorted(
             {e for m in materials for e in m.get("extensions", {})}
             | ({"KHR_lights_punctual"} if self.lights else set())
+            | ({"KHR_texture_transform"} if any(m.texture_transform for m in self.materials) else set())
         )
         doc: dict = {
             "asset": {"version": "2.0", "generator": self.generator},

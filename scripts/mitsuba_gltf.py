@@ -14,17 +14,22 @@ rather than making a reference that differs for a reason nobody sees:
   TEXCOORD_0, baked to world space (a mirroring transform keeps the front face, as in glTF);
 * materials:
   - Lambert (metallic 0, ``KHR_materials_specular.specularFactor`` 0) -> ``diffuse``, with
-    ``baseColorTexture`` -> ``bitmap`` (sRGB decoded, bilinear, the sampler's wrap mode);
+    ``baseColorTexture`` -> ``bitmap`` (sRGB decoded, bilinear, the sampler's wrap mode, a
+    KHR_texture_transform as its ``to_uv``);
   - white metal (metallic 1, base colour 1: the Fresnel term is 1 in both) -> ``conductor``
     (roughness 0) or ``roughconductor`` GGX with alpha = roughness^2, ``material`` none.
     Mitsuba's microfacet models use Smith's *separable* masking-shadowing, glTF's (and
     pathsweep's) the height-correlated one: they agree for small roughness only (at roughness
     0.25 the albedos differ by under 0.03 % up to 75 degrees from the normal, 0.65 % at 85; at
-    roughness 0.5, 1.3 % at 75 degrees), so roughness above 0.3 is refused;
+    roughness 0.5, 1.3 % at 75 degrees), so a rougher white metal goes to the plugin below;
   - closed glass (transmission 1, metallic 0, ``KHR_materials_volume`` thickness > 0) ->
     ``dielectric`` (roughness 0) or ``roughdielectric`` (GGX, same remark) with int_ior = ior;
     an attenuation colour and distance become an absorbing ``homogeneous`` interior medium
     (sigma_t = -ln(colour) / distance, albedo 0) under ``volpath``;
+  - the rest of the metallic-roughness model (the dielectric layer of metallic 0 materials,
+    tinted and very rough metals, metallic in between), untextured and with roughness > 0 ->
+    ``gltf_metallic_roughness``, a Python plugin written from the specification's appendix B
+    (``scripts/mitsuba_gltf_bsdf.py``): Mitsuba has no BSDF of its own for it;
   - ``doubleSided`` opaque materials -> ``twosided``;
   - emissiveFactor x ``KHR_materials_emissive_strength`` -> an ``area`` emitter (front face only);
 * KHR_lights_punctual point lights -> ``point`` (intensity in candela = W/sr, as pathsweep reads
@@ -34,12 +39,11 @@ rather than making a reference that differs for a reason nobody sees:
   equirectangular map with its rotation; a scene without any light gets the uniform radiance 1
   pathsweep gives it.
 
-Not mapped (refused): the glTF dielectric layer of metallic 0 materials with specular (its
-Fresnel-weighted mix of a Lambertian base and a GGX layer is no Mitsuba BSDF), tinted metals,
-GGX roughness above 0.3, thin-walled transmission, alpha modes, textures other than
-baseColor, texture transforms, spot lights (Mitsuba's falloff is linear in the angle, glTF's
-in the cosine), doubleSided emitters, skins, morph targets, pointer animations and scenes
-without a camera.
+Not mapped (refused): textures on the metallic-roughness model other than a Lambertian base
+colour, KHR_materials_specular other than specularFactor 0, roughness 0 on a tinted metal or
+a dielectric layer (a delta lobe), rough glass above roughness 0.3, thin-walled transmission,
+alpha modes, spot lights (Mitsuba's falloff is linear in the angle, glTF's in the cosine),
+doubleSided emitters, skins, morph targets, pointer animations and scenes without a camera.
 
 Usage from Python::
 
@@ -48,7 +52,10 @@ Usage from Python::
     scene = mitsuba_gltf.load("scene.gltf", resolution=(64, 64), spp=64, max_depth=8, time_s=0.0)
     image = mi.render(scene, seed=0)          # (H, W, 3), row 0 at the top
 
-As a script: ``python scripts/mitsuba_gltf.py SCENE.gltf --exr out.exr [--frame K --fps F]``.
+As a script: ``python scripts/mitsuba_gltf.py SCENE.gltf --exr out.exr [--frame K --fps F]``, or
+``... SCENE.gltf --out DIR --frames A:B --spp N`` for a run folder of the animation (frames/,
+variance/, render.json, as ``pathsweep reference`` writes it) that ``pathsweep compare`` takes
+as its reference.
 """
 
 from __future__ import annotations
@@ -67,10 +74,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from mitsuba_scene import (
-    set_variant,  # noqa: E402,F401  (re-exported for callers)
-    write_ply,  # noqa: E402
-)
+import mitsuba_gltf_bsdf  # noqa: E402
+from mitsuba_scene import set_variant, write_ply  # noqa: E402,F401  (set_variant: for callers)
 
 
 class Unsupported(ValueError):
@@ -291,8 +296,11 @@ _WRAP = {33071: "clamp", 33648: "mirror", 10497: "repeat"}
 
 
 def _base_color_texture(gltf: Gltf, info: dict, element: str, image_dir: Path) -> dict:
-    if info.get("texCoord", 0) != 0 or "extensions" in info:
-        raise gltf.fail(element, "baseColorTexture through TEXCOORD_1 or a texture transform is not mapped")
+    transform = info.get("extensions", {}).get("KHR_texture_transform")
+    if info.get("texCoord", 0) != 0 or (transform or {}).get("texCoord", 0) != 0:
+        raise gltf.fail(element, "a baseColorTexture read through TEXCOORD_1 is not mapped")
+    if set(info.get("extensions", {})) - {"KHR_texture_transform"}:
+        raise gltf.fail(element, f"baseColorTexture extensions {sorted(info['extensions'])} are not mapped")
     texture = gltf.list("textures")[info["index"]]
     image_index = texture.get("source")
     if image_index is None:
@@ -309,10 +317,29 @@ def _base_color_texture(gltf: Gltf, info: dict, element: str, image_dir: Path) -
     wrap_s, wrap_t = (_WRAP[sampler.get(k, 10497)] for k in ("wrapS", "wrapT"))
     if wrap_s != wrap_t:
         raise gltf.fail(element, "different wrap modes along u and v are not mapped")
-    return {"type": "bitmap", "filename": str(file), "raw": False, "filter_type": "bilinear", "wrap_mode": wrap_s}
+    bitmap = {"type": "bitmap", "filename": str(file), "raw": False, "filter_type": "bilinear", "wrap_mode": wrap_s}
+    if transform is not None:
+        bitmap["to_uv"] = _texture_transform(transform)
+    return bitmap
+
+
+def _texture_transform(transform: dict):
+    """KHR_texture_transform as pathsweep reads it: uv' = T(offset) R(rotation) S(scale) uv, where R
+    has the rows (cos, sin) and (-sin, cos) (docs/conventions.md)."""
+    import mitsuba as mi
+
+    ox, oy = transform.get("offset", [0.0, 0.0])
+    angle = float(transform.get("rotation", 0.0))
+    sx, sy = transform.get("scale", [1.0, 1.0])
+    c, s = math.cos(angle), math.sin(angle)
+    t = np.array([[1.0, 0.0, ox], [0.0, 1.0, oy], [0.0, 0.0, 1.0]])
+    r = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    m = t @ r @ np.diag([sx, sy, 1.0])
+    return mi.ScalarTransform3f(mi.ScalarMatrix3f(m.tolist()))
 
 
 def _ggx_alpha(gltf: Gltf, element: str, roughness: float) -> float:
+    """Mitsuba's own rough dielectric's alpha, where its Smith term agrees with glTF's."""
     if roughness > MAX_GGX_ROUGHNESS:
         raise gltf.fail(
             element,
@@ -379,23 +406,24 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
             # Mitsuba reads an RGB sigma_t as a reflectance (at most 1): give it in units of its largest.
             scale = float(sigma_t.max())
             interior = {"type": "homogeneous", "albedo": 0.0, "sigma_t": _rgb(sigma_t / scale), "scale": scale}
-    elif metallic == 1.0:
-        if textured or np.any(base != 1.0):
-            raise gltf.fail(element, "tinted metal (Schlick's Fresnel on baseColor) is not mapped; only base colour 1")
-        alpha = _ggx_alpha(gltf, element, roughness)
+    elif metallic == 1.0 and not textured and np.all(base == 1.0) and roughness <= MAX_GGX_ROUGHNESS:
         bsdf = {"type": "conductor", "material": "none"}
-        if alpha > 0.0:
-            bsdf = {"type": "roughconductor", "distribution": "ggx", "alpha": alpha, "material": "none"}
+        if roughness > 0.0:
+            bsdf = {"type": "roughconductor", "distribution": "ggx", "alpha": roughness**2, "material": "none"}
     elif metallic == 0.0 and specular == 0.0:
         if textured and np.any(base != 1.0):
             raise gltf.fail(element, "a baseColorTexture scaled by baseColorFactor is not mapped")
         reflectance = _base_color_texture(gltf, pbr["baseColorTexture"], element, image_dir) if textured else _rgb(base)
         bsdf = {"type": "diffuse", "reflectance": reflectance}
     else:
-        raise gltf.fail(
-            element,
-            f"metallic {metallic:g} with specular {specular:g}: the glTF dielectric layer has no Mitsuba counterpart",
-        )
+        # The glTF model itself, as a Python plugin written from the specification.
+        if textured or roughness <= 0.0 or "KHR_materials_specular" in ext:
+            raise gltf.fail(
+                element,
+                "the glTF model (dielectric layer or tinted metal) is mapped only untextured, with roughness > 0 "
+                "and without KHR_materials_specular",
+            )
+        bsdf = mitsuba_gltf_bsdf.bsdf_dict(base, metallic, roughness, ior)
     if mat.get("doubleSided", False):
         if np.any(radiance > 0.0):
             raise gltf.fail(element, "doubleSided emitters are not mapped (Mitsuba's area emitters are one-sided)")
@@ -440,6 +468,7 @@ def scene_dict(
 
     gltf = read_gltf(path)
     work_dir = Path(work_dir)
+    mitsuba_gltf_bsdf.register()
     for key in ("skins",):
         if gltf.list(key):
             raise gltf.fail(f"{key}[0]", "skins are not mapped")
@@ -570,31 +599,91 @@ def parse_environment(text: str | None):
     return text
 
 
+def render_reference(mi, scene, spp: int, passes: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Mean image and the variance of that mean from ``passes`` independent renders of spp / passes."""
+    per = spp // passes
+    images = np.stack([np.array(mi.render(scene, spp=per, seed=seed + k), dtype=np.float64) for k in range(passes)])
+    return images.mean(axis=0), images.var(axis=0, ddof=1) / passes
+
+
+def write_run_folder(args, width: int, height: int, mi) -> None:
+    """Frames ``--frames`` as a ``pathsweep reference`` run folder: frames/, variance/, render.json."""
+    from pathsweep import output
+    from pathsweep.framespec import parse_frames
+
+    frames = parse_frames(args.frames).frames()
+    with output.StagedDirectory(args.out) as stage:  # nothing half-written if a frame fails
+        _write_frames(args, width, height, mi, frames, stage.path)
+        stage.commit()
+    print(f"wrote {args.out}")
+
+
+def _write_frames(args, width: int, height: int, mi, frames: list[int], out: Path) -> None:
+    from pathsweep import output
+
+    written = []
+    for frame in frames:
+        scene = load(
+            args.scene, resolution=(width, height), spp=args.spp // args.passes, max_depth=args.max_depth,
+            time_s=frame / args.fps, environment=parse_environment(args.environment),
+            environment_rotation_deg=args.environment_rotation, camera=args.camera,
+        )  # fmt: skip
+        mean, variance = render_reference(mi, scene, args.spp, args.passes, args.seed + 1000 * frame)
+        output.write_exr(out / "frames" / output.frame_name(frame, "exr"), mean.astype(np.float32))
+        output.write_png(out / "frames" / output.frame_name(frame, "png"), mean.astype(np.float32))
+        output.write_exr(out / "variance" / output.frame_name(frame, "exr"), variance.astype(np.float32))
+        written.append({"frame": frame, "time_s": frame / args.fps, "spp": args.spp})
+        print(f"frame {frame}: mean RGB {mean.reshape(-1, 3).mean(axis=0)}", flush=True)
+    settings = {
+        "scene": str(args.scene), "frames": args.frames, "fps": args.fps, "resolution": [width, height],
+        "spp": args.spp, "passes": args.passes, "max_depth": args.max_depth, "shutter": 0.0, "seed": args.seed,
+        "environment": args.environment, "environment_rotation_deg": args.environment_rotation,
+        "camera": args.camera,
+    }  # fmt: skip
+    report = {"renderer": "mitsuba", "variant": mi.variant(), "mitsuba_version": mi.__version__,
+              "reference": True, "settings": settings, "frames": written}  # fmt: skip
+    output.write_json(out / "render.json", report)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("scene")
     parser.add_argument("--resolution", default="64x64", help="WxH")
     parser.add_argument("--spp", type=int, default=64)
     parser.add_argument("--max-depth", type=int, default=8)
-    parser.add_argument("--frame", type=int, default=0)
+    parser.add_argument("--frame", type=int, default=0, help="with --exr: the frame (t = frame / fps)")
     parser.add_argument("--fps", type=float, default=30.0)
     parser.add_argument("--environment", default=None, help="R,G,B or an equirectangular image, as pathsweep's")
     parser.add_argument("--environment-rotation", type=float, default=0.0)
     parser.add_argument("--camera", default=None)
     parser.add_argument("--variant", default=None, help="Mitsuba variant (default: llvm_ad_rgb, else scalar_rgb)")
-    parser.add_argument("--exr", required=True, help="write the linear RGB image here")
+    parser.add_argument("--seed", type=int, default=0)
+    what = parser.add_mutually_exclusive_group(required=True)
+    what.add_argument("--exr", help="write the linear RGB image of --frame here")
+    what.add_argument(
+        "--out",
+        help="write --frames as a run folder (frames/NNNN.exr, variance/NNNN.exr, render.json) that "
+        "`pathsweep compare CANDIDATE_DIR OUT` takes as its reference",
+    )
+    parser.add_argument("--frames", default="0:1", help="with --out: A:B[:STEP], half-open, as pathsweep's")
+    parser.add_argument("--passes", type=int, default=16, help="with --out: independent passes per frame (>= 2)")
     args = parser.parse_args(argv)
     width, height = (int(v) for v in args.resolution.lower().split("x"))
+    if args.out and (args.passes < 2 or args.spp % args.passes):
+        parser.error("--passes must be >= 2 and divide --spp")
     mi = set_variant((args.variant,) if args.variant else ("llvm_ad_rgb", "scalar_rgb"))
     try:
+        if args.out:
+            write_run_folder(args, width, height, mi)
+            return
         scene = load(
             args.scene, resolution=(width, height), spp=args.spp, max_depth=args.max_depth,
             time_s=args.frame / args.fps, environment=parse_environment(args.environment),
             environment_rotation_deg=args.environment_rotation, camera=args.camera,
         )  # fmt: skip
-    except Unsupported as exc:
+    except ValueError as exc:  # Unsupported, a bad --frames, an output folder that is not a run folder
         sys.exit(f"error: {exc}")
-    image = np.array(mi.render(scene, seed=0), dtype=np.float32)
+    image = np.array(mi.render(scene, seed=args.seed), dtype=np.float32)
     from exr_io import write_rgb
 
     write_rgb(args.exr, image)

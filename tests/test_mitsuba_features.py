@@ -96,15 +96,18 @@ def _blocks(img: np.ndarray, b: int = 8) -> np.ndarray:
 
 
 def check_feature(name: str, spp: int, tmp_path: Path) -> None:
-    passes, meta = render_passes(name, spp, tmp_path)
+    passes, _ = render_passes(name, spp, tmp_path)
+    channel_var = passes.reshape(PASSES, -1, 3).mean(axis=1).var(axis=0, ddof=1) / PASSES
+    assert_agrees(name, passes.mean(axis=0), passes.var(axis=0, ddof=1) / PASSES, channel_var)
+
+
+def assert_agrees(name: str, ours: np.ndarray, our_var: np.ndarray, our_channel_var: np.ndarray) -> None:
+    """Our mean image (and the variance of each pixel's and each channel's mean) against the reference."""
     ref_mean = read_exr(REFERENCES / name / "mean.exr").astype(np.float64)
     ref_var = read_exr(REFERENCES / name / "variance.exr").astype(np.float64)
-    ours = passes.mean(axis=0)
-    our_var = passes.var(axis=0, ddof=1) / PASSES
     assert ours.shape == ref_mean.shape, f"{name}: {ours.shape} vs the reference's {ref_mean.shape}"
 
     pixels = ours.shape[0] * ours.shape[1]
-    our_channel_var = passes.reshape(PASSES, -1, 3).mean(axis=1).var(axis=0, ddof=1) / PASSES
     for c, channel in enumerate("RGB"):
         a, b = ours[..., c].mean(), ref_mean[..., c].mean()
         se = math.sqrt(our_channel_var[c] + ref_var[..., c].sum() / pixels**2)
@@ -159,3 +162,25 @@ def test_generator_reproduces_the_feature_scenes(tmp_path):
         assert meta["scene_file_sha256"] == hashlib.sha256(scene.read_bytes()).hexdigest(), (
             f"references/features/{name} was made from another {meta['scene_file']}"
         )
+
+
+@pytest.mark.parametrize("name", ["punctual", "envmap"])
+def test_command_line_reference_agrees_with_mitsuba(name, run_cli, tmp_path):
+    """End to end through the flags a user gives: --frames, --fps, --resolution, --environment(-rotation)."""
+    meta = json.loads((REFERENCES / name / "meta.json").read_text())
+    width, height = meta["resolution"]
+    frame = meta["frame"]
+    args = [
+        "reference", ROOT / meta["scene_file"], "--out", tmp_path / "run", "--frames", f"{frame}:{frame + 1}",
+        "--fps", meta["fps"], "--resolution", f"{width}x{height}", "--spp", 1024, "--passes", PASSES,
+        "--max-depth", meta["max_depth"],
+    ]  # fmt: skip
+    env = _environment(meta, tmp_path)
+    if env is not None:
+        args += ["--environment", ",".join(str(c) for c in env) if isinstance(env, tuple) else env]
+        args += ["--environment-rotation", meta.get("environment_rotation_deg", 0.0)]
+    result = run_cli(*args)
+    assert result.status == 0, result.err
+    ours = read_exr(tmp_path / "run" / "frames" / f"{frame:04d}.exr").astype(np.float64)
+    our_var = read_exr(tmp_path / "run" / "variance" / f"{frame:04d}.exr").astype(np.float64)
+    assert_agrees(name, ours, our_var, our_var.reshape(-1, 3).sum(axis=0) / (width * height) ** 2)
