@@ -622,6 +622,8 @@ def _write_frames(args, width: int, height: int, mi, frames: list[int], out: Pat
     from pathsweep import output
 
     written = []
+    for folder in ("frames", "variance"):
+        (out / folder).mkdir()
     for frame in frames:
         scene = load(
             args.scene, resolution=(width, height), spp=args.spp // args.passes, max_depth=args.max_depth,
