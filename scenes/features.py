@@ -9,6 +9,9 @@ wide, 2 m high) with a camera looking in, and only materials and lights that
 * ``gltf_model``: the glTF metallic-roughness model itself (a red dielectric at roughness 0.4,
   gold at 0.35, a half-metal at 0.6, a glossy floor at 0.7), which Mitsuba renders through the
   ``gltf_metallic_roughness`` plugin of ``scripts/mitsuba_gltf_bsdf.py``;
+* ``gltf_textured``: the same model with textures: a back wall whose base colour is the checker
+  and whose roughness and metallic come from a metallicRoughnessTexture (G, B) in patches, a
+  floor with roughness stripes;
 * ``glass``: a rough glass sphere (roughness 0.2, ior 1.5) and a smooth absorbing one (ior
   1.33, attenuation colour (0.8, 0.45, 0.2) at 0.4 m: Beer's law inside), under the area light;
 * ``punctual``: a point light and a directional light on diffuse spheres and a box, with the
@@ -63,9 +66,10 @@ HALF_WIDTH, HEIGHT, DEPTH = 1.2, 2.0, 1.2
 EYE, TARGET, YFOV = (0.0, 1.0, 3.4), (0.0, 0.75, 0.0), math.radians(40.0)
 
 
-def studio(doc: Document, light: bool = True, floor: Material | None = None) -> None:
+def studio(doc: Document, light: bool = True, floor: Material | None = None, floor_uvs: bool = False) -> None:
     w, h, d = HALF_WIDTH, HEIGHT, DEPTH
-    doc.static("floor", quad((0, 0, 0), (0, 0, d), (w, 0, 0)), floor or diffuse("floor", (0.7, 0.7, 0.7)))
+    floor_quad = quad((0, 0, 0), (0, 0, d), (w, 0, 0), with_uvs=floor_uvs)
+    doc.static("floor", floor_quad, floor or diffuse("floor", (0.7, 0.7, 0.7)))
     doc.static("left", quad((-w, h / 2, 0), (0, h / 2, 0), (0, 0, d)), diffuse("red", (0.63, 0.07, 0.05)))
     doc.static("right", quad((w, h / 2, 0), (0, 0, d), (0, h / 2, 0)), diffuse("green", (0.12, 0.45, 0.09)))
     doc.static("ceiling", quad((0, h, 0), (w, 0, 0), (0, 0, d)), diffuse("white", (0.75, 0.75, 0.75)))
@@ -110,6 +114,29 @@ def gltf_model() -> Document:
     sphere(doc, "plastic", (-0.6, 0.32, -0.1), 0.32, glossy("red_plastic", (0.8, 0.15, 0.08), 0.4))
     sphere(doc, "gold", (0.05, 0.32, -0.35), 0.32, glossy("gold", (1.0, 0.78, 0.34), 0.35, metallic=1.0))
     sphere(doc, "half", (0.6, 0.32, 0.15), 0.32, glossy("half_metal", (0.3, 0.5, 0.9), 0.6, metallic=0.5))
+    camera(doc)
+    return doc
+
+
+def metallic_roughness_png(rows) -> bytes:
+    """A linear PNG whose texels carry (roughness, metallic) in G and B, as glTF reads them."""
+    rgb = np.array([[(0, round(255 * r), round(255 * m)) for r, m in row] for row in rows], np.uint8)
+    return png_bytes(rgb)
+
+
+def gltf_textured() -> Document:
+    doc = Document("gltf_textured", "scenes/features.py")
+    stripes = metallic_roughness_png([[(0.35, 0.0), (0.8, 0.0), (0.35, 0.0), (0.8, 0.0)]] * 2)
+    floor = Material("striped_floor", "glossy", base_color=(0.7, 0.7, 0.65), metallic=1.0, roughness=1.0,
+                     metallic_roughness_png=stripes)  # fmt: skip
+    studio(doc, floor=floor, floor_uvs=True)
+    patches = metallic_roughness_png(
+        [[(0.3, 1.0), (0.6, 0.0), (0.9, 1.0), (0.3, 0.0)], [(0.6, 1.0), (0.9, 0.0), (0.3, 1.0), (0.6, 0.0)]]
+    )
+    wall = Material("checker_glossy", "glossy", base_color=(1.0, 1.0, 1.0), metallic=1.0, roughness=1.0,
+                    base_color_png=checker_png(), metallic_roughness_png=patches, wrap=33071)  # fmt: skip
+    back_wall(doc, wall, with_uvs=True)
+    sphere(doc, "plastic", (0.3, 0.32, -0.2), 0.32, glossy("blue_plastic", (0.1, 0.2, 0.7), 0.3))
     camera(doc)
     return doc
 
@@ -231,6 +258,7 @@ SCENES = {
     "metal": metal,
     "glass": glass_scene,
     "gltf_model": gltf_model,
+    "gltf_textured": gltf_textured,
     "punctual": punctual,
     "textured": textured_scene,
     "texture_transform": texture_transform_scene,

@@ -339,8 +339,10 @@ class Material:
     double_sided: bool = False
     #: glass: KHR_materials_volume attenuation (Beer's law inside), None for clear glass.
     attenuation: tuple[tuple[float, float, float], float] | None = None
-    #: diffuse: a PNG image (bytes) as baseColorTexture, read through TEXCOORD_0.
+    #: diffuse, glossy: a PNG image (bytes) as baseColorTexture, read through TEXCOORD_0.
     base_color_png: bytes | None = None
+    #: glossy: a PNG image as metallicRoughnessTexture (G roughness, B metallic, linear).
+    metallic_roughness_png: bytes | None = None
     #: the texture's wrap mode (glTF sampler wrapS = wrapT).
     wrap: int = 10497
     #: KHR_texture_transform of the base colour texture: (offset (u, v), rotation (rad), scale (u, v)).
@@ -512,7 +514,8 @@ class Document:
             prim = {"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": idx}
             if geometry_key in self._uvs:
                 prim["attributes"]["TEXCOORD_0"] = self._uvs[geometry_key]
-            assert material.base_color_png is None or geometry_key in self._uvs, f"{geometry_key}: no uvs"
+            textured = material.base_color_png is not None or material.metallic_roughness_png is not None
+            assert not textured or geometry_key in self._uvs, f"{geometry_key}: no uvs"
             prim.update(material=self.material(material), mode=4)
             name = geometry_key if geometry_key == material.name else f"{geometry_key}:{material.name}"
             self.meshes.append({"name": name, "primitives": [prim]})
@@ -618,12 +621,18 @@ class Document:
     def to_gltf(self) -> dict:
         materials = [m.to_json() for m in self.materials]
         images, textures, samplers = [], [], []
+
+        def texture(png: bytes, wrap: int) -> dict:
+            images.append({"uri": "data:image/png;base64," + base64.b64encode(png).decode("ascii")})
+            samplers.append({"magFilter": 9729, "minFilter": 9729, "wrapS": wrap, "wrapT": wrap})
+            textures.append({"source": len(images) - 1, "sampler": len(samplers) - 1})
+            return {"index": len(textures) - 1}
+
         for m, out in zip(self.materials, materials, strict=True):
+            if m.metallic_roughness_png is not None:
+                out["pbrMetallicRoughness"]["metallicRoughnessTexture"] = texture(m.metallic_roughness_png, m.wrap)
             if m.base_color_png is not None:
-                images.append({"uri": "data:image/png;base64," + base64.b64encode(m.base_color_png).decode("ascii")})
-                samplers.append({"magFilter": 9729, "minFilter": 9729, "wrapS": m.wrap, "wrapT": m.wrap})
-                textures.append({"source": len(images) - 1, "sampler": len(samplers) - 1})
-                info: dict = {"index": len(textures) - 1}
+                info = texture(m.base_color_png, m.wrap)
                 if m.texture_transform is not None:
                     offset, rotation, scale = m.texture_transform
                     transform = {

@@ -27,7 +27,8 @@ rather than making a reference that differs for a reason nobody sees:
     an attenuation colour and distance become an absorbing ``homogeneous`` interior medium
     (sigma_t = -ln(colour) / distance, albedo 0) under ``volpath``;
   - the rest of the metallic-roughness model (the dielectric layer of metallic 0 materials,
-    tinted and very rough metals, metallic in between), untextured and with roughness > 0 ->
+    tinted and very rough metals, metallic in between; with baseColorTexture and
+    metallicRoughnessTexture), with a roughness factor > 0 ->
     ``gltf_metallic_roughness``, a Python plugin written from the specification's appendix B
     (``scripts/mitsuba_gltf_bsdf.py``): Mitsuba has no BSDF of its own for it;
   - ``doubleSided`` opaque materials -> ``twosided``;
@@ -39,8 +40,8 @@ rather than making a reference that differs for a reason nobody sees:
   equirectangular map with its rotation; a scene without any light gets the uniform radiance 1
   pathsweep gives it.
 
-Not mapped (refused): textures on the metallic-roughness model other than a Lambertian base
-colour, KHR_materials_specular other than specularFactor 0, roughness 0 on a tinted metal or
+Not mapped (refused): normal, emissive and extension textures, KHR_materials_specular other
+than specularFactor 0, roughness 0 on a tinted metal or
 a dielectric layer (a delta lobe), rough glass above roughness 0.3, thin-walled transmission,
 alpha modes, spot lights (Mitsuba's falloff is linear in the angle, glTF's in the cosine),
 doubleSided emitters, skins, morph targets, pointer animations and scenes without a camera.
@@ -295,12 +296,13 @@ def _rgb(value) -> dict:
 _WRAP = {33071: "clamp", 33648: "mirror", 10497: "repeat"}
 
 
-def _base_color_texture(gltf: Gltf, info: dict, element: str, image_dir: Path) -> dict:
+def _texture(gltf: Gltf, info: dict, element: str, image_dir: Path, srgb: bool) -> dict:
+    """A glTF texture reference as a Mitsuba ``bitmap`` (sRGB decoded when ``srgb``)."""
     transform = info.get("extensions", {}).get("KHR_texture_transform")
     if info.get("texCoord", 0) != 0 or (transform or {}).get("texCoord", 0) != 0:
-        raise gltf.fail(element, "a baseColorTexture read through TEXCOORD_1 is not mapped")
+        raise gltf.fail(element, "a texture read through TEXCOORD_1 is not mapped")
     if set(info.get("extensions", {})) - {"KHR_texture_transform"}:
-        raise gltf.fail(element, f"baseColorTexture extensions {sorted(info['extensions'])} are not mapped")
+        raise gltf.fail(element, f"texture extensions {sorted(info['extensions'])} are not mapped")
     texture = gltf.list("textures")[info["index"]]
     image_index = texture.get("source")
     if image_index is None:
@@ -317,7 +319,7 @@ def _base_color_texture(gltf: Gltf, info: dict, element: str, image_dir: Path) -
     wrap_s, wrap_t = (_WRAP[sampler.get(k, 10497)] for k in ("wrapS", "wrapT"))
     if wrap_s != wrap_t:
         raise gltf.fail(element, "different wrap modes along u and v are not mapped")
-    bitmap = {"type": "bitmap", "filename": str(file), "raw": False, "filter_type": "bilinear", "wrap_mode": wrap_s}
+    bitmap = {"type": "bitmap", "filename": str(file), "raw": not srgb, "filter_type": "bilinear", "wrap_mode": wrap_s}
     if transform is not None:
         bitmap["to_uv"] = _texture_transform(transform)
     return bitmap
@@ -374,8 +376,6 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
     for key in ("normalTexture", "emissiveTexture"):  # occlusionTexture: a path tracer ignores it
         if key in mat:
             raise gltf.fail(element, f"{key} is not mapped")
-    if "metallicRoughnessTexture" in pbr:
-        raise gltf.fail(element, "metallicRoughnessTexture is not mapped")
     base = np.asarray(pbr.get("baseColorFactor", [1, 1, 1, 1]), np.float64)[:3]
     metallic = float(pbr.get("metallicFactor", 1.0))
     roughness = float(pbr.get("roughnessFactor", 1.0))
@@ -386,10 +386,11 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
     strength = float(ext.get("KHR_materials_emissive_strength", {}).get("emissiveStrength", 1.0))
     radiance = np.asarray(mat.get("emissiveFactor", [0, 0, 0]), np.float64) * strength
     textured = "baseColorTexture" in pbr
+    mr_textured = "metallicRoughnessTexture" in pbr
     interior = None
 
     if transmission > 0.0:
-        if transmission != 1.0 or metallic != 0.0 or textured:
+        if transmission != 1.0 or metallic != 0.0 or textured or mr_textured:
             raise gltf.fail(element, "only full, untextured transmission with metallic 0 is mapped")
         if not volume or float(volume.get("thicknessFactor", 0.0)) <= 0.0:
             raise gltf.fail(element, "thin-walled transmission (no KHR_materials_volume thickness) is not mapped")
@@ -406,31 +407,34 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
             # Mitsuba reads an RGB sigma_t as a reflectance (at most 1): give it in units of its largest.
             scale = float(sigma_t.max())
             interior = {"type": "homogeneous", "albedo": 0.0, "sigma_t": _rgb(sigma_t / scale), "scale": scale}
-    elif metallic == 1.0 and not textured and np.all(base == 1.0) and roughness <= MAX_GGX_ROUGHNESS:
+    elif metallic == 1.0 and not (textured or mr_textured) and np.all(base == 1.0) and roughness <= MAX_GGX_ROUGHNESS:
         bsdf = {"type": "conductor", "material": "none"}
         if roughness > 0.0:
             bsdf = {"type": "roughconductor", "distribution": "ggx", "alpha": roughness**2, "material": "none"}
-    elif metallic == 0.0 and specular == 0.0:
+    elif metallic == 0.0 and specular == 0.0:  # Lambert, whatever the roughness texture says
         if textured and np.any(base != 1.0):
             raise gltf.fail(element, "a baseColorTexture scaled by baseColorFactor is not mapped")
-        reflectance = _base_color_texture(gltf, pbr["baseColorTexture"], element, image_dir) if textured else _rgb(base)
+        reflectance = _texture(gltf, pbr["baseColorTexture"], element, image_dir, srgb=True) if textured else _rgb(base)
         bsdf = {"type": "diffuse", "reflectance": reflectance}
     else:
         # The glTF model itself, as a Python plugin written from the specification.
-        if textured or roughness <= 0.0 or "KHR_materials_specular" in ext:
+        if roughness <= 0.0 or "KHR_materials_specular" in ext:
             raise gltf.fail(
                 element,
-                "the glTF model (dielectric layer or tinted metal) is mapped only untextured, with roughness > 0 "
-                "and without KHR_materials_specular",
+                "the glTF model (dielectric layer or tinted metal) is mapped only with roughness > 0 and without "
+                "KHR_materials_specular",
             )
-        bsdf = mitsuba_gltf_bsdf.bsdf_dict(base, metallic, roughness, ior)
+        base_texture = _texture(gltf, pbr["baseColorTexture"], element, image_dir, srgb=True) if textured else None
+        mr = pbr.get("metallicRoughnessTexture")
+        mr_texture = _texture(gltf, mr, element, image_dir, srgb=False) if mr_textured else None
+        bsdf = mitsuba_gltf_bsdf.bsdf_dict(base, metallic, roughness, ior, base_texture, mr_texture)
     if mat.get("doubleSided", False):
         if np.any(radiance > 0.0):
             raise gltf.fail(element, "doubleSided emitters are not mapped (Mitsuba's area emitters are one-sided)")
         if transmission == 0.0:
             bsdf = {"type": "twosided", "bsdf": bsdf}
     emits = [float(c) for c in radiance] if np.any(radiance > 0.0) else None
-    return MappedMaterial(bsdf, emits, interior, textured)
+    return MappedMaterial(bsdf, emits, interior, textured or mr_textured)
 
 
 # ---------------------------------------------------------------------------------------------

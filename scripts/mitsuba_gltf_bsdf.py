@@ -13,10 +13,13 @@ materials real files use most:
     specular = D * G2 / (4 |N.L| |N.V|),   GGX D with alpha = roughness^2,
                G2 = 1 / (1 + Lambda(V) + Lambda(L)) (height-correlated Smith)
 
-It is one-sided (black from behind), as glTF's opaque materials are unless doubleSided (wrap it
-in ``twosided`` then). Directions are sampled from a mixture of the cosine-weighted hemisphere
-and GGX normals (D cos theta_h), half and half; any density is correct, this one keeps the
-variance of glossy lobes moderate. Roughness 0 (a delta lobe) is not supported.
+The base colour may be a texture (``base_color``, times the factor) and so may roughness and
+metallic (``metallic_roughness``: its G and B channels times the factors), as glTF's
+baseColorTexture and metallicRoughnessTexture are. It is one-sided (black from behind), as
+glTF's opaque materials are unless doubleSided (wrap it in ``twosided`` then). Directions
+are sampled from a mixture of the cosine-weighted hemisphere and GGX normals (D cos theta_h),
+half and half; any density is correct, this one keeps the variance of glossy lobes moderate.
+A roughness factor of 0 (a delta lobe) is not supported.
 
 Call :func:`register` after choosing a variant.
 """
@@ -40,54 +43,72 @@ def register() -> None:
     class GltfMetallicRoughness(mi.BSDF):
         def __init__(self, props):
             mi.BSDF.__init__(self, props)
-            self.base_color = mi.Color3f(*(float(props.get(f"base_color_{c}", 1.0)) for c in "rgb"))
-            self.metallic = mi.Float(props.get("metallic", 1.0))
-            roughness = float(props.get("roughness", 1.0))
-            if roughness <= 0.0:
+            self.base_factor = mi.Color3f(*(float(props.get(f"base_color_{c}", 1.0)) for c in "rgb"))
+            self.base_texture = props.get("base_color", None)
+            self.metallic_factor = mi.Float(props.get("metallic", 1.0))
+            self.roughness_factor = float(props.get("roughness", 1.0))
+            self.mr_texture = props.get("metallic_roughness", None)
+            if self.roughness_factor <= 0.0:
                 raise ValueError("gltf_metallic_roughness: roughness 0 (a delta lobe) is not supported")
-            self.alpha = mi.Float(roughness * roughness)
             ior = float(props.get("ior", 1.5))
             self.f0 = mi.Float(((ior - 1.0) / (ior + 1.0)) ** 2)
             flags = mi.BSDFFlags.GlossyReflection | mi.BSDFFlags.DiffuseReflection | mi.BSDFFlags.FrontSide
             self.m_components = [flags]
             self.m_flags = flags
 
-        def _lambda(self, cos_theta):
+        def _params(self, si, active):
+            """Base colour, metallic and GGX alpha at the shading point."""
+            base = self.base_factor
+            if self.base_texture is not None:
+                base = base * self.base_texture.eval(si, active)
+            metallic, roughness = self.metallic_factor, mi.Float(self.roughness_factor)
+            if self.mr_texture is not None:
+                texel = self.mr_texture.eval(si, active)
+                roughness, metallic = roughness * texel.y, metallic * texel.z
+            return base, metallic, roughness * roughness
+
+        @staticmethod
+        def _lambda(alpha, cos_theta):
             cos2 = cos_theta * cos_theta
             tan2 = dr.maximum(1.0 - cos2, 0.0) / dr.maximum(cos2, 1e-12)
-            return 0.5 * (dr.sqrt(1.0 + self.alpha * self.alpha * tan2) - 1.0)
+            return 0.5 * (dr.sqrt(1.0 + alpha * alpha * tan2) - 1.0)
 
-        def _d(self, cos_h):
-            a2 = self.alpha * self.alpha
+        @staticmethod
+        def _d(alpha, cos_h):
+            a2 = alpha * alpha
             t = cos_h * cos_h * (a2 - 1.0) + 1.0
             return a2 / (dr.pi * t * t)
 
-        def _value(self, wi, wo):
+        def _value(self, params, wi, wo):
+            base, metallic, alpha = params
             n_v, n_l = mi.Frame3f.cos_theta(wi), mi.Frame3f.cos_theta(wo)
             h = dr.normalize(wi + wo)
             v_h = dr.abs(dr.dot(wi, h))
-            g2 = 1.0 / (1.0 + self._lambda(n_v) + self._lambda(n_l))
-            specular = self._d(mi.Frame3f.cos_theta(h)) * g2 / (4.0 * n_v * n_l)
+            g2 = 1.0 / (1.0 + self._lambda(alpha, n_v) + self._lambda(alpha, n_l))
+            specular = self._d(alpha, mi.Frame3f.cos_theta(h)) * g2 / (4.0 * n_v * n_l)
             schlick = (1.0 - v_h) ** 5
             f_d = self.f0 + (1.0 - self.f0) * schlick
-            dielectric = (1.0 - f_d) * self.base_color * dr.inv_pi + f_d * specular
-            metal = specular * (self.base_color + (1.0 - self.base_color) * schlick)
-            f = (1.0 - self.metallic) * dielectric + self.metallic * metal
+            dielectric = (1.0 - f_d) * base * dr.inv_pi + f_d * specular
+            metal = specular * (base + (1.0 - base) * schlick)
+            f = (1.0 - metallic) * dielectric + metallic * metal
             return f * n_l, (n_v > 0.0) & (n_l > 0.0)
 
-        def _pdf(self, wi, wo):
+        def _pdf(self, params, wi, wo):
+            alpha = params[2]
             h = dr.normalize(wi + wo)
             cos_h = mi.Frame3f.cos_theta(h)
-            ggx = self._d(cos_h) * cos_h / (4.0 * dr.abs(dr.dot(wo, h)))
+            ggx = self._d(alpha, cos_h) * cos_h / (4.0 * dr.abs(dr.dot(wo, h)))
             diffuse = dr.maximum(mi.Frame3f.cos_theta(wo), 0.0) * dr.inv_pi
             return 0.5 * diffuse + 0.5 * ggx
 
         def sample(self, ctx, si, sample1, sample2, active):
             wi = si.wi
+            params = self._params(si, active)
+            alpha = params[2]
             # One of the two strategies by sample1; GGX normals by inverting D cos: tan^2 = a^2 u / (1 - u).
             cosine = mi.warp.square_to_cosine_hemisphere(sample2)
             u = sample2.x
-            tan2 = self.alpha * self.alpha * u / dr.maximum(1.0 - u, 1e-12)
+            tan2 = alpha * alpha * u / dr.maximum(1.0 - u, 1e-12)
             cos_h = dr.rsqrt(1.0 + tan2)
             sin_h = dr.sqrt(dr.maximum(1.0 - cos_h * cos_h, 0.0))
             phi = 2.0 * dr.pi * sample2.y
@@ -96,21 +117,21 @@ def register() -> None:
             wo = dr.select(sample1 < 0.5, cosine, mirrored)
             bs = dr.zeros(mi.BSDFSample3f)
             bs.wo = wo
-            bs.pdf = self._pdf(wi, wo)
+            bs.pdf = self._pdf(params, wi, wo)
             bs.eta = 1.0
             bs.sampled_type = mi.UInt32(+mi.BSDFFlags.GlossyReflection)
             bs.sampled_component = mi.UInt32(0)
-            value, ok = self._value(wi, wo)
+            value, ok = self._value(params, wi, wo)
             ok &= active & (bs.pdf > 0.0)
             return bs, dr.select(ok, value / bs.pdf, mi.Color3f(0.0))
 
         def eval(self, ctx, si, wo, active):
-            value, ok = self._value(si.wi, wo)
+            value, ok = self._value(self._params(si, active), si.wi, wo)
             return dr.select(ok & active, value, mi.Color3f(0.0))
 
         def pdf(self, ctx, si, wo, active):
             ok = active & (mi.Frame3f.cos_theta(si.wi) > 0.0) & (mi.Frame3f.cos_theta(wo) > 0.0)
-            return dr.select(ok, self._pdf(si.wi, wo), 0.0)
+            return dr.select(ok, self._pdf(self._params(si, active), si.wi, wo), 0.0)
 
         def eval_pdf(self, ctx, si, wo, active):
             return self.eval(ctx, si, wo, active), self.pdf(ctx, si, wo, active)
@@ -119,18 +140,26 @@ def register() -> None:
             pass
 
         def to_string(self):
-            return f"GltfMetallicRoughness[alpha={self.alpha}, metallic={self.metallic}]"
+            return f"GltfMetallicRoughness[roughness={self.roughness_factor}, metallic={self.metallic_factor}]"
 
     mi.register_bsdf(PLUGIN, lambda props: GltfMetallicRoughness(props))
     _registered.add(mi.variant())
 
 
-def bsdf_dict(base_color, metallic: float, roughness: float, ior: float) -> dict:
-    """The plugin's scene-dictionary entry (call :func:`register` before ``mi.load_dict``)."""
+def bsdf_dict(
+    base_color, metallic: float, roughness: float, ior: float, base_texture=None, metallic_roughness=None
+) -> dict:
+    """The plugin's scene-dictionary entry (call :func:`register` before ``mi.load_dict``).
+
+    ``base_texture`` and ``metallic_roughness``: Mitsuba ``bitmap`` dictionaries (sRGB and
+    linear) or None.
+    """
     if not (0.0 < roughness <= 1.0) or not math.isfinite(ior):
         raise ValueError(f"roughness {roughness} / ior {ior}")
     r, g, b = (float(c) for c in base_color)
+    textures = {"base_color": base_texture, "metallic_roughness": metallic_roughness}
     return {
+        **{key: value for key, value in textures.items() if value is not None},
         "type": PLUGIN,
         "base_color_r": r,
         "base_color_g": g,
