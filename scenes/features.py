@@ -21,6 +21,8 @@ wide, 2 m high) with a camera looking in, and only materials and lights that
   96x64 (the horizontal field of view follows the film);
 * ``texture_transform``: the checker repeated on the back wall through a KHR_texture_transform
   (offset, rotation, scale);
+* ``emissive_texture``: the only light is a ceiling panel whose emission is the checker
+  (emissiveTexture x emissiveFactor x strength), seen and lighting a sphere and the walls;
 * ``envmap``: a diffuse and a mirror sphere on a floor, lit only by an equirectangular map
   (``features_sky.exr``, written here: a smooth sky with a warm sun patch and a green band)
   turned by 30 degrees (``--environment scenes/features/sky.exr --environment-rotation 30``).
@@ -219,6 +221,17 @@ def texture_transform_scene() -> Document:
     return doc
 
 
+def emissive_texture_scene() -> Document:
+    doc = Document("emissive_texture", "scenes/features.py")
+    studio(doc, light=False)
+    back_wall(doc)
+    glow = emitter("checker_light", (9.0, 8.0, 7.0), texture_png=checker_png())
+    doc.static("panel", quad((0, HEIGHT - 0.01, -0.3), (0.6, 0, 0), (0, 0, 0.45), with_uvs=True), glow)
+    sphere(doc, "ball", (0.1, 0.35, 0.0), 0.35, diffuse("ball", (0.7, 0.7, 0.7)))
+    camera(doc)
+    return doc
+
+
 def sky_exr(path: Path, width: int = 1024, height: int = 512) -> None:
     """A smooth sky: blue above, brown below, a warm sun patch at u = 0.8, v = 0.3, a green band.
 
@@ -262,6 +275,7 @@ SCENES = {
     "punctual": punctual,
     "textured": textured_scene,
     "texture_transform": texture_transform_scene,
+    "emissive_texture": emissive_texture_scene,
     "envmap": envmap_scene,
 }
 

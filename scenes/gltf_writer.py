@@ -343,6 +343,8 @@ class Material:
     base_color_png: bytes | None = None
     #: glossy: a PNG image as metallicRoughnessTexture (G roughness, B metallic, linear).
     metallic_roughness_png: bytes | None = None
+    #: emitter: a PNG image (sRGB) as emissiveTexture, times the radiance.
+    emissive_png: bytes | None = None
     #: the texture's wrap mode (glTF sampler wrapS = wrapT).
     wrap: int = 10497
     #: KHR_texture_transform of the base colour texture: (offset (u, v), rotation (rad), scale (u, v)).
@@ -410,11 +412,12 @@ def textured(name: str, png: bytes, wrap: int = 10497, transform=None) -> Materi
     return Material(name, "diffuse", base_color_png=png, wrap=wrap, texture_transform=transform)
 
 
-def emitter(name: str, radiance, double_sided: bool = False) -> Material:
-    """Black Lambert surface emitting ``radiance`` (W sr^-1 m^-2 per channel)."""
+def emitter(name: str, radiance, double_sided: bool = False, texture_png: bytes | None = None) -> Material:
+    """Black Lambert surface emitting ``radiance`` (W sr^-1 m^-2 per channel), times the sRGB
+    ``texture_png`` (emissiveTexture, TEXCOORD_0) when given."""
     return Material(
         name, "emitter", base_color=(0.0, 0.0, 0.0), radiance=tuple(float(c) for c in radiance),
-        double_sided=double_sided,
+        double_sided=double_sided, emissive_png=texture_png,
     )  # fmt: skip
 
 
@@ -514,7 +517,8 @@ class Document:
             prim = {"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": idx}
             if geometry_key in self._uvs:
                 prim["attributes"]["TEXCOORD_0"] = self._uvs[geometry_key]
-            textured = material.base_color_png is not None or material.metallic_roughness_png is not None
+            pngs = (material.base_color_png, material.metallic_roughness_png, material.emissive_png)
+            textured = any(png is not None for png in pngs)
             assert not textured or geometry_key in self._uvs, f"{geometry_key}: no uvs"
             prim.update(material=self.material(material), mode=4)
             name = geometry_key if geometry_key == material.name else f"{geometry_key}:{material.name}"
@@ -629,6 +633,8 @@ class Document:
             return {"index": len(textures) - 1}
 
         for m, out in zip(self.materials, materials, strict=True):
+            if m.emissive_png is not None:
+                out["emissiveTexture"] = texture(m.emissive_png, m.wrap)
             if m.metallic_roughness_png is not None:
                 out["pbrMetallicRoughness"]["metallicRoughnessTexture"] = texture(m.metallic_roughness_png, m.wrap)
             if m.base_color_png is not None:

@@ -32,7 +32,8 @@ rather than making a reference that differs for a reason nobody sees:
     ``gltf_metallic_roughness``, a Python plugin written from the specification's appendix B
     (``scripts/mitsuba_gltf_bsdf.py``): Mitsuba has no BSDF of its own for it;
   - ``doubleSided`` opaque materials -> ``twosided``;
-  - emissiveFactor x ``KHR_materials_emissive_strength`` -> an ``area`` emitter (front face only);
+  - emissiveFactor x ``KHR_materials_emissive_strength`` (x emissiveTexture, baked into a linear
+    ``bitmap``) -> an ``area`` emitter (front face only);
 * KHR_lights_punctual point lights -> ``point`` (intensity in candela = W/sr, as pathsweep reads
   it) and directional lights -> ``directional`` (irradiance = intensity);
 * the first perspective camera met depth first (or the one named), ``fov_axis`` y;
@@ -40,7 +41,7 @@ rather than making a reference that differs for a reason nobody sees:
   equirectangular map with its rotation; a scene without any light gets the uniform radiance 1
   pathsweep gives it.
 
-Not mapped (refused): normal, emissive and extension textures, KHR_materials_specular other
+Not mapped (refused): normal maps, extension textures, KHR_materials_specular other
 than specularFactor 0, roughness 0 on a tinted metal or
 a dielectric layer (a delta lobe), rough glass above roughness 0.3, thin-walled transmission,
 alpha modes, spot lights (Mitsuba's falloff is linear in the angle, glTF's in the cosine),
@@ -340,6 +341,24 @@ def _texture_transform(transform: dict):
     return mi.ScalarTransform3f(mi.ScalarMatrix3f(m.tolist()))
 
 
+def _emission_texture(gltf: Gltf, info: dict, element: str, image_dir: Path, radiance: np.ndarray) -> dict:
+    """emissiveTexture x emissiveFactor x strength as a linear Mitsuba ``bitmap``.
+
+    Mitsuba's ``area`` emitter takes a texture but no factor, so the factor is baked into the
+    texels after decoding sRGB; a constant factor commutes with the bilinear filter, so this is
+    the same radiance at every point.
+    """
+    from exr_io import write_rgb
+    from PIL import Image
+
+    bitmap = _texture(gltf, info, element, image_dir, srgb=True)
+    srgb = np.asarray(Image.open(bitmap["filename"]).convert("RGB"), np.float64) / 255.0
+    linear = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+    baked = Path(bitmap["filename"]).with_suffix(".emission.exr")
+    write_rgb(baked, (linear * radiance).astype(np.float32))
+    return {**bitmap, "filename": str(baked), "raw": True}
+
+
 def _ggx_alpha(gltf: Gltf, element: str, roughness: float) -> float:
     """Mitsuba's own rough dielectric's alpha, where its Smith term agrees with glTF's."""
     if roughness > MAX_GGX_ROUGHNESS:
@@ -354,7 +373,7 @@ def _ggx_alpha(gltf: Gltf, element: str, roughness: float) -> float:
 @dataclass
 class MappedMaterial:
     bsdf: dict
-    radiance: list[float] | None  # area emitter radiance, front face only
+    radiance: dict | None  # area emitter radiance (RGB or a bitmap), front face only
     interior: dict | None  # interior medium of a closed dielectric
     textured: bool  # needs TEXCOORD_0
 
@@ -373,9 +392,8 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
             raise gltf.fail(element, f"{name} is not mapped")
     if mat.get("alphaMode", "OPAQUE") != "OPAQUE":
         raise gltf.fail(element, f"alphaMode {mat['alphaMode']} is not mapped")
-    for key in ("normalTexture", "emissiveTexture"):  # occlusionTexture: a path tracer ignores it
-        if key in mat:
-            raise gltf.fail(element, f"{key} is not mapped")
+    if "normalTexture" in mat:  # (occlusionTexture: a path tracer ignores it)
+        raise gltf.fail(element, "normalTexture is not mapped")
     base = np.asarray(pbr.get("baseColorFactor", [1, 1, 1, 1]), np.float64)[:3]
     metallic = float(pbr.get("metallicFactor", 1.0))
     roughness = float(pbr.get("roughnessFactor", 1.0))
@@ -433,8 +451,12 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
             raise gltf.fail(element, "doubleSided emitters are not mapped (Mitsuba's area emitters are one-sided)")
         if transmission == 0.0:
             bsdf = {"type": "twosided", "bsdf": bsdf}
-    emits = [float(c) for c in radiance] if np.any(radiance > 0.0) else None
-    return MappedMaterial(bsdf, emits, interior, textured or mr_textured)
+    emits = None
+    if np.any(radiance > 0.0):
+        emits = _rgb(radiance)
+        if "emissiveTexture" in mat:
+            emits = _emission_texture(gltf, mat["emissiveTexture"], element, image_dir, radiance)
+    return MappedMaterial(bsdf, emits, interior, textured or mr_textured or "emissiveTexture" in mat)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -556,7 +578,7 @@ def scene_dict(
             if normals is None:
                 shape["face_normals"] = True
             if mapped.radiance is not None:
-                shape["emitter"] = {"type": "area", "radiance": _rgb(mapped.radiance)}
+                shape["emitter"] = {"type": "area", "radiance": mapped.radiance}
                 has_light = True
             if mapped.interior is not None:
                 shape["interior"] = mapped.interior
