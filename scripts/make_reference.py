@@ -36,7 +36,6 @@ import argparse
 import hashlib
 import json
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -54,24 +53,6 @@ def _channel_dict(values) -> dict:
     return {c: float(v) for c, v in zip("RGB", values, strict=True)}
 
 
-def render_batches(mi, scene, batches: int, spp: int, seed: int, label: str):
-    """Welford mean and M2 (float64) over ``batches`` independent renders; returns (mean, m2, seconds)."""
-    mean = m2 = None
-    start = time.perf_counter()
-    for b in range(batches):
-        image = np.array(mi.render(scene, spp=spp, seed=seed + b), dtype=np.float64)
-        if mean is None:
-            mean, m2 = np.zeros_like(image), np.zeros_like(image)
-        delta = image - mean
-        mean += delta / (b + 1)
-        m2 += delta * (image - mean)
-        if (b + 1) % max(1, batches // 16) == 0 or b + 1 == batches:
-            elapsed = time.perf_counter() - start
-            eta = elapsed / (b + 1) * (batches - b - 1)
-            print(f"  {label}: {b + 1}/{batches} batches, {elapsed:.0f} s, eta {eta:.0f} s", flush=True)
-    return mean, m2, time.perf_counter() - start
-
-
 def _repo_relative(path: Path) -> str:
     try:
         return path.resolve().relative_to(REPO_ROOT).as_posix()
@@ -80,11 +61,9 @@ def _repo_relative(path: Path) -> str:
 
 
 def _integrator_name(scene) -> str:
-    """``path`` or ``volpath``: the first word of the integrator's description."""
-    text = str(scene.integrator())
-    return {"PathIntegrator": "path", "VolumetricPathIntegrator": "volpath"}.get(
-        text.split("[")[0].strip(), text.split("[")[0].strip()
-    )
+    """The plugin name (``path``, ``volpath``) of the scene's integrator, from its class name."""
+    class_name = str(scene.integrator()).split("[")[0].strip()
+    return {"PathIntegrator": "path", "VolumetricSimplePathIntegrator": "volpath"}.get(class_name, class_name)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -147,7 +126,7 @@ def main(argv: list[str] | None = None) -> None:
     mi.render(scene, spp=1, seed=2**31 - 1)
 
     # ---- Reference mean and variance of the mean ----------------------------------------------
-    mean, m2, seconds = render_batches(mi, scene, args.batches, spp_per_batch, args.seed, "reference")
+    mean, m2, seconds = mitsuba_scene.render_batches(mi, scene, args.batches, spp_per_batch, args.seed, "reference")
     batch_var = m2 / (args.batches - 1)  # variance of one batch mean
     var_of_mean = batch_var / args.batches
     write_rgb(out_dir / "mean.exr", mean.astype(np.float32))
@@ -163,7 +142,7 @@ def main(argv: list[str] | None = None) -> None:
     noise = None
     if args.noise_renders > 0:
         noise_scene = load_scene(args.noise_spp)
-        n_mean, n_m2, n_seconds = render_batches(
+        n_mean, n_m2, n_seconds = mitsuba_scene.render_batches(
             mi, noise_scene, args.noise_renders, args.noise_spp, args.noise_seed, f"noise {args.noise_spp} spp"
         )
         per_pixel_var = n_m2 / (args.noise_renders - 1)

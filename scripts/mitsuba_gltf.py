@@ -77,7 +77,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import mitsuba_gltf_bsdf  # noqa: E402
-from mitsuba_scene import set_variant, write_ply  # noqa: E402,F401  (set_variant: for callers)
+from mitsuba_scene import render_batches, set_variant, write_ply  # noqa: E402,F401  (set_variant: for callers)
 
 
 class Unsupported(ValueError):
@@ -613,23 +613,15 @@ def load(path: str | Path, **kwargs):
 
 
 def parse_environment(text: str | None):
-    """pathsweep's ``--environment`` value: None, ``R,G,B`` or a file."""
+    """pathsweep's ``--environment`` value, read as its command line reads it: None, an RGB
+    tuple or a file's path."""
     if text is None:
         return None
-    parts = text.split(",")
-    if len(parts) == 3:
-        try:
-            return tuple(float(p) for p in parts)
-        except ValueError:
-            pass
-    return text
+    from pathsweep.framespec import ConstantEnvironment
+    from pathsweep.framespec import parse_environment as parse
 
-
-def render_reference(mi, scene, spp: int, passes: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Mean image and the variance of that mean from ``passes`` independent renders of spp / passes."""
-    per = spp // passes
-    images = np.stack([np.array(mi.render(scene, spp=per, seed=seed + k), dtype=np.float64) for k in range(passes)])
-    return images.mean(axis=0), images.var(axis=0, ddof=1) / passes
+    parsed = parse(text)
+    return parsed.rgb if isinstance(parsed, ConstantEnvironment) else parsed.path
 
 
 def write_run_folder(args, width: int, height: int, mi) -> None:
@@ -650,13 +642,16 @@ def _write_frames(args, width: int, height: int, mi, frames: list[int], out: Pat
     written = []
     for folder in ("frames", "variance"):
         (out / folder).mkdir()
+    environment = parse_environment(args.environment)
+    per = args.spp // args.passes
     for frame in frames:
         scene = load(
-            args.scene, resolution=(width, height), spp=args.spp // args.passes, max_depth=args.max_depth,
-            time_s=frame / args.fps, environment=parse_environment(args.environment),
+            args.scene, resolution=(width, height), spp=per, max_depth=args.max_depth,
+            time_s=frame / args.fps, environment=environment,
             environment_rotation_deg=args.environment_rotation, camera=args.camera,
         )  # fmt: skip
-        mean, variance = render_reference(mi, scene, args.spp, args.passes, args.seed + 1000 * frame)
+        mean, m2, _ = render_batches(mi, scene, args.passes, per, args.seed + 1000 * frame, f"frame {frame}")
+        variance = m2 / ((args.passes - 1) * args.passes)  # of the mean
         output.write_exr(out / "frames" / output.frame_name(frame, "exr"), mean.astype(np.float32))
         output.write_png(out / "frames" / output.frame_name(frame, "png"), mean.astype(np.float32))
         output.write_exr(out / "variance" / output.frame_name(frame, "exr"), variance.astype(np.float32))

@@ -34,6 +34,7 @@ import math
 import os
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -138,6 +139,24 @@ def _bsdf(material) -> dict:
     if material.kind == "dielectric":
         return {"type": "dielectric", "int_ior": float(material.ior), "ext_ior": 1.0}
     raise ValueError(f"no Mitsuba mapping for material kind {material.kind!r}")
+
+
+def render_batches(mi, scene, batches: int, spp: int, seed: int, label: str):
+    """Welford mean and M2 (float64) over ``batches`` independent renders; returns (mean, m2, seconds)."""
+    mean = m2 = None
+    start = time.perf_counter()
+    for b in range(batches):
+        image = np.array(mi.render(scene, spp=spp, seed=seed + b), dtype=np.float64)
+        if mean is None:
+            mean, m2 = np.zeros_like(image), np.zeros_like(image)
+        delta = image - mean
+        mean += delta / (b + 1)
+        m2 += delta * (image - mean)
+        if (b + 1) % max(1, batches // 16) == 0 or b + 1 == batches:
+            elapsed = time.perf_counter() - start
+            eta = elapsed / (b + 1) * (batches - b - 1)
+            print(f"  {label}: {b + 1}/{batches} batches, {elapsed:.0f} s, eta {eta:.0f} s", flush=True)
+    return mean, m2, time.perf_counter() - start
 
 
 def camera_to_world(camera, t: float = 0.0):

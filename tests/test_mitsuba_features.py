@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pathsweep.framespec import ConstantEnvironment, Environment, parse_environment
 from pathsweep.output import read_exr
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -52,22 +53,26 @@ def _core():
     return core()
 
 
-def _environment(meta: dict, tmp_path: Path):
-    """The environment the reference used: None, an RGB triple, or the generated map's path."""
-    env = meta.get("environment")
-    if env is None:
-        return None
-    parts = env.split(",")
-    if len(parts) == 3:
-        return tuple(float(p) for p in parts)
-    path = ROOT / env
-    if not path.exists():  # the map is generated, not committed
-        sys.path.insert(0, str(ROOT / "scenes"))
-        import features
+def _features():
+    """scenes/features.py, the generator of the feature scenes (not a package)."""
+    sys.path.insert(0, str(ROOT / "scenes"))
+    import features
 
-        path = tmp_path / Path(env).name
-        features.sky_exr(path)
-    return path
+    return features
+
+
+def _environment(meta: dict, tmp_path: Path) -> Environment | None:
+    """The environment the reference used, read as pathsweep's --environment reads it."""
+    spec = meta.get("environment")
+    if spec is None:
+        return None
+    if "," in spec:
+        return parse_environment(spec)
+    path = ROOT / spec
+    if not path.exists():  # the map is generated, not committed
+        path = tmp_path / path.name
+        _features().sky_exr(path)
+    return parse_environment(str(path))
 
 
 def render_passes(name: str, spp: int, tmp_path: Path, seed: int = 1) -> tuple[np.ndarray, dict]:
@@ -75,10 +80,10 @@ def render_passes(name: str, spp: int, tmp_path: Path, seed: int = 1) -> tuple[n
     core = _core()
     scene = core.Scene.load(str(ROOT / meta["scene_file"]), None)
     env = _environment(meta, tmp_path)
-    if isinstance(env, tuple):
-        scene.set_environment_constant(*env)
+    if isinstance(env, ConstantEnvironment):
+        scene.set_environment_constant(*env.rgb)
     elif env is not None:
-        scene.set_environment_map(str(env), float(meta.get("environment_rotation_deg", 0.0)))
+        scene.set_environment_map(str(env.path), float(meta.get("environment_rotation_deg", 0.0)))
     width, height = meta["resolution"]
     per = spp // PASSES
     out = []
@@ -148,10 +153,7 @@ def test_every_feature_scene_has_a_reference():
 
 def test_generator_reproduces_the_feature_scenes(tmp_path):
     """The references are of the committed files: scenes/features.py must still write them."""
-    sys.path.insert(0, str(ROOT / "scenes"))
-    import features
-
-    features.main(["--out-dir", str(tmp_path)])
+    _features().main(["--out-dir", str(tmp_path)])
     for path in sorted((ROOT / "scenes" / "features").glob("*.gltf")):
         assert (tmp_path / path.name).read_bytes() == path.read_bytes(), (
             f"scenes/features.py no longer writes {path.name}: regenerate it and its reference"
@@ -177,7 +179,7 @@ def test_command_line_reference_agrees_with_mitsuba(name, run_cli, tmp_path):
     ]  # fmt: skip
     env = _environment(meta, tmp_path)
     if env is not None:
-        args += ["--environment", ",".join(str(c) for c in env) if isinstance(env, tuple) else env]
+        args += ["--environment", ",".join(map(str, env.rgb)) if isinstance(env, ConstantEnvironment) else env.path]
         args += ["--environment-rotation", meta.get("environment_rotation_deg", 0.0)]
     result = run_cli(*args)
     assert result.status == 0, result.err

@@ -35,18 +35,23 @@ impl EnvironmentMap {
         // sin θ so that it is uniform in solid angle where the map is uniform. Over a cell the
         // bilinear interpolant weighs the texel and its two neighbours along an axis by 1/8, 3/4
         // and 1/8 (the neighbours wrap in u and clamp at the poles, as `lookup` does).
-        let lum: Vec<f32> = texels.iter().map(|c| crate::math::luminance(*c).max(0.0)).collect();
-        let at = |x: usize, y: isize| lum[y.clamp(0, height as isize - 1) as usize * width + x];
         const SIDE: f32 = 0.125;
         const MIDDLE: f32 = 0.75;
+        let lum: Vec<f32> = texels.iter().map(|c| crate::math::luminance(*c).max(0.0)).collect();
+        // The kernel is separable: along v first (rows clamped), then along u (wrapped).
+        let row = |y: usize| &lum[y * width..(y + 1) * width];
+        let mut along_v = Vec::with_capacity(width * height);
+        for y in 0..height {
+            let (up, down) = (row(y.saturating_sub(1)), row((y + 1).min(height - 1)));
+            along_v.extend((0..width).map(|x| SIDE * up[x] + MIDDLE * row(y)[x] + SIDE * down[x]));
+        }
         let mut weights = Vec::with_capacity(width * height);
-        for y in 0..height as isize {
+        for (y, blurred) in along_v.chunks_exact(width).enumerate() {
             let s = (PI * (y as f32 + 0.5) / height as f32).sin();
-            for x in 0..width {
-                let column = |x: usize| SIDE * at(x, y - 1) + MIDDLE * at(x, y) + SIDE * at(x, y + 1);
-                let (left, right) = ((x + width - 1) % width, (x + 1) % width);
-                weights.push((SIDE * column(left) + MIDDLE * column(x) + SIDE * column(right)) * s);
-            }
+            weights.extend((0..width).map(|x| {
+                let (left, right) = (blurred[(x + width - 1) % width], blurred[(x + 1) % width]);
+                (SIDE * left + MIDDLE * blurred[x] + SIDE * right) * s
+            }));
         }
         EnvironmentMap { width, height, texels, rotation_rad: rotation_deg.to_radians(), dist: Distribution2D::new(&weights, width, height) }
     }
