@@ -8,7 +8,8 @@ measured, and compared with the reference:
 
 * each channel's image mean within 4 standard errors (both images' errors) and within 1 %;
 * 8x8-pixel blocks by a z-test with both variances, at a family-wise level of 1 % over all
-  blocks and channels (Bonferroni).
+  blocks and channels (Bonferroni);
+* the noise: a sample's standard deviation, in the median over blocks, at most 1.07x Mitsuba's.
 
 Where the two renderers follow different conventions that make a known, small systematic
 difference, the z-test adds that much relative error to the variance (``SYSTEMATIC``); a real
@@ -101,9 +102,27 @@ def _blocks(img: np.ndarray, b: int = 8) -> np.ndarray:
 
 
 def check_feature(name: str, spp: int, tmp_path: Path) -> None:
-    passes, _ = render_passes(name, spp, tmp_path)
+    passes, meta = render_passes(name, spp, tmp_path)
     channel_var = passes.reshape(PASSES, -1, 3).mean(axis=1).var(axis=0, ddof=1) / PASSES
-    assert_agrees(name, passes.mean(axis=0), passes.var(axis=0, ddof=1) / PASSES, channel_var)
+    our_var = passes.var(axis=0, ddof=1) / PASSES
+    assert_agrees(name, passes.mean(axis=0), our_var, channel_var)
+    assert_noise_close(name, our_var * spp, meta)
+
+
+#: The noise (a sample's standard deviation) may exceed Mitsuba's by this factor, in the median
+#: over 8x8-pixel blocks. Measured at 1024 spp: 0.81 (glass) to 1.03 (emissive_texture), varying by
+#: up to 0.035 with the seed; the environment weighed as pbrt weighs it (4 pi L pi r^2, which
+#: starved the studio's own light) gave 1.09 in `metal`.
+NOISE_LIMIT = 1.07
+
+
+def assert_noise_close(name: str, our_sample_var: np.ndarray, meta: dict) -> None:
+    """Next-event estimation and MIS as good as Mitsuba's: our per-sample variance against theirs."""
+    ref_sample_var = read_exr(REFERENCES / name / "variance.exr").astype(np.float64) * meta["spp"]
+    ours, theirs = _blocks(our_sample_var).mean(axis=-1), _blocks(ref_sample_var).mean(axis=-1)
+    live = theirs > 1e-8  # blocks where Mitsuba has noise at all (not only a noise-free sky)
+    ratio = float(np.median(np.sqrt(ours[live] / theirs[live])))
+    assert ratio < NOISE_LIMIT, f"{name}: noise {ratio:.3f}x Mitsuba's at the same sample count (limit {NOISE_LIMIT})"
 
 
 def assert_agrees(name: str, ours: np.ndarray, our_var: np.ndarray, our_channel_var: np.ndarray) -> None:

@@ -227,9 +227,12 @@ pub(super) fn build_lights(
         lights.push(Light::Punctual(p));
     }
     if let Some(env) = environment {
-        // Power through a disc of the scene's radius from every direction.
+        // What a one-sided disc of the scene's radius receives from it (irradiance π·L over
+        // the disc), as a directional light is weighed by that disc facing it; not pbrt's power
+        // through the disc from every direction (4π·L·πr²), most of which falls where the
+        // camera does not look and which starved the scene's own lights (docs/conventions.md).
         let r = scene_radius;
-        powers.push(luminance(env.mean_radiance()).max(0.0) * 4.0 * std::f32::consts::PI * std::f32::consts::PI * r * r);
+        powers.push(luminance(env.mean_radiance()).max(0.0) * std::f32::consts::PI * std::f32::consts::PI * r * r);
         info.push((
             "environment".to_string(),
             "environment".to_string(),
