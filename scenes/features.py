@@ -23,6 +23,8 @@ wide, 2 m high) with a camera looking in, and only materials and lights that
   (offset, rotation, scale);
 * ``emissive_texture``: the only light is a ceiling panel whose emission is the checker
   (emissiveTexture x emissiveFactor x strength), seen and lighting a sphere and the walls;
+* ``normal_map``: normal maps (normalTexture) on flat quads: domes on a Lambertian floor and
+  ridges (scale 0.7) on a glossy dielectric back wall, under the ceiling light;
 * ``envmap``: a diffuse and a mirror sphere on a floor, lit only by an equirectangular map
   (``features_sky.exr``, written here: a smooth sky with a warm sun patch and a green band)
   turned by 30 degrees (``--environment scenes/features/sky.exr --environment-rotation 30``).
@@ -258,6 +260,42 @@ def sky_exr(path: Path, width: int = 1024, height: int = 512) -> None:
     write_rgb(path, (sky + sun + band).astype(np.float32))
 
 
+def normal_png(normals: np.ndarray) -> bytes:
+    """A linear PNG of tangent-space normals (H, W, 3): x to the image's right, y up it, z out."""
+    n = normals / np.linalg.norm(normals, axis=-1, keepdims=True)
+    return png_bytes(np.round((n * 0.5 + 0.5) * 255.0))
+
+
+def domes_png(cells: int = 4, size: int = 16) -> bytes:
+    """cells x cells domes (caps of a sphere, tilting up to 53 degrees at their rims) on a flat ground."""
+    centres = (np.arange(size) + 0.5) / size * 2.0 - 1.0
+    x, y_down = np.meshgrid(centres, centres)
+    y = -y_down  # +y up the image
+    inside = x * x + y * y < 0.64
+    dome = np.stack([x, y, np.sqrt(np.maximum(1.0 - x * x - y * y, 0.0))], axis=-1)
+    cell = np.where(inside[..., None], dome, np.array([0.0, 0.0, 1.0]))
+    return normal_png(np.tile(cell, (cells, cells, 1)))
+
+
+def ridges_png(rows: int = 6, size: int = 12) -> bytes:
+    """Horizontal ridges, asymmetric up and down the image: the upper two thirds of each face 30
+    degrees up, the lower third 60 degrees down."""
+    tilt = np.where(np.arange(size) < size * 2 // 3, math.radians(30.0), -math.radians(60.0))
+    profile = np.stack([np.zeros(size), np.sin(tilt), np.cos(tilt)], axis=-1)
+    return normal_png(np.tile(profile[:, None, :], (rows, 8, 1)))
+
+
+def normal_map_scene() -> Document:
+    doc = Document("normal_map", "scenes/features.py")
+    bumpy = Material("domed_floor", "diffuse", base_color=(0.7, 0.7, 0.7), normal_png=domes_png())
+    studio(doc, floor=bumpy, floor_uvs=True)
+    ridged = Material("ridged_plastic", "glossy", base_color=(0.7, 0.2, 0.1), roughness=0.4,
+                      normal_png=ridges_png(), normal_scale=0.7)  # fmt: skip
+    back_wall(doc, ridged, with_uvs=True)
+    camera(doc)
+    return doc
+
+
 def envmap_scene() -> Document:
     doc = Document("envmap", "scenes/features.py")
     doc.static("floor", quad((0, 0, 0), (0, 0, 1.2), (1.2, 0, 0)), diffuse("floor", (0.5, 0.5, 0.5)))
@@ -277,6 +315,7 @@ SCENES = {
     "texture_transform": texture_transform_scene,
     "emissive_texture": emissive_texture_scene,
     "envmap": envmap_scene,
+    "normal_map": normal_map_scene,
 }
 
 

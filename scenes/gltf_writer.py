@@ -345,6 +345,9 @@ class Material:
     metallic_roughness_png: bytes | None = None
     #: emitter: a PNG image (sRGB) as emissiveTexture, times the radiance.
     emissive_png: bytes | None = None
+    #: diffuse, glossy: a PNG image (linear) as normalTexture, and its scale.
+    normal_png: bytes | None = None
+    normal_scale: float = 1.0
     #: the texture's wrap mode (glTF sampler wrapS = wrapT).
     wrap: int = 10497
     #: KHR_texture_transform of the base colour texture: (offset (u, v), rotation (rad), scale (u, v)).
@@ -517,7 +520,8 @@ class Document:
             prim = {"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": idx}
             if geometry_key in self._uvs:
                 prim["attributes"]["TEXCOORD_0"] = self._uvs[geometry_key]
-            pngs = (material.base_color_png, material.metallic_roughness_png, material.emissive_png)
+            m = material
+            pngs = (m.base_color_png, m.metallic_roughness_png, m.emissive_png, m.normal_png)
             textured = any(png is not None for png in pngs)
             assert not textured or geometry_key in self._uvs, f"{geometry_key}: no uvs"
             prim.update(material=self.material(material), mode=4)
@@ -637,6 +641,10 @@ class Document:
                 out["emissiveTexture"] = texture(m.emissive_png, m.wrap)
             if m.metallic_roughness_png is not None:
                 out["pbrMetallicRoughness"]["metallicRoughnessTexture"] = texture(m.metallic_roughness_png, m.wrap)
+            if m.normal_png is not None:
+                out["normalTexture"] = texture(m.normal_png, m.wrap)
+                if m.normal_scale != 1.0:
+                    out["normalTexture"]["scale"] = _r(m.normal_scale)
             if m.base_color_png is not None:
                 info = texture(m.base_color_png, m.wrap)
                 if m.texture_transform is not None:

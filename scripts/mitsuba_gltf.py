@@ -31,6 +31,10 @@ rather than making a reference that differs for a reason nobody sees:
     metallicRoughnessTexture), with a roughness factor > 0 ->
     ``gltf_metallic_roughness``, a Python plugin written from the specification's appendix B
     (``scripts/mitsuba_gltf_bsdf.py``): Mitsuba has no BSDF of its own for it;
+  - a ``normalTexture`` -> ``normalmap`` around the BSDF (its scale baked into the texels;
+    ``flip_invalid_normals`` and ``use_shadowing_function`` off, which glTF's model has not), on
+    flat primitives without TANGENT and with a layout that is not mirrored: there Mitsuba's
+    frame (dp/du, n x dp/du) is glTF's (MikkTSpace; the bitangent up the image);
   - ``doubleSided`` opaque materials -> ``twosided``;
   - emissiveFactor x ``KHR_materials_emissive_strength`` (x emissiveTexture, baked into a linear
     ``bitmap``) -> an ``area`` emitter (front face only);
@@ -41,7 +45,8 @@ rather than making a reference that differs for a reason nobody sees:
   equirectangular map with its rotation; a scene without any light gets the uniform radiance 1
   pathsweep gives it.
 
-Not mapped (refused): normal maps, extension textures, KHR_materials_specular other
+Not mapped (refused): normal maps on curved, mirrored or TANGENT-carrying primitives or on
+transmission, extension textures, KHR_materials_specular other
 than specularFactor 0, roughness 0 on a tinted metal or
 a dielectric layer (a delta lobe), rough glass above roughness 0.3, thin-walled transmission,
 alpha modes, spot lights (Mitsuba's falloff is linear in the angle, glTF's in the cosine),
@@ -359,6 +364,49 @@ def _emission_texture(gltf: Gltf, info: dict, element: str, image_dir: Path, rad
     return {**bitmap, "filename": str(baked), "raw": True}
 
 
+def _normal_texture(gltf: Gltf, info: dict, element: str, image_dir: Path) -> dict:
+    """normalTexture as the linear ``bitmap`` of Mitsuba's ``normalmap`` BSDF, its scale baked in.
+
+    Mitsuba's normalmap has no scale: glTF's multiplies the decoded X and Y, (2 t - 1) s, which is
+    the texel t' = (2 t - 1) s / 2 + 1/2; an affine map of the texel commutes with the bilinear
+    filter, so baking it into a float image gives the same normal at every point.
+    """
+    from exr_io import write_rgb
+    from PIL import Image
+
+    bitmap = _texture(gltf, info, element, image_dir, srgb=False)
+    scale = float(info.get("scale", 1.0))
+    if scale == 1.0:
+        return bitmap
+    texels = np.asarray(Image.open(bitmap["filename"]).convert("RGB"), np.float64) / 255.0
+    texels[..., :2] = (2.0 * texels[..., :2] - 1.0) * scale / 2.0 + 0.5
+    baked = Path(bitmap["filename"]).with_suffix(f".normal{scale:g}.exr")
+    write_rgb(baked, texels.astype(np.float32))
+    return {**bitmap, "filename": str(baked)}
+
+
+def _check_tangent_frame(gltf: Gltf, element: str, attrs: dict, positions, normals, uvs, indices) -> None:
+    """Refuses a normal-mapped primitive whose tangent frame Mitsuba would build otherwise.
+
+    Mitsuba bends the shading frame (s = dp/du made orthogonal to the shading normal, t = n x s),
+    pathsweep the glTF one (MikkTSpace, the bitangent up the image, or the file's TANGENT). They
+    agree where the layout is not mirrored (n x dp/du points up the image) and the tangent does
+    not vary across the primitive (flat shading normals, as on the feature scene's quads).
+    """
+    if "TANGENT" in attrs:
+        raise gltf.fail(element, "TANGENT attributes are not mapped (Mitsuba builds its frame from the uvs)")
+    if normals is None or np.ptp(normals, axis=0).max() > 1e-6:
+        raise gltf.fail(element, "a normal map on a curved primitive is not mapped (the tangent frames differ)")
+    p0, p1, p2 = (positions[indices[:, k]] for k in range(3))
+    t0, t1, t2 = (uvs[indices[:, k]] for k in range(3))
+    # Up the image is -v in glTF: the layout is mirrored where the uv winding seen with v turned up
+    # disagrees with the face's winding about its normal.
+    uv_winding = (t1[:, 0] - t0[:, 0]) * (t0[:, 1] - t2[:, 1]) - (t0[:, 1] - t1[:, 1]) * (t2[:, 0] - t0[:, 0])
+    face_winding = np.einsum("ij,ij->i", np.cross(p1 - p0, p2 - p0), normals[indices[:, 0]])
+    if np.any(uv_winding * face_winding <= 0.0):
+        raise gltf.fail(element, "a normal map on mirrored (or degenerate) uvs is not mapped")
+
+
 def _ggx_alpha(gltf: Gltf, element: str, roughness: float) -> float:
     """Mitsuba's own rough dielectric's alpha, where its Smith term agrees with glTF's."""
     if roughness > MAX_GGX_ROUGHNESS:
@@ -376,6 +424,7 @@ class MappedMaterial:
     radiance: dict | None  # area emitter radiance (RGB or a bitmap), front face only
     interior: dict | None  # interior medium of a closed dielectric
     textured: bool  # needs TEXCOORD_0
+    normal_mapped: bool  # needs a tangent frame that Mitsuba's dp/du gives too
 
 
 def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMaterial:
@@ -392,8 +441,7 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
             raise gltf.fail(element, f"{name} is not mapped")
     if mat.get("alphaMode", "OPAQUE") != "OPAQUE":
         raise gltf.fail(element, f"alphaMode {mat['alphaMode']} is not mapped")
-    if "normalTexture" in mat:  # (occlusionTexture: a path tracer ignores it)
-        raise gltf.fail(element, "normalTexture is not mapped")
+    normal_map = mat.get("normalTexture")  # (occlusionTexture: a path tracer ignores it)
     base = np.asarray(pbr.get("baseColorFactor", [1, 1, 1, 1]), np.float64)[:3]
     metallic = float(pbr.get("metallicFactor", 1.0))
     roughness = float(pbr.get("roughnessFactor", 1.0))
@@ -446,6 +494,17 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
         mr = pbr.get("metallicRoughnessTexture")
         mr_texture = _texture(gltf, mr, element, image_dir, srgb=False) if mr_textured else None
         bsdf = mitsuba_gltf_bsdf.bsdf_dict(base, metallic, roughness, ior, base_texture, mr_texture)
+    if normal_map is not None:
+        if transmission > 0.0:
+            raise gltf.fail(element, "a normalTexture on transmission is not mapped")
+        # Mitsuba's two defaults that are not the glTF normal map (and not reciprocal) are off:
+        # flipping a bent normal that faces away from the viewer, and Estevez et al.'s shadow
+        # terminator term.
+        texture = _normal_texture(gltf, normal_map, element, image_dir)
+        bsdf = {
+            "type": "normalmap", "normalmap": texture, "bsdf": bsdf,
+            "flip_invalid_normals": False, "use_shadowing_function": False,
+        }  # fmt: skip
     if mat.get("doubleSided", False):
         if np.any(radiance > 0.0):
             raise gltf.fail(element, "doubleSided emitters are not mapped (Mitsuba's area emitters are one-sided)")
@@ -456,7 +515,8 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
         emits = _rgb(radiance)
         if "emissiveTexture" in mat:
             emits = _emission_texture(gltf, mat["emissiveTexture"], element, image_dir, radiance)
-    return MappedMaterial(bsdf, emits, interior, textured or mr_textured or "emissiveTexture" in mat)
+    uses_uvs = textured or mr_textured or "emissiveTexture" in mat or normal_map is not None
+    return MappedMaterial(bsdf, emits, interior, uses_uvs, normal_map is not None)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -572,6 +632,8 @@ def scene_dict(
                 if "TEXCOORD_0" not in attrs:
                     raise gltf.fail(element, "a textured material on a primitive without TEXCOORD_0")
                 uvs = gltf.accessor(attrs["TEXCOORD_0"])
+            if mapped.normal_mapped:
+                _check_tangent_frame(gltf, element, attrs, world_positions, normals, uvs, indices)
             ply = work_dir / f"node{node_index}_{p}.ply"
             write_ply(ply, world_positions, indices, normals, uvs)
             shape: dict = {"type": "ply", "filename": str(ply), "bsdf": mapped.bsdf}
