@@ -25,6 +25,9 @@ wide, 2 m high) with a camera looking in, and only materials and lights that
   (emissiveTexture x emissiveFactor x strength), seen and lighting a sphere and the walls;
 * ``normal_map``: normal maps (normalTexture) on flat quads: domes on a Lambertian floor and
   ridges (scale 0.7) on a glossy dielectric back wall, under the ceiling light;
+* ``specular``: KHR_materials_specular's factors on the glTF model's dielectric layer (a floor at
+  specularFactor 0.5, a tinted specularColorFactor, F0 clamped to 1 at ior 3.5, a faint layer at
+  ior 1.33), under the ceiling light;
 * ``envmap``: a diffuse and a mirror sphere on a floor, lit only by an equirectangular map
   (``features_sky.exr``, written here: a smooth sky with a warm sun patch and a green band)
   turned by 30 degrees (``--environment scenes/features/sky.exr --environment-rotation 30``).
@@ -296,6 +299,24 @@ def normal_map_scene() -> Document:
     return doc
 
 
+def specular_scene() -> Document:
+    doc = Document("specular", "scenes/features.py")
+    floor = Material("half_specular_floor", "glossy", base_color=(0.6, 0.6, 0.55), roughness=0.5, specular=0.5)
+    studio(doc, floor=floor)
+    back_wall(doc)
+    tinted = Material("tinted_specular", "glossy", base_color=(0.1, 0.3, 0.6), roughness=0.3,
+                      specular_color=(1.0, 0.6, 0.2))  # fmt: skip
+    sphere(doc, "tinted", (-0.6, 0.32, -0.1), 0.32, tinted)
+    # F0 = 0.309 x 4 > 1 in red and green: clamped to 1 there (the extension's min(F0, 1)).
+    bright = Material("clamped_specular", "glossy", base_color=(0.5, 0.5, 0.5), roughness=0.4, ior=3.5,
+                      specular=0.8, specular_color=(4.0, 4.0, 1.0))  # fmt: skip
+    sphere(doc, "clamped", (0.05, 0.32, -0.35), 0.32, bright)
+    faint = Material("faint_specular", "glossy", base_color=(0.8, 0.2, 0.2), roughness=0.2, ior=1.33, specular=0.2)
+    sphere(doc, "faint", (0.6, 0.32, 0.15), 0.32, faint)
+    camera(doc)
+    return doc
+
+
 def envmap_scene() -> Document:
     doc = Document("envmap", "scenes/features.py")
     doc.static("floor", quad((0, 0, 0), (0, 0, 1.2), (1.2, 0, 0)), diffuse("floor", (0.5, 0.5, 0.5)))
@@ -316,6 +337,7 @@ SCENES = {
     "emissive_texture": emissive_texture_scene,
     "envmap": envmap_scene,
     "normal_map": normal_map_scene,
+    "specular": specular_scene,
 }
 
 

@@ -345,6 +345,10 @@ class Material:
     metallic_roughness_png: bytes | None = None
     #: emitter: a PNG image (sRGB) as emissiveTexture, times the radiance.
     emissive_png: bytes | None = None
+    #: glossy: KHR_materials_specular's factors (written when not 1 and white) and the ior
+    #: (KHR_materials_ior, written when not 1.5).
+    specular: float = 1.0
+    specular_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     #: diffuse, glossy: a PNG image (linear) as normalTexture, and its scale.
     normal_png: bytes | None = None
     normal_scale: float = 1.0
@@ -362,6 +366,13 @@ class Material:
         elif self.kind == "glossy":
             assert 0.0 < self.roughness <= 1.0, self.name
             pbr.update(metallicFactor=_r(self.metallic), roughnessFactor=_r(self.roughness))
+            if self.specular != 1.0 or self.specular_color != (1.0, 1.0, 1.0):
+                ext["KHR_materials_specular"] = {
+                    "specularFactor": _r(self.specular),
+                    "specularColorFactor": [_r(c) for c in self.specular_color],
+                }
+            if self.ior != 1.5:
+                ext["KHR_materials_ior"] = {"ior": _r(self.ior)}
         elif self.kind == "mirror":
             pbr.update(baseColorFactor=[1.0, 1.0, 1.0, 1.0], metallicFactor=1.0, roughnessFactor=0.0)
         elif self.kind == "glass":

@@ -28,7 +28,8 @@ rather than making a reference that differs for a reason nobody sees:
     (sigma_t = -ln(colour) / distance, albedo 0) under ``volpath``;
   - the rest of the metallic-roughness model (the dielectric layer of metallic 0 materials,
     tinted and very rough metals, metallic in between; with baseColorTexture and
-    metallicRoughnessTexture), with a roughness factor > 0 ->
+    metallicRoughnessTexture, KHR_materials_ior and KHR_materials_specular's factors), with a
+    roughness factor > 0 ->
     ``gltf_metallic_roughness``, a Python plugin written from the specification's appendix B
     (``scripts/mitsuba_gltf_bsdf.py``): Mitsuba has no BSDF of its own for it;
   - a ``normalTexture`` -> ``normalmap`` around the BSDF (its scale baked into the texels;
@@ -46,8 +47,8 @@ rather than making a reference that differs for a reason nobody sees:
   pathsweep gives it.
 
 Not mapped (refused): normal maps on curved, mirrored or TANGENT-carrying primitives or on
-transmission, extension textures, KHR_materials_specular other
-than specularFactor 0, roughness 0 on a tinted metal or
+transmission, extension textures (KHR_materials_specular's among them), KHR_materials_specular
+on transmission, roughness 0 on a tinted metal or
 a dielectric layer (a delta lobe), rough glass above roughness 0.3, thin-walled transmission,
 alpha modes, spot lights (Mitsuba's falloff is linear in the angle, glTF's in the cosine),
 doubleSided emitters, skins, morph targets, pointer animations and scenes without a camera.
@@ -445,7 +446,12 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
     base = np.asarray(pbr.get("baseColorFactor", [1, 1, 1, 1]), np.float64)[:3]
     metallic = float(pbr.get("metallicFactor", 1.0))
     roughness = float(pbr.get("roughnessFactor", 1.0))
-    specular = float(ext.get("KHR_materials_specular", {}).get("specularFactor", 1.0))
+    specular_ext = ext.get("KHR_materials_specular", {})
+    specular = float(specular_ext.get("specularFactor", 1.0))
+    specular_color = np.asarray(specular_ext.get("specularColorFactor", [1, 1, 1]), np.float64)
+    for key in ("specularTexture", "specularColorTexture"):
+        if key in specular_ext:
+            raise gltf.fail(element, f"KHR_materials_specular {key} is not mapped")
     transmission = float(ext.get("KHR_materials_transmission", {}).get("transmissionFactor", 0.0))
     ior = float(ext.get("KHR_materials_ior", {}).get("ior", 1.5))
     volume = ext.get("KHR_materials_volume")
@@ -458,6 +464,8 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
     if transmission > 0.0:
         if transmission != 1.0 or metallic != 0.0 or textured or mr_textured:
             raise gltf.fail(element, "only full, untextured transmission with metallic 0 is mapped")
+        if specular != 1.0 or np.any(specular_color != 1.0):
+            raise gltf.fail(element, "KHR_materials_specular on transmission is not mapped")
         if not volume or float(volume.get("thicknessFactor", 0.0)) <= 0.0:
             raise gltf.fail(element, "thin-walled transmission (no KHR_materials_volume thickness) is not mapped")
         if np.any(base != 1.0):
@@ -484,16 +492,14 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
         bsdf = {"type": "diffuse", "reflectance": reflectance}
     else:
         # The glTF model itself, as a Python plugin written from the specification.
-        if roughness <= 0.0 or "KHR_materials_specular" in ext:
-            raise gltf.fail(
-                element,
-                "the glTF model (dielectric layer or tinted metal) is mapped only with roughness > 0 and without "
-                "KHR_materials_specular",
-            )
+        if roughness <= 0.0:
+            raise gltf.fail(element, "the glTF model (a dielectric layer or tinted metal) needs roughness > 0")
         base_texture = _texture(gltf, pbr["baseColorTexture"], element, image_dir, srgb=True) if textured else None
         mr = pbr.get("metallicRoughnessTexture")
         mr_texture = _texture(gltf, mr, element, image_dir, srgb=False) if mr_textured else None
-        bsdf = mitsuba_gltf_bsdf.bsdf_dict(base, metallic, roughness, ior, base_texture, mr_texture)
+        bsdf = mitsuba_gltf_bsdf.bsdf_dict(
+            base, metallic, roughness, ior, base_texture, mr_texture, specular=specular, specular_color=specular_color
+        )
     if normal_map is not None:
         if transmission > 0.0:
             raise gltf.fail(element, "a normalTexture on transmission is not mapped")

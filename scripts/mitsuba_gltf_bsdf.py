@@ -7,12 +7,14 @@ shared with pathsweep's Rust core), so that Mitsuba's integrator can render refe
 materials real files use most:
 
     f = (1 - metallic) * dielectric + metallic * metal
-    dielectric = (1 - F_d) * base_color / pi + F_d * specular
+    dielectric = (1 - s * max(F_d)) * base_color / pi + s * F_d * specular
     metal = specular * (base_color + (1 - base_color) * (1 - |V.H|)^5)
-    F_d = F0 + (1 - F0) * (1 - |V.H|)^5,   F0 = ((ior - 1) / (ior + 1))^2
+    F_d = F0 + (1 - F0) * (1 - |V.H|)^5,   F0 = min(((ior - 1) / (ior + 1))^2 * specular_color, 1)
     specular = D * G2 / (4 |N.L| |N.V|),   GGX D with alpha = roughness^2,
                G2 = 1 / (1 + Lambda(V) + Lambda(L)) (height-correlated Smith)
 
+where s and specular_color are KHR_materials_specular's specularFactor and specularColorFactor
+(1 and white without the extension, when F_d is grey and the mix is the core specification's).
 The base colour may be a texture (``base_color``, times the factor) and so may roughness and
 metallic (``metallic_roughness``: its G and B channels times the factors), as glTF's
 baseColorTexture and metallicRoughnessTexture are. It is one-sided (black from behind), as
@@ -51,7 +53,9 @@ def register() -> None:
             if self.roughness_factor <= 0.0:
                 raise ValueError("gltf_metallic_roughness: roughness 0 (a delta lobe) is not supported")
             ior = float(props.get("ior", 1.5))
-            self.f0 = mi.Float(((ior - 1.0) / (ior + 1.0)) ** 2)
+            tint = (float(props.get(f"specular_color_{c}", 1.0)) for c in "rgb")
+            self.f0 = mi.Color3f(*(min(((ior - 1.0) / (ior + 1.0)) ** 2 * c, 1.0) for c in tint))
+            self.specular = mi.Float(props.get("specular", 1.0))
             flags = mi.BSDFFlags.GlossyReflection | mi.BSDFFlags.DiffuseReflection | mi.BSDFFlags.FrontSide
             self.m_components = [flags]
             self.m_flags = flags
@@ -88,7 +92,9 @@ def register() -> None:
             specular = self._d(alpha, mi.Frame3f.cos_theta(h)) * g2 / (4.0 * n_v * n_l)
             schlick = (1.0 - v_h) ** 5
             f_d = self.f0 + (1.0 - self.f0) * schlick
-            dielectric = (1.0 - f_d) * base * dr.inv_pi + f_d * specular
+            weight = self.specular * f_d
+            strongest = dr.maximum(dr.maximum(weight.x, weight.y), weight.z)
+            dielectric = (1.0 - strongest) * base * dr.inv_pi + weight * specular
             metal = specular * (base + (1.0 - base) * schlick)
             f = (1.0 - metallic) * dielectric + metallic * metal
             return f * n_l, (n_v > 0.0) & (n_l > 0.0)
@@ -147,16 +153,18 @@ def register() -> None:
 
 
 def bsdf_dict(
-    base_color, metallic: float, roughness: float, ior: float, base_texture=None, metallic_roughness=None
-) -> dict:
+    base_color, metallic: float, roughness: float, ior: float, base_texture=None, metallic_roughness=None,
+    specular: float = 1.0, specular_color=(1.0, 1.0, 1.0),
+) -> dict:  # fmt: skip
     """The plugin's scene-dictionary entry (call :func:`register` before ``mi.load_dict``).
 
     ``base_texture`` and ``metallic_roughness``: Mitsuba ``bitmap`` dictionaries (sRGB and
-    linear) or None.
+    linear) or None; ``specular``, ``specular_color``: KHR_materials_specular's factors.
     """
     if not (0.0 < roughness <= 1.0) or not math.isfinite(ior):
         raise ValueError(f"roughness {roughness} / ior {ior}")
     r, g, b = (float(c) for c in base_color)
+    tint = {f"specular_color_{c}": float(v) for c, v in zip("rgb", specular_color, strict=True)}
     textures = {"base_color": base_texture, "metallic_roughness": metallic_roughness}
     return {
         **{key: value for key, value in textures.items() if value is not None},
@@ -167,4 +175,6 @@ def bsdf_dict(
         "metallic": float(metallic),
         "roughness": float(roughness),
         "ior": float(ior),
+        "specular": float(specular),
+        **tint,
     }
