@@ -16,6 +16,9 @@ wide, 2 m high) with a camera looking in, and only materials and lights that
   1.33, attenuation colour (0.8, 0.45, 0.2) at 0.4 m: Beer's law inside), under the area light;
 * ``punctual``: a point light and a directional light on diffuse spheres and a box, with the
   box, a sphere and the camera animated (LINEAR): compared at frame 10 (t = 1/3 s at 30 fps);
+* ``spot``: two KHR_lights_punctual spot lights (a soft and a nearly hard cone edge) on a
+  diffuse ball, the floor and the back wall; Mitsuba renders them through the ``gltf_spot``
+  plugin of ``scripts/mitsuba_gltf_spot.py`` (its own spot falls off in another curve);
 * ``textured``: a textured back wall (an sRGB PNG with an asymmetric pattern, bilinear), a
   doubleSided panel seen from behind and a one-sided one seen from behind (black), rendered at
   96x64 (the horizontal field of view follows the film);
@@ -180,6 +183,23 @@ def punctual() -> Document:
     return doc
 
 
+def spot_scene() -> Document:
+    doc = Document("spot", "scenes/features.py")
+    studio(doc, light=False)
+    back_wall(doc)
+    sphere(doc, "ball", (-0.3, 0.3, 0.0), 0.3, diffuse("ball", (0.7, 0.7, 0.7)))
+    # One spot slanting down onto the floor and the ball (a soft edge from 20 to 35 degrees), one
+    # onto the back wall (a nearly hard edge: 24 to 25 degrees).
+    for name, colour, intensity, at, target, cone_deg in (
+        ("floor_spot", (1.0, 0.9, 0.8), 6.0, (0.6, 1.8, 0.8), (-0.3, 0.0, 0.0), (20.0, 35.0)),
+        ("wall_spot", (0.7, 0.8, 1.0), 4.0, (-0.5, 1.2, 0.9), (0.4, 1.1, -1.2), (24.0, 25.0)),
+    ):
+        cone = tuple(math.radians(a) for a in cone_deg)
+        doc.light(name, "spot", colour, intensity, translation=at, rotation=look_at(at, target), cone=cone)
+    camera(doc)
+    return doc
+
+
 def png_bytes(rgb: np.ndarray) -> bytes:
     """An 8-bit RGB PNG of ``rgb`` (H, W, 3), stored uncompressed so the bytes never depend on zlib."""
 
@@ -338,6 +358,7 @@ SCENES = {
     "envmap": envmap_scene,
     "normal_map": normal_map_scene,
     "specular": specular_scene,
+    "spot": spot_scene,
 }
 
 

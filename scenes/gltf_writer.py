@@ -600,10 +600,14 @@ class Document:
         self._animate(i, "rotation", rotation_track)
         return i
 
-    def light(self, name: str, kind: str, color, intensity: float, translation=None, rotation=None) -> int:
-        """A KHR_lights_punctual ``point`` or ``directional`` light (down its local -Z) on its own node."""
-        assert kind in ("point", "directional"), kind
-        self.lights.append({"name": name, "type": kind, "color": [_r(c) for c in color], "intensity": _r(intensity)})
+    def light(self, name: str, kind: str, color, intensity: float, translation=None, rotation=None, cone=None) -> int:
+        """A KHR_lights_punctual ``point``, ``directional`` or ``spot`` light (down its local -Z) on its
+        own node; ``cone``: a spot's (inner, outer) cone angles in radians."""
+        assert kind in ("point", "directional", "spot") and (cone is not None) == (kind == "spot"), kind
+        light = {"name": name, "type": kind, "color": [_r(c) for c in color], "intensity": _r(intensity)}
+        if cone is not None:
+            light["spot"] = {"innerConeAngle": _r(cone[0]), "outerConeAngle": _r(cone[1])}
+        self.lights.append(light)
         node = self._node(name, translation, rotation, None)
         node["extensions"] = {"KHR_lights_punctual": {"light": len(self.lights) - 1}}
         self.nodes.append(node)

@@ -40,7 +40,9 @@ rather than making a reference that differs for a reason nobody sees:
   - emissiveFactor x ``KHR_materials_emissive_strength`` (x emissiveTexture, baked into a linear
     ``bitmap``) -> an ``area`` emitter (front face only);
 * KHR_lights_punctual point lights -> ``point`` (intensity in candela = W/sr, as pathsweep reads
-  it) and directional lights -> ``directional`` (irradiance = intensity);
+  it), spot lights -> ``gltf_spot``, a plugin with the extension's falloff
+  (``scripts/mitsuba_gltf_spot.py``; Mitsuba's ``spot`` falls off linearly in the angle), and
+  directional lights -> ``directional`` (irradiance = intensity);
 * the first perspective camera met depth first (or the one named), ``fov_axis`` y;
 * the environment as pathsweep's ``--environment``: none by default, a constant radiance, or an
   equirectangular map with its rotation; a scene without any light gets the uniform radiance 1
@@ -48,10 +50,9 @@ rather than making a reference that differs for a reason nobody sees:
 
 Not mapped (refused): normal maps on curved, mirrored or TANGENT-carrying primitives or on
 transmission, extension textures (KHR_materials_specular's among them), KHR_materials_specular
-on transmission, roughness 0 on a tinted metal or
-a dielectric layer (a delta lobe), rough glass above roughness 0.3, thin-walled transmission,
-alpha modes, spot lights (Mitsuba's falloff is linear in the angle, glTF's in the cosine),
-doubleSided emitters, skins, morph targets, pointer animations and scenes without a camera.
+on transmission, roughness 0 on a tinted metal or a dielectric layer (a delta lobe), rough glass
+above roughness 0.3, thin-walled transmission, alpha modes, doubleSided emitters, skins, morph
+targets, pointer animations and scenes without a camera.
 
 Usage from Python::
 
@@ -83,6 +84,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import mitsuba_gltf_bsdf  # noqa: E402
+import mitsuba_gltf_spot  # noqa: E402
 from mitsuba_scene import render_batches, set_variant, write_ply  # noqa: E402,F401  (set_variant: for callers)
 
 
@@ -561,6 +563,7 @@ def scene_dict(
     gltf = read_gltf(path)
     work_dir = Path(work_dir)
     mitsuba_gltf_bsdf.register()
+    mitsuba_gltf_spot.register()
     for key in ("skins",):
         if gltf.list(key):
             raise gltf.fail(f"{key}[0]", "skins are not mapped")
@@ -601,8 +604,12 @@ def scene_dict(
                     "direction": forward.tolist(),
                     "irradiance": _rgb(power),
                 }
+            elif kind == "spot":
+                cone = light.get("spot", {})
+                inner, outer = float(cone.get("innerConeAngle", 0.0)), float(cone.get("outerConeAngle", math.pi / 4))
+                shapes[f"light{node_index}"] = mitsuba_gltf_spot.emitter_dict(origin, forward, power, inner, outer)
             else:
-                raise gltf.fail(element, f"{kind} lights are not mapped (Mitsuba's spot falloff differs)")
+                raise gltf.fail(element, f"{kind} lights are not mapped")
             has_light = True
         if "mesh" not in node:
             continue
