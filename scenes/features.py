@@ -14,6 +14,8 @@ wide, 2 m high) with a camera looking in, and only materials and lights that
   floor with roughness stripes;
 * ``glass``: a rough glass sphere (roughness 0.2, ior 1.5) and a smooth absorbing one (ior
   1.33, attenuation colour (0.8, 0.45, 0.2) at 0.4 m: Beer's law inside), under the area light;
+* ``thin_glass``: smooth thin-walled transmission (KHR_materials_transmission without a
+  volume): a tinted pane in front of a ball and a clear bubble, under the ceiling light;
 * ``punctual``: a point light and a directional light on diffuse spheres and a box, with the
   box, a sphere and the camera animated (LINEAR): compared at frame 10 (t = 1/3 s at 30 fps);
 * ``spot``: two KHR_lights_punctual spot lights (a soft and a nearly hard cone edge) on a
@@ -158,6 +160,20 @@ def glass_scene() -> Document:
     sphere(doc, "rough", (-0.5, 0.42, -0.1), 0.42, glass("rough_glass", 1.5, 1.0, roughness=0.2))
     amber = glass("amber", 1.33, 1.0, attenuation=((0.8, 0.45, 0.2), 0.4))
     sphere(doc, "amber", (0.55, 0.35, 0.2), 0.35, amber)
+    camera(doc)
+    return doc
+
+
+def thin_glass_scene() -> Document:
+    doc = Document("thin_glass", "scenes/features.py")
+    studio(doc)
+    back_wall(doc)
+    sphere(doc, "ball", (0.35, 0.3, -0.5), 0.3, diffuse("ball", (0.7, 0.6, 0.3)))
+    # A tinted pane in front of the ball and a clear bubble (a closed sphere, but thin-walled:
+    # no KHR_materials_volume), both smooth.
+    pane = Material("green_pane", "glass", base_color=(0.6, 0.9, 0.7), roughness=0.0, ior=1.5)
+    doc.static("pane", quad((0.3, 0.55, -0.05), (0.45, 0.0, 0.1), (0.0, 0.5, 0.0)), pane)
+    sphere(doc, "bubble", (-0.45, 0.45, -0.1), 0.42, glass("bubble", 1.33, 0.0))
     camera(doc)
     return doc
 
@@ -351,6 +367,7 @@ SCENES = {
     "glass": glass_scene,
     "gltf_model": gltf_model,
     "gltf_textured": gltf_textured,
+    "thin_glass": thin_glass_scene,
     "punctual": punctual,
     "textured": textured_scene,
     "texture_transform": texture_transform_scene,

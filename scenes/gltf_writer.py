@@ -375,12 +375,13 @@ class Material:
                 ext["KHR_materials_ior"] = {"ior": _r(self.ior)}
         elif self.kind == "mirror":
             pbr.update(baseColorFactor=[1.0, 1.0, 1.0, 1.0], metallicFactor=1.0, roughnessFactor=0.0)
-        elif self.kind == "glass":
-            assert self.thickness > 0.0, self.name
+        elif self.kind == "glass":  # a closed solid with a thickness, a thin wall without
+            assert self.thickness > 0.0 or self.attenuation is None, self.name
             pbr.update(metallicFactor=0.0, roughnessFactor=_r(self.roughness))
             ext["KHR_materials_transmission"] = {"transmissionFactor": 1.0}
             ext["KHR_materials_ior"] = {"ior": _r(self.ior)}
-            ext["KHR_materials_volume"] = {"thicknessFactor": _r(self.thickness)}
+            if self.thickness > 0.0:
+                ext["KHR_materials_volume"] = {"thicknessFactor": _r(self.thickness)}
             if self.attenuation is not None:
                 colour, distance = self.attenuation
                 ext["KHR_materials_volume"].update(

@@ -26,6 +26,9 @@ rather than making a reference that differs for a reason nobody sees:
     ``dielectric`` (roughness 0) or ``roughdielectric`` (GGX, same remark) with int_ior = ior;
     an attenuation colour and distance become an absorbing ``homogeneous`` interior medium
     (sigma_t = -ln(colour) / distance, albedo 0) under ``volpath``;
+  - smooth thin walls (transmission 1 without a volume, roughness 0) -> ``thindielectric``
+    (internal reflections summed, as pbrt-v4's and pathsweep's), baseColorFactor as its
+    ``specular_transmittance``;
   - the rest of the metallic-roughness model (the dielectric layer of metallic 0 materials,
     tinted and very rough metals, metallic in between; with baseColorTexture and
     metallicRoughnessTexture, KHR_materials_ior and KHR_materials_specular's factors), with a
@@ -51,7 +54,7 @@ rather than making a reference that differs for a reason nobody sees:
 Not mapped (refused): normal maps on curved, mirrored or TANGENT-carrying primitives or on
 transmission, extension textures (KHR_materials_specular's among them), KHR_materials_specular
 on transmission, roughness 0 on a tinted metal or a dielectric layer (a delta lobe), rough glass
-above roughness 0.3, thin-walled transmission, alpha modes, doubleSided emitters, skins, morph
+above roughness 0.3, rough thin-walled transmission, alpha modes, doubleSided emitters, skins, morph
 targets, pointer animations and scenes without a camera.
 
 Usage from Python::
@@ -469,20 +472,25 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
         if specular != 1.0 or np.any(specular_color != 1.0):
             raise gltf.fail(element, "KHR_materials_specular on transmission is not mapped")
         if not volume or float(volume.get("thicknessFactor", 0.0)) <= 0.0:
-            raise gltf.fail(element, "thin-walled transmission (no KHR_materials_volume thickness) is not mapped")
-        if np.any(base != 1.0):
-            raise gltf.fail(element, "tinted transmission (baseColorFactor) is not mapped")
-        alpha = _ggx_alpha(gltf, element, roughness)
-        bsdf = {"type": "dielectric", "int_ior": ior, "ext_ior": 1.0}
-        if alpha > 0.0:
-            bsdf = {"type": "roughdielectric", "distribution": "ggx", "alpha": alpha, "int_ior": ior, "ext_ior": 1.0}
-        colour = np.asarray(volume.get("attenuationColor", [1, 1, 1]), np.float64)
-        distance = float(volume.get("attenuationDistance", math.inf))
-        if math.isfinite(distance) and np.any(colour < 1.0):
-            sigma_t = -np.log(np.maximum(colour, 1e-30)) / distance
-            # Mitsuba reads an RGB sigma_t as a reflectance (at most 1): give it in units of its largest.
-            scale = float(sigma_t.max())
-            interior = {"type": "homogeneous", "albedo": 0.0, "sigma_t": _rgb(sigma_t / scale), "scale": scale}
+            # A thin wall: pathsweep's smooth one is pbrt-v4's thin dielectric (internal
+            # reflections summed, straight-through transmission tinted once), as Mitsuba's is.
+            if roughness > 0.0:
+                raise gltf.fail(element, "rough thin-walled transmission is not mapped (Mitsuba has none)")
+            bsdf = {"type": "thindielectric", "int_ior": ior, "ext_ior": 1.0, "specular_transmittance": _rgb(base)}
+        else:
+            if np.any(base != 1.0):
+                raise gltf.fail(element, "tinted transmission (baseColorFactor) is not mapped")
+            alpha = _ggx_alpha(gltf, element, roughness)
+            bsdf = {"type": "dielectric", "int_ior": ior, "ext_ior": 1.0}
+            if alpha > 0.0:
+                bsdf.update(type="roughdielectric", distribution="ggx", alpha=alpha)
+            colour = np.asarray(volume.get("attenuationColor", [1, 1, 1]), np.float64)
+            distance = float(volume.get("attenuationDistance", math.inf))
+            if math.isfinite(distance) and np.any(colour < 1.0):
+                sigma_t = -np.log(np.maximum(colour, 1e-30)) / distance
+                # Mitsuba reads an RGB sigma_t as a reflectance (at most 1): give it in units of its largest.
+                scale = float(sigma_t.max())
+                interior = {"type": "homogeneous", "albedo": 0.0, "sigma_t": _rgb(sigma_t / scale), "scale": scale}
     elif metallic == 1.0 and not (textured or mr_textured) and np.all(base == 1.0) and roughness <= MAX_GGX_ROUGHNESS:
         bsdf = {"type": "conductor", "material": "none"}
         if roughness > 0.0:
