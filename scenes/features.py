@@ -33,6 +33,8 @@ wide, 2 m high) with a camera looking in, and only materials and lights that
 * ``specular``: KHR_materials_specular's factors on the glTF model's dielectric layer (a floor at
   specularFactor 0.5, a tinted specularColorFactor, F0 clamped to 1 at ior 3.5, a faint layer at
   ior 1.33), under the ceiling light;
+* ``specular_textured``: KHR_materials_specular's textures: a floor whose specularTexture's
+  alpha weighs the layer in stripes, a back wall whose specularColorTexture is the checker;
 * ``envmap``: a diffuse and a mirror sphere on a floor, lit only by an equirectangular map
   (``features_sky.exr``, written here: a smooth sky with a warm sun patch and a green band)
   turned by 30 degrees (``--environment scenes/features/sky.exr --environment-rotation 30``).
@@ -217,14 +219,15 @@ def spot_scene() -> Document:
 
 
 def png_bytes(rgb: np.ndarray) -> bytes:
-    """An 8-bit RGB PNG of ``rgb`` (H, W, 3), stored uncompressed so the bytes never depend on zlib."""
+    """An 8-bit RGB (or RGBA) PNG of ``rgb`` (H, W, 3 or 4), stored uncompressed so the bytes never
+    depend on zlib."""
 
     def chunk(kind: bytes, data: bytes) -> bytes:
         return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
 
-    h, w, _ = rgb.shape
+    h, w, channels = rgb.shape
     raw = b"".join(b"\x00" + rgb[y].astype(np.uint8).tobytes() for y in range(h))  # filter 0 per row
-    header = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
+    header = struct.pack(">IIBBBBB", w, h, 8, {3: 2, 4: 6}[channels], 0, 0, 0)  # RGB or RGBA
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, 0)) + chunk(b"IEND", b"")
 
 
@@ -353,6 +356,22 @@ def specular_scene() -> Document:
     return doc
 
 
+def specular_textured_scene() -> Document:
+    doc = Document("specular_textured", "scenes/features.py")
+    weights = np.zeros((2, 6, 4))
+    weights[..., :3] = 255
+    weights[..., 3] = [[0, 64, 128, 191, 255, 128], [255, 191, 128, 64, 0, 32]]  # the weight is the alpha
+    floor = Material("weighted_floor", "glossy", base_color=(0.15, 0.15, 0.15), roughness=0.25, ior=2.5,
+                     specular_png=png_bytes(weights))  # fmt: skip
+    studio(doc, floor=floor, floor_uvs=True)
+    tints = Material("tinted_wall", "glossy", base_color=(0.05, 0.05, 0.06), roughness=0.3, ior=3.0,
+                     specular_color_png=checker_png(), wrap=33071)  # fmt: skip
+    back_wall(doc, tints, with_uvs=True)
+    sphere(doc, "ball", (0.3, 0.32, -0.2), 0.32, diffuse("ball", (0.7, 0.7, 0.7)))
+    camera(doc)
+    return doc
+
+
 def envmap_scene() -> Document:
     doc = Document("envmap", "scenes/features.py")
     doc.static("floor", quad((0, 0, 0), (0, 0, 1.2), (1.2, 0, 0)), diffuse("floor", (0.5, 0.5, 0.5)))
@@ -376,6 +395,7 @@ SCENES = {
     "normal_map": normal_map_scene,
     "specular": specular_scene,
     "spot": spot_scene,
+    "specular_textured": specular_textured_scene,
 }
 
 

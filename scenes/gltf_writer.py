@@ -349,6 +349,10 @@ class Material:
     #: (KHR_materials_ior, written when not 1.5).
     specular: float = 1.0
     specular_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    #: glossy: KHR_materials_specular's specularTexture (a PNG whose alpha is the weight) and
+    #: specularColorTexture (an sRGB PNG).
+    specular_png: bytes | None = None
+    specular_color_png: bytes | None = None
     #: diffuse, glossy: a PNG image (linear) as normalTexture, and its scale.
     normal_png: bytes | None = None
     normal_scale: float = 1.0
@@ -533,7 +537,8 @@ class Document:
             if geometry_key in self._uvs:
                 prim["attributes"]["TEXCOORD_0"] = self._uvs[geometry_key]
             m = material
-            pngs = (m.base_color_png, m.metallic_roughness_png, m.emissive_png, m.normal_png)
+            pngs = (m.base_color_png, m.metallic_roughness_png, m.emissive_png, m.normal_png, m.specular_png,
+                    m.specular_color_png)  # fmt: skip
             textured = any(png is not None for png in pngs)
             assert not textured or geometry_key in self._uvs, f"{geometry_key}: no uvs"
             prim.update(material=self.material(material), mode=4)
@@ -657,6 +662,10 @@ class Document:
                 out["emissiveTexture"] = texture(m.emissive_png, m.wrap)
             if m.metallic_roughness_png is not None:
                 out["pbrMetallicRoughness"]["metallicRoughnessTexture"] = texture(m.metallic_roughness_png, m.wrap)
+            for png, key in ((m.specular_png, "specularTexture"), (m.specular_color_png, "specularColorTexture")):
+                if png is not None:
+                    specular = out.setdefault("extensions", {}).setdefault("KHR_materials_specular", {})
+                    specular[key] = texture(png, m.wrap)
             if m.normal_png is not None:
                 out["normalTexture"] = texture(m.normal_png, m.wrap)
                 if m.normal_scale != 1.0:

@@ -31,8 +31,8 @@ rather than making a reference that differs for a reason nobody sees:
     ``specular_transmittance``;
   - the rest of the metallic-roughness model (the dielectric layer of metallic 0 materials,
     tinted and very rough metals, metallic in between; with baseColorTexture and
-    metallicRoughnessTexture, KHR_materials_ior and KHR_materials_specular's factors), with a
-    roughness factor > 0 ->
+    metallicRoughnessTexture, KHR_materials_ior and KHR_materials_specular's factors and
+    textures), with a roughness factor > 0 ->
     ``gltf_metallic_roughness``, a Python plugin written from the specification's appendix B
     (``scripts/mitsuba_gltf_bsdf.py``): Mitsuba has no BSDF of its own for it;
   - a ``normalTexture`` -> ``normalmap`` around the BSDF (its scale baked into the texels;
@@ -52,10 +52,10 @@ rather than making a reference that differs for a reason nobody sees:
   pathsweep gives it.
 
 Not mapped (refused): normal maps on curved, mirrored or TANGENT-carrying primitives or on
-transmission, extension textures (KHR_materials_specular's among them), KHR_materials_specular
-on transmission, roughness 0 on a tinted metal or a dielectric layer (a delta lobe), rough glass
-above roughness 0.3, rough thin-walled transmission, alpha modes, doubleSided emitters, skins, morph
-targets, pointer animations and scenes without a camera.
+transmission, other extension textures, KHR_materials_specular on transmission, roughness 0 on
+a tinted metal or a dielectric layer (a delta lobe), rough glass above roughness 0.3, rough
+thin-walled transmission, alpha modes, doubleSided emitters, skins, morph targets, pointer
+animations and scenes without a camera.
 
 Usage from Python::
 
@@ -391,6 +391,19 @@ def _normal_texture(gltf: Gltf, info: dict, element: str, image_dir: Path) -> di
     return {**bitmap, "filename": str(baked)}
 
 
+def _alpha_texture(gltf: Gltf, info: dict, element: str, image_dir: Path) -> dict:
+    """A texture's alpha channel (linear, as KHR_materials_specular's specularTexture is read) as
+    a float ``bitmap`` with the alpha in every channel."""
+    from exr_io import write_rgb
+    from PIL import Image
+
+    bitmap = _texture(gltf, info, element, image_dir, srgb=False)
+    alpha = np.asarray(Image.open(bitmap["filename"]).convert("RGBA"), np.float64)[..., 3] / 255.0
+    baked = Path(bitmap["filename"]).with_suffix(".alpha.exr")
+    write_rgb(baked, np.repeat(alpha[..., None], 3, axis=-1).astype(np.float32))
+    return {**bitmap, "filename": str(baked)}
+
+
 def _check_tangent_frame(gltf: Gltf, element: str, attrs: dict, positions, normals, uvs, indices) -> None:
     """Refuses a normal-mapped primitive whose tangent frame Mitsuba would build otherwise.
 
@@ -454,9 +467,7 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
     specular_ext = ext.get("KHR_materials_specular", {})
     specular = float(specular_ext.get("specularFactor", 1.0))
     specular_color = np.asarray(specular_ext.get("specularColorFactor", [1, 1, 1]), np.float64)
-    for key in ("specularTexture", "specularColorTexture"):
-        if key in specular_ext:
-            raise gltf.fail(element, f"KHR_materials_specular {key} is not mapped")
+    specular_textured = "specularTexture" in specular_ext or "specularColorTexture" in specular_ext
     transmission = float(ext.get("KHR_materials_transmission", {}).get("transmissionFactor", 0.0))
     ior = float(ext.get("KHR_materials_ior", {}).get("ior", 1.5))
     volume = ext.get("KHR_materials_volume")
@@ -469,7 +480,7 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
     if transmission > 0.0:
         if transmission != 1.0 or metallic != 0.0 or textured or mr_textured:
             raise gltf.fail(element, "only full, untextured transmission with metallic 0 is mapped")
-        if specular != 1.0 or np.any(specular_color != 1.0):
+        if specular != 1.0 or np.any(specular_color != 1.0) or specular_textured:
             raise gltf.fail(element, "KHR_materials_specular on transmission is not mapped")
         if not volume or float(volume.get("thicknessFactor", 0.0)) <= 0.0:
             # A thin wall: pathsweep's smooth one is pbrt-v4's thin dielectric (internal
@@ -507,9 +518,15 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
         base_texture = _texture(gltf, pbr["baseColorTexture"], element, image_dir, srgb=True) if textured else None
         mr = pbr.get("metallicRoughnessTexture")
         mr_texture = _texture(gltf, mr, element, image_dir, srgb=False) if mr_textured else None
+        weight, tint = specular_ext.get("specularTexture"), specular_ext.get("specularColorTexture")
+        specular_textures = {
+            "specular_texture": _alpha_texture(gltf, weight, element, image_dir) if weight else None,
+            "specular_color_texture": _texture(gltf, tint, element, image_dir, srgb=True) if tint else None,
+        }
         bsdf = mitsuba_gltf_bsdf.bsdf_dict(
-            base, metallic, roughness, ior, base_texture, mr_texture, specular=specular, specular_color=specular_color
-        )
+            base, metallic, roughness, ior, base_texture, mr_texture, specular=specular, specular_color=specular_color,
+            **specular_textures,
+        )  # fmt: skip
     if normal_map is not None:
         if transmission > 0.0:
             raise gltf.fail(element, "a normalTexture on transmission is not mapped")
@@ -531,7 +548,7 @@ def map_material(gltf: Gltf, index: int | None, image_dir: Path) -> MappedMateri
         emits = _rgb(radiance)
         if "emissiveTexture" in mat:
             emits = _emission_texture(gltf, mat["emissiveTexture"], element, image_dir, radiance)
-    uses_uvs = textured or mr_textured or "emissiveTexture" in mat or normal_map is not None
+    uses_uvs = textured or mr_textured or specular_textured or "emissiveTexture" in mat or normal_map is not None
     return MappedMaterial(bsdf, emits, interior, uses_uvs, normal_map is not None)
 
 

@@ -14,7 +14,8 @@ materials real files use most:
                G2 = 1 / (1 + Lambda(V) + Lambda(L)) (height-correlated Smith)
 
 where s and specular_color are KHR_materials_specular's specularFactor and specularColorFactor
-(1 and white without the extension, when F_d is grey and the mix is the core specification's).
+(1 and white without the extension, when F_d is grey and the mix is the core specification's),
+times its specularTexture (A) and specularColorTexture (sRGB) where given.
 The base colour may be a texture (``base_color``, times the factor) and so may roughness and
 metallic (``metallic_roughness``: its G and B channels times the factors), as glTF's
 baseColorTexture and metallicRoughnessTexture are. It is one-sided (black from behind), as
@@ -53,15 +54,18 @@ def register() -> None:
             if self.roughness_factor <= 0.0:
                 raise ValueError("gltf_metallic_roughness: roughness 0 (a delta lobe) is not supported")
             ior = float(props.get("ior", 1.5))
-            tint = (float(props.get(f"specular_color_{c}", 1.0)) for c in "rgb")
-            self.f0 = mi.Color3f(*(min(((ior - 1.0) / (ior + 1.0)) ** 2 * c, 1.0) for c in tint))
+            self.f0_ior = ((ior - 1.0) / (ior + 1.0)) ** 2
+            self.specular_color = mi.Color3f(*(float(props.get(f"specular_color_{c}", 1.0)) for c in "rgb"))
+            self.specular_color_texture = props.get("specular_color_texture", None)
             self.specular = mi.Float(props.get("specular", 1.0))
+            self.specular_texture = props.get("specular_texture", None)  # the weight in R (all channels)
             flags = mi.BSDFFlags.GlossyReflection | mi.BSDFFlags.DiffuseReflection | mi.BSDFFlags.FrontSide
             self.m_components = [flags]
             self.m_flags = flags
 
         def _params(self, si, active):
-            """Base colour, metallic and GGX alpha at the shading point."""
+            """Base colour, metallic, GGX alpha, the specular weight and the dielectric F0 at the
+            shading point."""
             base = self.base_factor
             if self.base_texture is not None:
                 base = base * self.base_texture.eval(si, active)
@@ -69,7 +73,13 @@ def register() -> None:
             if self.mr_texture is not None:
                 texel = self.mr_texture.eval(si, active)
                 roughness, metallic = roughness * texel.y, metallic * texel.z
-            return base, metallic, roughness * roughness
+            specular, tint = self.specular, self.specular_color
+            if self.specular_texture is not None:
+                specular = specular * self.specular_texture.eval(si, active).x
+            if self.specular_color_texture is not None:
+                tint = tint * self.specular_color_texture.eval(si, active)
+            f0 = dr.minimum(self.f0_ior * tint, 1.0)
+            return base, metallic, roughness * roughness, specular, f0
 
         @staticmethod
         def _lambda(alpha, cos_theta):
@@ -84,15 +94,15 @@ def register() -> None:
             return a2 / (dr.pi * t * t)
 
         def _value(self, params, wi, wo):
-            base, metallic, alpha = params
+            base, metallic, alpha, specular_weight, f0 = params
             n_v, n_l = mi.Frame3f.cos_theta(wi), mi.Frame3f.cos_theta(wo)
             h = dr.normalize(wi + wo)
             v_h = dr.abs(dr.dot(wi, h))
             g2 = 1.0 / (1.0 + self._lambda(alpha, n_v) + self._lambda(alpha, n_l))
             specular = self._d(alpha, mi.Frame3f.cos_theta(h)) * g2 / (4.0 * n_v * n_l)
             schlick = (1.0 - v_h) ** 5
-            f_d = self.f0 + (1.0 - self.f0) * schlick
-            weight = self.specular * f_d
+            f_d = f0 + (1.0 - f0) * schlick
+            weight = specular_weight * f_d
             strongest = dr.maximum(dr.maximum(weight.x, weight.y), weight.z)
             dielectric = (1.0 - strongest) * base * dr.inv_pi + weight * specular
             metal = specular * (base + (1.0 - base) * schlick)
@@ -154,18 +164,23 @@ def register() -> None:
 
 def bsdf_dict(
     base_color, metallic: float, roughness: float, ior: float, base_texture=None, metallic_roughness=None,
-    specular: float = 1.0, specular_color=(1.0, 1.0, 1.0),
+    specular: float = 1.0, specular_color=(1.0, 1.0, 1.0), specular_texture=None, specular_color_texture=None,
 ) -> dict:  # fmt: skip
     """The plugin's scene-dictionary entry (call :func:`register` before ``mi.load_dict``).
 
     ``base_texture`` and ``metallic_roughness``: Mitsuba ``bitmap`` dictionaries (sRGB and
-    linear) or None; ``specular``, ``specular_color``: KHR_materials_specular's factors.
+    linear) or None; ``specular``, ``specular_color``: KHR_materials_specular's factors, and its
+    textures as bitmaps (``specular_texture``: the weight, linear, in its red channel;
+    ``specular_color_texture``: sRGB).
     """
     if not (0.0 < roughness <= 1.0) or not math.isfinite(ior):
         raise ValueError(f"roughness {roughness} / ior {ior}")
     r, g, b = (float(c) for c in base_color)
     tint = {f"specular_color_{c}": float(v) for c, v in zip("rgb", specular_color, strict=True)}
-    textures = {"base_color": base_texture, "metallic_roughness": metallic_roughness}
+    textures = {
+        "base_color": base_texture, "metallic_roughness": metallic_roughness,
+        "specular_texture": specular_texture, "specular_color_texture": specular_color_texture,
+    }  # fmt: skip
     return {
         **{key: value for key, value in textures.items() if value is not None},
         "type": PLUGIN,
