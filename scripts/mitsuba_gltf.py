@@ -352,56 +352,55 @@ def _texture_transform(transform: dict):
     return mi.ScalarTransform3f(mi.ScalarMatrix3f(m.tolist()))
 
 
-def _emission_texture(gltf: Gltf, info: dict, element: str, image_dir: Path, radiance: np.ndarray) -> dict:
-    """emissiveTexture x emissiveFactor x strength as a linear Mitsuba ``bitmap``.
-
-    Mitsuba's ``area`` emitter takes a texture but no factor, so the factor is baked into the
-    texels after decoding sRGB; a constant factor commutes with the bilinear filter, so this is
-    the same radiance at every point.
-    """
-    from exr_io import write_rgb
+def _texels(bitmap: dict, mode: str = "RGB") -> np.ndarray:
+    """A ``bitmap``'s 8-bit image as floats in [0, 1] (H, W, channels of ``mode``), undecoded."""
     from PIL import Image
 
-    bitmap = _texture(gltf, info, element, image_dir, srgb=True)
-    srgb = np.asarray(Image.open(bitmap["filename"]).convert("RGB"), np.float64) / 255.0
-    linear = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
-    baked = Path(bitmap["filename"]).with_suffix(".emission.exr")
-    write_rgb(baked, (linear * radiance).astype(np.float32))
+    return np.asarray(Image.open(bitmap["filename"]).convert(mode), np.float64) / 255.0
+
+
+def _baked(bitmap: dict, suffix: str, texels: np.ndarray) -> dict:
+    """``bitmap`` (its sampler, wrap mode and transform) reading the linear float ``texels``
+    (H, W, 3) instead, written beside its image.
+
+    Mitsuba's textures take no factor or scale, so what glTF applies to a texel goes into a copy
+    of the image; that is exact wherever the operation is affine in the texel, since it then
+    commutes with the bilinear filter.
+    """
+    from exr_io import write_rgb
+
+    baked = Path(bitmap["filename"]).with_suffix(suffix)
+    write_rgb(baked, texels.astype(np.float32))
     return {**bitmap, "filename": str(baked), "raw": True}
 
 
+def _emission_texture(gltf: Gltf, info: dict, element: str, image_dir: Path, radiance: np.ndarray) -> dict:
+    """emissiveTexture x emissiveFactor x strength as a linear Mitsuba ``bitmap`` (Mitsuba's
+    ``area`` emitter takes a texture but no factor): the factor times the sRGB-decoded texels."""
+    bitmap = _texture(gltf, info, element, image_dir, srgb=True)
+    srgb = _texels(bitmap)
+    linear = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+    return _baked(bitmap, ".emission.exr", linear * radiance)
+
+
 def _normal_texture(gltf: Gltf, info: dict, element: str, image_dir: Path) -> dict:
-    """normalTexture as the linear ``bitmap`` of Mitsuba's ``normalmap`` BSDF, its scale baked in.
-
-    Mitsuba's normalmap has no scale: glTF's multiplies the decoded X and Y, (2 t - 1) s, which is
-    the texel t' = (2 t - 1) s / 2 + 1/2; an affine map of the texel commutes with the bilinear
-    filter, so baking it into a float image gives the same normal at every point.
-    """
-    from exr_io import write_rgb
-    from PIL import Image
-
+    """normalTexture as the linear ``bitmap`` of Mitsuba's ``normalmap`` BSDF, which has no scale:
+    glTF's multiplies the decoded X and Y, (2 t - 1) s, which is the texel t' = (2 t - 1) s / 2 + 1/2."""
     bitmap = _texture(gltf, info, element, image_dir, srgb=False)
     scale = float(info.get("scale", 1.0))
     if scale == 1.0:
         return bitmap
-    texels = np.asarray(Image.open(bitmap["filename"]).convert("RGB"), np.float64) / 255.0
+    texels = _texels(bitmap)
     texels[..., :2] = (2.0 * texels[..., :2] - 1.0) * scale / 2.0 + 0.5
-    baked = Path(bitmap["filename"]).with_suffix(f".normal{scale:g}.exr")
-    write_rgb(baked, texels.astype(np.float32))
-    return {**bitmap, "filename": str(baked)}
+    return _baked(bitmap, f".normal{scale:g}.exr", texels)
 
 
 def _alpha_texture(gltf: Gltf, info: dict, element: str, image_dir: Path) -> dict:
     """A texture's alpha channel (linear, as KHR_materials_specular's specularTexture is read) as
     a float ``bitmap`` with the alpha in every channel."""
-    from exr_io import write_rgb
-    from PIL import Image
-
     bitmap = _texture(gltf, info, element, image_dir, srgb=False)
-    alpha = np.asarray(Image.open(bitmap["filename"]).convert("RGBA"), np.float64)[..., 3] / 255.0
-    baked = Path(bitmap["filename"]).with_suffix(".alpha.exr")
-    write_rgb(baked, np.repeat(alpha[..., None], 3, axis=-1).astype(np.float32))
-    return {**bitmap, "filename": str(baked)}
+    alpha = _texels(bitmap, "RGBA")[..., 3:]
+    return _baked(bitmap, ".alpha.exr", np.repeat(alpha, 3, axis=-1))
 
 
 def _check_tangent_frame(gltf: Gltf, element: str, attrs: dict, positions, normals, uvs, indices) -> None:
